@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 use crate::ros_message;
 
 /// `builtin_interfaces/msg/Time`: seconds and nanoseconds since the epoch.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub struct Time {
     /// Whole seconds.
     pub sec: i32,

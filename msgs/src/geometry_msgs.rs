@@ -62,7 +62,13 @@ pub struct PoseStamped {
     /// The pose.
     pub pose: Pose,
 }
-ros_message!(PoseStamped, POSE_STAMPED, "geometry_msgs", "PoseStamped", [HEADER, POSE]);
+ros_message!(
+    PoseStamped,
+    POSE_STAMPED,
+    "geometry_msgs",
+    "PoseStamped",
+    [HEADER, POSE]
+);
 
 /// `geometry_msgs/msg/PoseArray`: several poses in one frame.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -72,7 +78,13 @@ pub struct PoseArray {
     /// The poses.
     pub poses: Vec<Pose>,
 }
-ros_message!(PoseArray, POSE_ARRAY, "geometry_msgs", "PoseArray", [HEADER, POSE]);
+ros_message!(
+    PoseArray,
+    POSE_ARRAY,
+    "geometry_msgs",
+    "PoseArray",
+    [HEADER, POSE]
+);
 
 /// `geometry_msgs/msg/Vector3`: a free vector.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -104,7 +116,13 @@ pub struct Transform {
     /// Rotation.
     pub rotation: Quaternion,
 }
-ros_message!(Transform, TRANSFORM, "geometry_msgs", "Transform", [VECTOR3, QUATERNION]);
+ros_message!(
+    Transform,
+    TRANSFORM,
+    "geometry_msgs",
+    "Transform",
+    [VECTOR3, QUATERNION]
+);
 
 /// `geometry_msgs/msg/TransformStamped`: a transform from `header.frame_id` to
 /// `child_frame_id`.

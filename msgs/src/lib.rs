@@ -59,7 +59,7 @@ pub enum CdrError {
         kind: u16,
     },
     /// The body does not decode as the expected type.
-    #[error("cannot decode {type_name} from CDR: {source}")]
+    #[error("cannot decode {type_name} from CDR")]
     Decode {
         /// ROS type name of the expected message.
         type_name: &'static str,
@@ -68,7 +68,7 @@ pub enum CdrError {
         source: cdr_encoding::Error,
     },
     /// The message could not be serialized.
-    #[error("cannot encode {type_name} as CDR: {source}")]
+    #[error("cannot encode {type_name} as CDR")]
     Encode {
         /// ROS type name of the message.
         type_name: &'static str,
@@ -245,7 +245,10 @@ mod tests {
     #[test]
     fn truncated_body_names_the_type() {
         let err = decode::<PoseStamped>(&[0, 1, 0, 0, 1, 0]).unwrap_err();
-        assert!(err.to_string().contains("geometry_msgs/msg/PoseStamped"), "{err}");
+        assert!(
+            err.to_string().contains("geometry_msgs/msg/PoseStamped"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -15,4 +15,10 @@ pub struct CompressedImage {
     /// The compressed image.
     pub data: Vec<u8>,
 }
-ros_message!(CompressedImage, COMPRESSED_IMAGE, "sensor_msgs", "CompressedImage", [HEADER]);
+ros_message!(
+    CompressedImage,
+    COMPRESSED_IMAGE,
+    "sensor_msgs",
+    "CompressedImage",
+    [HEADER]
+);

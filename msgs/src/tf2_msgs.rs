@@ -11,4 +11,10 @@ pub struct TFMessage {
     /// The transforms.
     pub transforms: Vec<TransformStamped>,
 }
-ros_message!(TFMessage, TF_MESSAGE, "tf2_msgs", "TFMessage", [TRANSFORM_STAMPED]);
+ros_message!(
+    TFMessage,
+    TF_MESSAGE,
+    "tf2_msgs",
+    "TFMessage",
+    [TRANSFORM_STAMPED]
+);

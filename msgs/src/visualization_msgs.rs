@@ -16,7 +16,13 @@ pub struct UVCoordinate {
     /// v.
     pub v: f32,
 }
-ros_message!(UVCoordinate, UV_COORDINATE, "visualization_msgs", "UVCoordinate", []);
+ros_message!(
+    UVCoordinate,
+    UV_COORDINATE,
+    "visualization_msgs",
+    "UVCoordinate",
+    []
+);
 
 /// `visualization_msgs/msg/MeshFile`: an embedded mesh.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -76,7 +82,17 @@ ros_message!(
     MARKER,
     "visualization_msgs",
     "Marker",
-    [HEADER, POSE, VECTOR3, COLOR_RGBA, DURATION, POINT, COMPRESSED_IMAGE, UV_COORDINATE, MESH_FILE]
+    [
+        HEADER,
+        POSE,
+        VECTOR3,
+        COLOR_RGBA,
+        DURATION,
+        POINT,
+        COMPRESSED_IMAGE,
+        UV_COORDINATE,
+        MESH_FILE
+    ]
 );
 
 impl Marker {
@@ -114,4 +130,10 @@ pub struct MarkerArray {
     /// The markers.
     pub markers: Vec<Marker>,
 }
-ros_message!(MarkerArray, MARKER_ARRAY, "visualization_msgs", "MarkerArray", [MARKER]);
+ros_message!(
+    MarkerArray,
+    MARKER_ARRAY,
+    "visualization_msgs",
+    "MarkerArray",
+    [MARKER]
+);

@@ -6,6 +6,7 @@
 //! output hold stale buffer contents; the script records their offsets
 //! (`stale_padding`, checked against the independent `rosbags` serializer, which
 //! writes zeros there) and at those offsets we require our encoder's zero.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
 
@@ -55,7 +56,10 @@ fn same(ours: &Value, theirs: &Value, path: &str) {
         }
         (Value::Number(a), Value::Number(b)) => {
             let (x, y) = (a.as_f64().unwrap(), b.as_f64().unwrap());
-            assert!((x - y).abs() <= 1e-7 * x.abs().max(1.0), "{path}: {x} != {y}");
+            assert!(
+                (x - y).abs() <= 1e-7 * x.abs().max(1.0),
+                "{path}: {x} != {y}"
+            );
         }
         (Value::Bool(a), Value::Bool(b)) => assert_eq!(a, b, "{path}"),
         (Value::String(a), Value::String(b)) => assert_eq!(a, b, "{path}"),
@@ -66,7 +70,11 @@ fn same(ours: &Value, theirs: &Value, path: &str) {
 fn golden<M: RosMessage + PartialEq + std::fmt::Debug>() {
     let (bytes, doc) = fixture(M::TYPE_NAME);
     let msg: M = decode(&bytes).unwrap_or_else(|e| panic!("{}: {e}", M::TYPE_NAME));
-    same(&serde_json::to_value(&msg).unwrap(), &doc["value"], M::TYPE_NAME);
+    same(
+        &serde_json::to_value(&msg).unwrap(),
+        &doc["value"],
+        M::TYPE_NAME,
+    );
 
     let ours = encode(&msg).unwrap();
     assert_eq!(ours.len(), bytes.len(), "{}: encoded length", M::TYPE_NAME);
@@ -153,6 +161,10 @@ fn marker_schema_names_every_dependency() {
         "visualization_msgs/UVCoordinate",
         "visualization_msgs/MeshFile",
     ] {
-        assert_eq!(schema.matches(&format!("\nMSG: {dep}\n")).count(), 1, "{dep}");
+        assert_eq!(
+            schema.matches(&format!("\nMSG: {dep}\n")).count(),
+            1,
+            "{dep}"
+        );
     }
 }

@@ -17,7 +17,9 @@ pub const N_ACTIONS: usize = 5;
 pub const ACTION_DELTAS: [(i16, i16); N_ACTIONS] = [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)];
 
 /// A grid cell.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct Cell {
     /// Column, `0..width`.
     pub x: i16,
@@ -143,8 +145,18 @@ impl VecEnv {
             }
         }
         let neg_norm_dist = dist.iter().map(|d| -d / diagonal).collect();
-        let fixed_x: Vec<i16> = scenario.entities.cells.iter().map(|c| c[0] as i16).collect();
-        let fixed_y: Vec<i16> = scenario.entities.cells.iter().map(|c| c[1] as i16).collect();
+        let fixed_x: Vec<i16> = scenario
+            .entities
+            .cells
+            .iter()
+            .map(|c| c[0] as i16)
+            .collect();
+        let fixed_y: Vec<i16> = scenario
+            .entities
+            .cells
+            .iter()
+            .map(|c| c[1] as i16)
+            .collect();
         let mut fixed_cell = vec![false; wi * hi];
         for (&fx, &fy) in fixed_x.iter().zip(&fixed_y) {
             fixed_cell[fy as usize * wi + fx as usize] = true;
@@ -337,7 +349,11 @@ impl VecEnv {
         if starts.len() != self.n_envs {
             return Err(EnvError::BadStart {
                 env: starts.len().min(self.n_envs),
-                problem: format!("{} initial states for {} environments", starts.len(), self.n_envs),
+                problem: format!(
+                    "{} initial states for {} environments",
+                    starts.len(),
+                    self.n_envs
+                ),
             });
         }
         for (env, cells) in starts.iter().enumerate() {
@@ -529,7 +545,11 @@ impl VecEnv {
             // Global state: every agent, every fixed entity, elapsed fraction.
             let state = &mut self.state[env * sd..(env + 1) * sd];
             let mut k = 0;
-            for (&x, &y) in xs.iter().zip(ys).chain(self.fixed_x.iter().zip(&self.fixed_y)) {
+            for (&x, &y) in xs
+                .iter()
+                .zip(ys)
+                .chain(self.fixed_x.iter().zip(&self.fixed_y))
+            {
                 state[k] = f32::from(x) * inv_x;
                 state[k + 1] = f32::from(y) * inv_y;
                 k += 2;
@@ -541,8 +561,6 @@ impl VecEnv {
                 let feat = &mut self.features[(base + i) * fd..(base + i + 1) * fd];
                 obs[0] = f32::from(xi) * inv_x;
                 obs[1] = f32::from(yi) * inv_y;
-                let mut o = 2;
-                let mut f = 0;
                 let others = xs
                     .iter()
                     .zip(ys)
@@ -550,14 +568,13 @@ impl VecEnv {
                     .filter(|(j, _)| *j != i)
                     .map(|(_, p)| p)
                     .chain(self.fixed_x.iter().zip(&self.fixed_y));
-                for (&x, &y) in others {
+                for (f, (&x, &y)) in others.enumerate() {
+                    let o = 2 + 2 * f;
                     let (dx, dy) = ((x - xi).unsigned_abs(), (y - yi).unsigned_abs());
                     let seen = dx.max(dy) as i16 <= range;
                     obs[o] = if seen { f32::from(x) * inv_x } else { -1.0 };
                     obs[o + 1] = if seen { f32::from(y) * inv_y } else { -1.0 };
                     feat[f] = self.neg_norm_dist[usize::from(dx) * hs + usize::from(dy)];
-                    o += 2;
-                    f += 1;
                 }
                 if self.sort_agents && a > 2 {
                     // Nearest first: features are minus distances, so descending.
@@ -660,10 +677,29 @@ mod tests {
         // Own (0,0); agent 1 at (9,9) is 9 cells away (> 6): hidden; agent 2 seen;
         // active UAVs at (2,7) seen (7 > 6? Chebyshev max(2,7) = 7: hidden) and (7,2)
         // (max(7,2) = 7: hidden).
-        assert_eq!(obs, &[0.0, 0.0, -1.0, -1.0, 3.0 * n, 4.0 * n, -1.0, -1.0, -1.0, -1.0]);
+        assert_eq!(
+            obs,
+            &[
+                0.0,
+                0.0,
+                -1.0,
+                -1.0,
+                3.0 * n,
+                4.0 * n,
+                -1.0,
+                -1.0,
+                -1.0,
+                -1.0
+            ]
+        );
         let diag = (2.0f32 * 81.0).sqrt();
         let f = &env.features()[..4];
-        let expect = [-(162f32).sqrt() / diag, -5.0 / diag, -(53f32).sqrt() / diag, -(53f32).sqrt() / diag];
+        let expect = [
+            -(162f32).sqrt() / diag,
+            -5.0 / diag,
+            -(53f32).sqrt() / diag,
+            -(53f32).sqrt() / diag,
+        ];
         for (a, b) in f.iter().zip(expect) {
             assert!((a - b).abs() < 1e-6, "{f:?} vs {expect:?}");
         }
@@ -672,13 +708,29 @@ mod tests {
     #[test]
     fn bad_actions_are_refused() {
         let mut env = env_at("aggregation", &[(0, 0), (1, 0), (2, 0)]);
-        assert!(matches!(env.step(&[0, 0]), Err(EnvError::ActionCount { expected: 3, got: 2 })));
-        assert!(matches!(env.step(&[0, 5, 0]), Err(EnvError::BadAction { agent: 1, action: 5, .. })));
+        assert!(matches!(
+            env.step(&[0, 0]),
+            Err(EnvError::ActionCount {
+                expected: 3,
+                got: 2
+            })
+        ));
+        assert!(matches!(
+            env.step(&[0, 5, 0]),
+            Err(EnvError::BadAction {
+                agent: 1,
+                action: 5,
+                ..
+            })
+        ));
         for _ in 0..50 {
             env.step(&[0, 0, 0]).unwrap();
         }
         assert!(env.done());
-        assert!(matches!(env.step(&[0, 0, 0]), Err(EnvError::EpisodeOver { .. })));
+        assert!(matches!(
+            env.step(&[0, 0, 0]),
+            Err(EnvError::EpisodeOver { .. })
+        ));
     }
 
     #[test]

@@ -58,7 +58,9 @@ pub fn run_episodes(
         let mut env = VecEnv::new(scenario, batch);
         match init {
             Init::Random => {
-                let mut rngs: Vec<Rng> = (first..first + batch).map(|k| init_stream(seed, k)).collect();
+                let mut rngs: Vec<Rng> = (first..first + batch)
+                    .map(|k| init_stream(seed, k))
+                    .collect();
                 env.reset_random(&mut rngs);
             }
             Init::Dataset(starts) => {
@@ -74,10 +76,14 @@ pub fn run_episodes(
                 env.reset_with(&chosen)?;
             }
         }
-        let mut rngs: Vec<Rng> = (first..first + batch).map(|k| policy_stream(seed, k)).collect();
+        let mut rngs: Vec<Rng> = (first..first + batch)
+            .map(|k| policy_stream(seed, k))
+            .collect();
         let mut actions = vec![0u8; batch * n];
         let mut tracks: Vec<Vec<Vec<Cell>>> = if record {
-            (0..batch).map(|e| vec![(0..n).map(|a| env.cell(e, a)).collect()]).collect()
+            (0..batch)
+                .map(|e| vec![(0..n).map(|a| env.cell(e, a)).collect()])
+                .collect()
         } else {
             Vec::new()
         };

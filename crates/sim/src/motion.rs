@@ -105,7 +105,10 @@ impl MotionConfig {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err((field.into(), format!("{value}; must be a finite number > 0")));
+                return Err((
+                    field.into(),
+                    format!("{value}; must be a finite number > 0"),
+                ));
             }
         }
         for (field, value) in [
@@ -113,7 +116,10 @@ impl MotionConfig {
             ("geofence_margin_m", self.geofence_margin_m),
         ] {
             if !(value.is_finite() && value >= 0.0) {
-                return Err((field.into(), format!("{value}; must be a finite number >= 0")));
+                return Err((
+                    field.into(),
+                    format!("{value}; must be a finite number >= 0"),
+                ));
             }
         }
         if self.pose_rate_hz > self.physics_rate_hz {
@@ -198,8 +204,12 @@ impl GridMap {
         if !(x_m.is_finite() && y_m.is_finite()) {
             return None;
         }
-        let cx = (x_m / self.cell_x_m).floor().clamp(0.0, f64::from(self.width - 1));
-        let cy = (y_m / self.cell_y_m).floor().clamp(0.0, f64::from(self.height - 1));
+        let cx = (x_m / self.cell_x_m)
+            .floor()
+            .clamp(0.0, f64::from(self.width - 1));
+        let cy = (y_m / self.cell_y_m)
+            .floor()
+            .clamp(0.0, f64::from(self.height - 1));
         Some(Cell::new(cx as i16, cy as i16))
     }
 }
@@ -365,7 +375,11 @@ impl MotionWorld {
 
     /// Sends drone `drone` to `goal` (metres); a goal outside the geofence is moved
     /// to the nearest point inside it, and the outcome says so.
-    pub fn set_goal(&mut self, drone: usize, goal: Vector3<f64>) -> Result<GoalOutcome, MotionError> {
+    pub fn set_goal(
+        &mut self,
+        drone: usize,
+        goal: Vector3<f64>,
+    ) -> Result<GoalOutcome, MotionError> {
         let count = self.drones.len();
         if drone >= count {
             return Err(MotionError::NoDrone { drone, count });
@@ -416,7 +430,9 @@ impl MotionWorld {
                 wanted.x *= scale;
                 wanted.y *= scale;
             }
-            wanted.z = wanted.z.clamp(-c.max_vertical_speed_m_s, c.max_vertical_speed_m_s);
+            wanted.z = wanted
+                .z
+                .clamp(-c.max_vertical_speed_m_s, c.max_vertical_speed_m_s);
             let mut dv = wanted - drone.velocity;
             let dv_max = c.max_accel_m_s2 * dt;
             if dv.norm() > dv_max {
@@ -467,8 +483,7 @@ impl MotionWorld {
             let drone = &mut self.drones[i];
             drone.position = next;
             drone.velocity = v;
-            if drone.phase == Phase::TakingOff
-                && (drone.position.z - c.hover_height_m).abs() < 0.05
+            if drone.phase == Phase::TakingOff && (drone.position.z - c.hover_height_m).abs() < 0.05
             {
                 drone.phase = Phase::Flying;
             }
@@ -589,14 +604,16 @@ pub fn fly_cells(world: &mut MotionWorld, cells: &[Vec<Cell>]) -> Result<Trace, 
     };
     let mut tick = 0u64;
     loop {
-        if tick % per_pose == 0 {
+        if tick.is_multiple_of(per_pose) {
             trace.times_s.push(tick as f64 * c.dt_s());
-            trace.positions.extend(world.drones().iter().map(|d| d.position));
+            trace
+                .positions
+                .extend(world.drones().iter().map(|d| d.position));
         }
         if tick >= total {
             break;
         }
-        if tick >= takeoff && (tick - takeoff) % period == 0 {
+        if tick >= takeoff && (tick - takeoff).is_multiple_of(period) {
             let k = ((tick - takeoff) / period + 1) as usize;
             if let Some(goals) = cells.get(k) {
                 if goals.len() != n {
@@ -663,7 +680,10 @@ mod tests {
         assert!(out.clamped);
         assert_eq!(out.goal, Vector3::new(0.05, 2.95, 1.5));
         assert!(w.set_goal(0, Vector3::new(f64::NAN, 0.0, 0.0)).is_err());
-        assert!(matches!(w.set_goal(3, out.goal), Err(MotionError::NoDrone { .. })));
+        assert!(matches!(
+            w.set_goal(3, out.goal),
+            Err(MotionError::NoDrone { .. })
+        ));
     }
 
     #[test]

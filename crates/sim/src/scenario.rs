@@ -32,7 +32,7 @@ pub enum ScenarioError {
         name: String,
     },
     /// The file could not be read.
-    #[error("cannot read scenario file {origin}: {source}")]
+    #[error("cannot read scenario file {origin}")]
     Io {
         /// The file.
         origin: String,
@@ -253,7 +253,10 @@ impl Scenario {
         let cells = usize::from(w) * usize::from(h);
         let n = usize::from(self.agents.count);
         if n == 0 {
-            return Err(bad("agents.count", "0 agents; a swarm needs at least 1".into()));
+            return Err(bad(
+                "agents.count",
+                "0 agents; a swarm needs at least 1".into(),
+            ));
         }
         if n > 4096 {
             return Err(bad("agents.count", format!("{n} agents; at most 4096")));
@@ -269,7 +272,9 @@ impl Scenario {
             if let Some(j) = fixed[..i].iter().position(|c| c == &[*x, *y]) {
                 return Err(bad(
                     &format!("entities.cells[{i}]"),
-                    format!("[{x}, {y}] repeats entities.cells[{j}]; each entity needs its own cell"),
+                    format!(
+                        "[{x}, {y}] repeats entities.cells[{j}]; each entity needs its own cell"
+                    ),
                 ));
             }
         }
@@ -376,7 +381,11 @@ mod tests {
         let dims: Vec<_> = all.iter().map(|s| (s.name.as_str(), s.obs_dim())).collect();
         assert_eq!(
             dims,
-            [("aggregation", 10), ("homing", 12), ("obstacle_avoidance", 12)]
+            [
+                ("aggregation", 10),
+                ("homing", 12),
+                ("obstacle_avoidance", 12)
+            ]
         );
         for s in &all {
             assert_eq!((s.grid.width, s.grid.height, s.n_agents()), (10, 10, 3));
@@ -402,7 +411,10 @@ mod tests {
     #[test]
     fn off_grid_entity_is_named() {
         let err = with(|s| s.replace("[2, 7]", "[12, 7]"));
-        assert!(err.starts_with("bad.toml: field `entities.cells[0]`"), "{err}");
+        assert!(
+            err.starts_with("bad.toml: field `entities.cells[0]`"),
+            "{err}"
+        );
         assert!(err.contains("off the 10 x 10 grid"), "{err}");
     }
 

@@ -23,13 +23,7 @@ pub fn scripted_for(scenario: &Scenario) -> Box<dyn Policy + Send> {
 /// The action that brings `from` one cell closer (Manhattan) to `to` through a cell
 /// no other agent holds and, if `avoid` says so, that is not to be entered; the
 /// longer axis first. Stop when already there or boxed in.
-fn step_toward(
-    env: &VecEnv,
-    e: usize,
-    from: Cell,
-    to: Cell,
-    avoid: impl Fn(Cell) -> bool,
-) -> u8 {
+fn step_toward(env: &VecEnv, e: usize, from: Cell, to: Cell, avoid: impl Fn(Cell) -> bool) -> u8 {
     let (dx, dy) = (to.x - from.x, to.y - from.y);
     let along_x = (dx.signum(), 0);
     let along_y = (0, dy.signum());
@@ -153,7 +147,9 @@ impl Policy for ScriptedHoming {
                     .iter()
                     .enumerate()
                     .filter(|(k, _)| !self.claimed[*k])
-                    .min_by(|(_, a), (_, b)| env.distance(at, **a).total_cmp(&env.distance(at, **b)));
+                    .min_by(|(_, a), (_, b)| {
+                        env.distance(at, **a).total_cmp(&env.distance(at, **b))
+                    });
                 let target = match free {
                     Some((k, &home)) => {
                         self.claimed[k] = true;

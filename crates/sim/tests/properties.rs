@@ -1,4 +1,5 @@
 //! Property tests of the control layer over random scenarios, seeds and actions.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
 use swarm_sim::episode::{init_stream, policy_stream};
@@ -56,7 +57,11 @@ fn check_invariants(env: &VecEnv, scenario: &Scenario) {
                         ]
                     );
                 } else {
-                    assert_eq!(seen, &[-1.0, -1.0], "entity {k} beyond range must be hidden");
+                    assert_eq!(
+                        seen,
+                        &[-1.0, -1.0],
+                        "entity {k} beyond range must be hidden"
+                    );
                 }
             }
         }
@@ -180,7 +185,10 @@ fn scripted_beats_random_everywhere() {
         };
         let scripted = mean(&mut scripted_for(&scenario));
         let random = mean(&mut RandomPolicy);
-        println!("{}: scripted {scripted:.3}, random {random:.3}", scenario.name);
+        println!(
+            "{}: scripted {scripted:.3}, random {random:.3}",
+            scenario.name
+        );
         assert!(
             scripted > random + 1.0,
             "{}: scripted {scripted} vs random {random}",

@@ -1,0 +1,190 @@
+//! `swarmtwin bench`: throughput figures, printed (and as JSON for scripts).
+//!
+//! Each figure states its setting next to it. Timing lives here, in the binary
+//! crate, because the simulation and learning crates never read a clock.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use serde::Serialize;
+use swarm_sim::episode::init_stream;
+use swarm_sim::motion::ticks_for;
+use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, VecEnv};
+
+use crate::cli::{BenchArgs, BenchWhich};
+use crate::{Outcome, built_benches};
+
+/// Control-layer throughput in one scenario.
+#[derive(Debug, Serialize)]
+pub struct EnvFigure {
+    /// Scenario.
+    pub scenario: String,
+    /// Agent-steps per second (environments x agents x steps / wall seconds), with
+    /// observations, features and rewards computed and resets included.
+    pub agent_steps_per_s: f64,
+}
+
+/// What `bench env` measures.
+#[derive(Debug, Serialize)]
+pub struct EnvBench {
+    /// The slowest scenario's agent-steps per second.
+    pub agent_steps_per_s: f64,
+    /// Each scenario.
+    pub by_scenario: Vec<EnvFigure>,
+    /// Environments stepped side by side.
+    pub envs: u32,
+    /// Threads used.
+    pub threads: u32,
+    /// How actions were chosen: drawn beforehand, so the figure is the
+    /// environment's own cost.
+    pub actions: &'static str,
+    /// Simulated seconds per wall second for 3 drones in the motion layer.
+    pub motion_realtime_factor: f64,
+    /// Drones in the motion benchmark.
+    pub motion_drones: usize,
+    /// Physics rate of the motion benchmark, Hz.
+    pub motion_physics_rate_hz: f64,
+}
+
+/// Steps `scenario` for about `seconds` and returns agent-steps per second.
+pub fn env_throughput(scenario: &Scenario, envs: usize, seconds: f64) -> anyhow::Result<f64> {
+    let n = scenario.n_agents();
+    let mut env = VecEnv::new(scenario, envs);
+    let mut rngs: Vec<Rng> = (0..envs).map(|k| init_stream(1, k)).collect();
+    // 64 steps of random actions, drawn before the clock starts.
+    let mut rng = Rng::new(2);
+    let table: Vec<u8> = (0..64 * envs * n)
+        .map(|_| rng.below(N_ACTIONS as u32) as u8)
+        .collect();
+    let budget = Duration::from_secs_f64(seconds);
+    env.reset_random(&mut rngs);
+    let start = Instant::now();
+    let mut steps: u64 = 0;
+    while start.elapsed() < budget {
+        for _ in 0..50 {
+            if env.done() {
+                env.reset_random(&mut rngs);
+            }
+            let k = (steps % 64) as usize;
+            env.step(&table[k * envs * n..(k + 1) * envs * n])
+                .context("stepping the benchmark environments")?;
+            steps += 1;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    Ok((steps * (envs * n) as u64) as f64 / wall)
+}
+
+/// Flies 3 drones between random cells for about `seconds` of wall time and
+/// returns simulated seconds per wall second.
+pub fn motion_realtime_factor(scenario: &Scenario, seconds: f64) -> anyhow::Result<f64> {
+    let mut world = MotionWorld::new(scenario);
+    let starts = [Cell::new(1, 1), Cell::new(5, 5), Cell::new(8, 2)];
+    world
+        .reset(&starts)
+        .context("placing the benchmark drones")?;
+    let period = ticks_for(world.config(), world.config().control_period_s).max(1);
+    let (w, h) = (
+        u32::from(scenario.grid.width),
+        u32::from(scenario.grid.height),
+    );
+    let mut rng = Rng::new(5);
+    let budget = Duration::from_secs_f64(seconds);
+    let start = Instant::now();
+    let mut ticks: u64 = 0;
+    while start.elapsed() < budget {
+        for i in 0..starts.len() {
+            let goal = Cell::new(rng.below(w) as i16, rng.below(h) as i16);
+            world.set_goal_cell(i, goal).context("setting a goal")?;
+        }
+        world.advance(period);
+        ticks += period;
+    }
+    let simulated = ticks as f64 * world.config().dt_s();
+    Ok(simulated / start.elapsed().as_secs_f64())
+}
+
+/// Runs `bench env`.
+pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
+    let mut by_scenario = Vec::new();
+    for scenario in Scenario::builtins()? {
+        let rate = env_throughput(&scenario, envs as usize, seconds)?;
+        by_scenario.push(EnvFigure {
+            scenario: scenario.name.clone(),
+            agent_steps_per_s: rate,
+        });
+    }
+    let slowest = by_scenario
+        .iter()
+        .map(|f| f.agent_steps_per_s)
+        .fold(f64::INFINITY, f64::min);
+    let scenario = Scenario::resolve("aggregation")?;
+    let factor = motion_realtime_factor(&scenario, seconds)?;
+    Ok(EnvBench {
+        agent_steps_per_s: slowest,
+        by_scenario,
+        envs,
+        threads: 1,
+        actions: "uniform random, drawn before timing",
+        motion_realtime_factor: factor,
+        motion_drones: 3,
+        motion_physics_rate_hz: scenario.motion.physics_rate_hz,
+    })
+}
+
+/// `swarmtwin bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    match args.which {
+        Some(BenchWhich::Train) => Err(Outcome::NotBuilt {
+            command: "bench train",
+            issue: "PS-MAPPO experts (issue 3)",
+        }
+        .into()),
+        Some(BenchWhich::Bag) => Err(Outcome::NotBuilt {
+            command: "bench bag",
+            issue: "bags (issue 4)",
+        }
+        .into()),
+        Some(BenchWhich::Env) | None => {
+            let env = bench_env(args.envs, args.seconds)?;
+            if args.json {
+                let mut value = serde_json::to_value(&env)?;
+                if args.which.is_none() {
+                    // With no argument: every figure built so far, and what is not.
+                    let missing: Vec<&str> = [BenchWhich::Train, BenchWhich::Bag]
+                        .iter()
+                        .filter(|b| !built_benches().contains(b))
+                        .map(|b| match b {
+                            BenchWhich::Env => "env",
+                            BenchWhich::Train => "train",
+                            BenchWhich::Bag => "bag",
+                        })
+                        .collect();
+                    value["not_built_yet"] = serde_json::json!(missing);
+                }
+                println!("{value}");
+            } else {
+                println!(
+                    "control layer, 1 thread, {} environments, actions drawn beforehand:",
+                    env.envs
+                );
+                for f in &env.by_scenario {
+                    println!(
+                        "  {:<20} {:>8.2} M agent-steps/s",
+                        f.scenario,
+                        f.agent_steps_per_s / 1e6
+                    );
+                }
+                println!(
+                    "  slowest              {:>8.2} M agent-steps/s",
+                    env.agent_steps_per_s / 1e6
+                );
+                println!(
+                    "motion layer, {} drones at {} Hz physics: {:.0}x real time",
+                    env.motion_drones, env.motion_physics_rate_hz, env.motion_realtime_factor
+                );
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! swarmtwin's nodes and command line. `main.rs` only parses and maps the outcome
+//! to an exit code; each command is a function here.
+
+pub mod bench;
+pub mod cli;
+pub mod sim;
+
+use std::process::ExitCode;
+
+use cli::{BagCommand, BenchWhich, Cli, Command, ExperimentCommand};
+
+/// How a command ended, beyond success.
+#[derive(Debug, thiserror::Error)]
+pub enum Outcome {
+    /// The command exists in the CLI but a later issue builds it.
+    #[error("`swarmtwin {command}` is not built yet: it arrives with {issue}. Nothing was done.")]
+    NotBuilt {
+        /// The command line name.
+        command: &'static str,
+        /// Which piece of work brings it.
+        issue: &'static str,
+    },
+}
+
+/// Exit code for errors in the user's input or environment.
+pub const EXIT_ERROR: u8 = 1;
+/// Exit code for a command that is listed but not built yet.
+pub const EXIT_NOT_BUILT: u8 = 2;
+
+fn not_built(command: &'static str, issue: &'static str) -> anyhow::Result<()> {
+    Err(Outcome::NotBuilt { command, issue }.into())
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Sim(args) => sim::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::Demo(_) => not_built("demo", "the ROS 2 node stack (issue 6)"),
+        Command::Swarm(_) => not_built("swarm", "the ROS 2 node stack (issue 6)"),
+        Command::Observe(_) => not_built("observe", "the ROS 2 node stack (issue 6)"),
+        Command::Bag(BagCommand::Info(_)) => not_built("bag info", "bags (issue 4)"),
+        Command::Bag(BagCommand::Check(_)) => not_built("bag check", "bags (issue 4)"),
+        Command::Reconstruct(_) => not_built("reconstruct", "reconstruction (issue 5)"),
+        Command::Replay(_) => not_built("replay", "the ROS 2 node stack (issue 6)"),
+        Command::Twin(_) => not_built("twin", "the ROS 2 node stack (issue 6)"),
+        Command::TrainExpert(_) => not_built("train-expert", "PS-MAPPO experts (issue 3)"),
+        Command::Demos(_) => not_built("demos", "bags (issue 4)"),
+        Command::Eval(_) => not_built("eval", "PS-MAPPO experts (issue 3)"),
+        Command::Experiment(ExperimentCommand::Paper(_)) => {
+            not_built("experiment paper", "reconstruction (issue 5)")
+        }
+        Command::Experiment(ExperimentCommand::Sweep(_)) => {
+            not_built("experiment sweep", "reconstruction (issue 5)")
+        }
+    }
+}
+
+/// Maps an outcome to the process exit code, printing any error on one line.
+pub fn exit_code(result: anyhow::Result<()>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            if let Some(outcome @ Outcome::NotBuilt { .. }) = err.downcast_ref::<Outcome>() {
+                eprintln!("swarmtwin: {outcome}");
+                return ExitCode::from(EXIT_NOT_BUILT);
+            }
+            eprintln!("error: {err:#}");
+            ExitCode::from(EXIT_ERROR)
+        }
+    }
+}
+
+/// Parses `args` (the program name first); usage errors print one line and exit
+/// 1, `--help` and `--version` print and exit 0.
+pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Cli, ExitCode> {
+    use clap::Parser;
+    use clap::error::ErrorKind;
+    match Cli::try_parse_from(args) {
+        Ok(cli) => Ok(cli),
+        Err(err) => match err.kind() {
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                // Printing help can only fail on a closed stdout; nothing to add then.
+                let _ = err.print();
+                Err(
+                    if err.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                        ExitCode::from(EXIT_ERROR)
+                    } else {
+                        ExitCode::SUCCESS
+                    },
+                )
+            }
+            _ => {
+                // clap's first paragraph says what is wrong; the rest is usage.
+                let rendered = err.render().to_string();
+                let first: Vec<&str> = rendered
+                    .lines()
+                    .skip_while(|l| l.trim().is_empty())
+                    .take_while(|l| !l.trim().is_empty())
+                    .map(str::trim)
+                    .collect();
+                eprintln!("{} (see `swarmtwin --help`)", first.join(" "));
+                Err(ExitCode::from(EXIT_ERROR))
+            }
+        },
+    }
+}
+
+/// Which bench figures exist yet (used by `bench` with no argument).
+pub fn built_benches() -> &'static [BenchWhich] {
+    &[BenchWhich::Env]
+}

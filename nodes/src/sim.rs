@@ -1,0 +1,110 @@
+//! `swarmtwin sim`: a scripted or random swarm in the control layer, and its true
+//! episode return.
+
+use anyhow::Context;
+use serde::Serialize;
+use swarm_sim::{
+    EpsilonPolicy, Init, Policy, RandomPolicy, Scenario, Summary, run_episodes, scripted_for,
+};
+
+use crate::cli::{SimArgs, SimPolicy};
+
+/// What `sim --json` prints.
+#[derive(Debug, Serialize)]
+pub struct SimReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// `scripted` or `random`.
+    pub policy: &'static str,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Action noise.
+    pub epsilon: f32,
+    /// Where episodes started.
+    pub init: &'static str,
+    /// Mean true episode return (per-agent sums averaged over agents).
+    pub mean_return: f64,
+    /// Standard deviation of the episode returns.
+    pub std_return: f64,
+    /// Smallest return.
+    pub min_return: f64,
+    /// 25th percentile.
+    pub q1_return: f64,
+    /// Median.
+    pub median_return: f64,
+    /// 75th percentile.
+    pub q3_return: f64,
+    /// Largest return.
+    pub max_return: f64,
+    /// Every episode's return, in episode order.
+    pub returns: Vec<f64>,
+}
+
+/// Runs the episodes and summarises them.
+pub fn simulate(args: &SimArgs) -> anyhow::Result<SimReport> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let (name, inner): (&'static str, Box<dyn Policy + Send>) = match args.policy {
+        SimPolicy::Scripted => ("scripted", scripted_for(&scenario)),
+        SimPolicy::Random => ("random", Box::new(RandomPolicy)),
+    };
+    let mut policy = EpsilonPolicy {
+        inner,
+        epsilon: args.epsilon,
+    };
+    let episodes = run_episodes(
+        &scenario,
+        &mut policy,
+        args.episodes as usize,
+        args.seed,
+        &Init::Random,
+        false,
+    )
+    .context("running episodes")?;
+    let returns: Vec<f64> = episodes
+        .iter()
+        .map(|e| f64::from(e.episode_return))
+        .collect();
+    let s = Summary::of(&returns).context("no episodes were run")?;
+    Ok(SimReport {
+        scenario: scenario.name.clone(),
+        policy: name,
+        episodes: returns.len(),
+        seed: args.seed,
+        epsilon: args.epsilon,
+        init: "random",
+        mean_return: s.mean,
+        std_return: s.std,
+        min_return: s.min,
+        q1_return: s.q1,
+        median_return: s.median,
+        q3_return: s.q3,
+        max_return: s.max,
+        returns,
+    })
+}
+
+/// `swarmtwin sim`.
+pub fn run(args: &SimArgs) -> anyhow::Result<()> {
+    let r = simulate(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!(
+        "{} swarm in {}: {} episodes from random starts, seed {}, epsilon {}",
+        r.policy, r.scenario, r.episodes, r.seed, r.epsilon
+    );
+    println!(
+        "true episode return: mean {:.3}  std {:.3}  min {:.3}  q1 {:.3}  median {:.3}  q3 {:.3}  max {:.3}",
+        r.mean_return,
+        r.std_return,
+        r.min_return,
+        r.q1_return,
+        r.median_return,
+        r.q3_return,
+        r.max_return
+    );
+    Ok(())
+}

@@ -1,0 +1,196 @@
+//! The command line as a user meets it: the listed commands, `sim`, `bench env`,
+//! and one clear line of error (exit 1) for bad input, never a panic.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::io::Write;
+
+use serde_json::Value;
+use swarm_e2e::{stderr, stdout, swarmtwin};
+
+const COMMANDS: [&str; 13] = [
+    "demo",
+    "swarm",
+    "observe",
+    "bag",
+    "reconstruct",
+    "replay",
+    "twin",
+    "sim",
+    "train-expert",
+    "demos",
+    "eval",
+    "experiment",
+    "bench",
+];
+
+#[test]
+fn help_lists_every_command() {
+    let out = swarmtwin(&["--help"]);
+    assert!(out.status.success());
+    let text = stdout(&out);
+    for command in COMMANDS {
+        assert!(
+            text.contains(&format!("\n  {command} ")),
+            "{command} missing from\n{text}"
+        );
+    }
+    let bag = stdout(&swarmtwin(&["bag", "--help"]));
+    assert!(bag.contains("info") && bag.contains("check"), "{bag}");
+    let experiment = stdout(&swarmtwin(&["experiment", "--help"]));
+    assert!(
+        experiment.contains("paper") && experiment.contains("sweep"),
+        "{experiment}"
+    );
+}
+
+fn sim_json(scenario: &str, policy: &str) -> Value {
+    let out = swarmtwin(&[
+        "sim",
+        "--scenario",
+        scenario,
+        "--policy",
+        policy,
+        "--episodes",
+        "200",
+        "--seed",
+        "4",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    serde_json::from_str(&stdout(&out)).expect("one JSON object")
+}
+
+#[test]
+fn scripted_beats_random_in_every_scenario() {
+    for scenario in ["aggregation", "homing", "obstacle_avoidance"] {
+        let scripted = sim_json(scenario, "scripted");
+        let random = sim_json(scenario, "random");
+        for key in [
+            "scenario",
+            "policy",
+            "episodes",
+            "mean_return",
+            "std_return",
+        ] {
+            assert!(scripted.get(key).is_some(), "{key} missing");
+        }
+        assert_eq!(scripted["episodes"], 200);
+        assert_eq!(scripted["returns"].as_array().unwrap().len(), 200);
+        let (s, r) = (
+            scripted["mean_return"].as_f64().unwrap(),
+            random["mean_return"].as_f64().unwrap(),
+        );
+        assert!(s > r, "{scenario}: scripted {s} <= random {r}");
+    }
+}
+
+#[test]
+fn sim_is_deterministic() {
+    assert_eq!(sim_json("homing", "random"), sim_json("homing", "random"));
+}
+
+#[test]
+fn sim_prints_a_table_without_json() {
+    let out = swarmtwin(&["sim", "--scenario", "homing", "--episodes", "10"]);
+    assert!(out.status.success());
+    let text = stdout(&out);
+    assert!(text.contains("mean") && text.contains("median"), "{text}");
+}
+
+#[test]
+fn bench_env_reports_its_figures() {
+    let out = swarmtwin(&[
+        "bench",
+        "env",
+        "--json",
+        "--seconds",
+        "0.05",
+        "--envs",
+        "16",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert!(v["agent_steps_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["motion_realtime_factor"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["by_scenario"].as_array().unwrap().len(), 3);
+}
+
+/// Exit 1, nothing on stdout, exactly one line on stderr, no panic.
+fn one_line_error(args: &[&str]) -> String {
+    let out = swarmtwin(args);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
+    let err = stderr(&out);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?} printed:\n{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn unknown_scenario_is_one_clear_line() {
+    let err = one_line_error(&["sim", "--scenario", "flocking"]);
+    assert!(err.contains("unknown scenario `flocking`"), "{err}");
+}
+
+#[test]
+fn bad_scenario_file_names_file_and_field() {
+    let dir = std::env::temp_dir().join(format!("swarmtwin-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    let text = include_str!("../../scenarios/homing.toml").replace("[8, 7]", "[8, 70]");
+    std::fs::File::create(&path)
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
+    let p = path.to_str().unwrap();
+    let err = one_line_error(&["sim", "--scenario", p]);
+    assert!(
+        err.contains(p) && err.contains("entities.cells[1]"),
+        "{err}"
+    );
+
+    std::fs::write(&path, "name = \"x\"\n[grid\n").unwrap();
+    let err = one_line_error(&["sim", "--scenario", p]);
+    assert!(err.contains(p), "{err}");
+
+    let err = one_line_error(&[
+        "sim",
+        "--scenario",
+        dir.join("missing.toml").to_str().unwrap(),
+    ]);
+    assert!(err.contains("missing.toml"), "{err}");
+}
+
+#[test]
+fn bad_flags_are_one_clear_line() {
+    let err = one_line_error(&["sim", "--scenario", "homing", "--episodes", "zero"]);
+    assert!(err.contains("--episodes"), "{err}");
+    one_line_error(&["sim", "--scenario", "homing", "--frobnicate"]);
+    one_line_error(&["sim", "--scenario", "homing", "--epsilon", "2"]);
+    one_line_error(&["sim"]);
+    one_line_error(&["bench", "everything"]);
+    one_line_error(&["no-such-command"]);
+}
+
+#[test]
+fn unbuilt_commands_say_so_and_exit_2() {
+    for args in [
+        vec!["demo"],
+        vec!["observe", "--out", "x"],
+        vec!["train-expert", "--scenario", "homing"],
+        vec!["bag", "info", "x"],
+        vec!["bench", "train"],
+    ] {
+        let out = swarmtwin(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = stderr(&out);
+        assert!(
+            err.contains("not built yet") && err.contains("issue"),
+            "{err}"
+        );
+        assert!(stdout(&out).is_empty());
+    }
+}
