@@ -104,6 +104,65 @@ pub fn motion_realtime_factor(scenario: &Scenario, seconds: f64) -> anyhow::Resu
     Ok(simulated / start.elapsed().as_secs_f64())
 }
 
+/// What `bench train` measures.
+#[derive(Debug, Serialize)]
+pub struct TrainBench {
+    /// Agent-steps of experience consumed per wall second, rollout and update
+    /// included.
+    pub train_agent_steps_per_s: f64,
+    /// Share of the time spent rolling out (the rest is the PPO update).
+    pub train_rollout_share: f64,
+    /// Wall milliseconds per update (15 epochs over one rollout).
+    pub train_update_ms: f64,
+    /// Scenario.
+    pub train_scenario: String,
+    /// Environments per rollout.
+    pub train_n_envs: usize,
+    /// Agent-steps per rollout.
+    pub train_batch: usize,
+    /// PPO epochs per update.
+    pub train_ppo_epochs: usize,
+    /// Updates timed.
+    pub train_updates: u32,
+    /// The burn backend.
+    pub train_backend: &'static str,
+}
+
+/// Times PS-MAPPO with the default config on aggregation: one warm-up update, then
+/// `updates` timed ones.
+pub fn bench_train(updates: u32) -> anyhow::Result<TrainBench> {
+    let scenario = Scenario::resolve("aggregation")?;
+    let config = swarm_learn::MappoConfig::default();
+    let mut mappo = swarm_learn::Mappo::new(&scenario, config.clone(), 0)?;
+    let once = |mappo: &mut swarm_learn::Mappo| -> anyhow::Result<(Duration, Duration, usize)> {
+        let t0 = Instant::now();
+        let rewards = mappo.collect()?.true_rewards.clone();
+        let t1 = Instant::now();
+        mappo.update(&rewards)?;
+        Ok((t1 - t0, t1.elapsed(), rewards.len()))
+    };
+    once(&mut mappo)?;
+    let (mut rollout, mut update, mut steps) = (Duration::ZERO, Duration::ZERO, 0usize);
+    for _ in 0..updates {
+        let (r, u, n) = once(&mut mappo)?;
+        rollout += r;
+        update += u;
+        steps += n;
+    }
+    let total = (rollout + update).as_secs_f64();
+    Ok(TrainBench {
+        train_agent_steps_per_s: steps as f64 / total,
+        train_rollout_share: rollout.as_secs_f64() / total,
+        train_update_ms: update.as_secs_f64() * 1e3 / f64::from(updates),
+        train_scenario: scenario.name.clone(),
+        train_n_envs: config.n_envs,
+        train_batch: steps / updates as usize,
+        train_ppo_epochs: config.ppo_epochs,
+        train_updates: updates,
+        train_backend: swarm_learn::backend::BACKEND_NAME,
+    })
+}
+
 /// Runs `bench env`.
 pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
     let mut by_scenario = Vec::new();
@@ -134,57 +193,73 @@ pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
 
 /// `swarmtwin bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
-    match args.which {
-        Some(BenchWhich::Train) => Err(Outcome::NotBuilt {
-            command: "bench train",
-            issue: "PS-MAPPO experts (issue 3)",
-        }
-        .into()),
-        Some(BenchWhich::Bag) => Err(Outcome::NotBuilt {
+    let want = |b: BenchWhich| args.which.is_none_or(|w| w == b);
+    if args.which == Some(BenchWhich::Bag) {
+        return Err(Outcome::NotBuilt {
             command: "bench bag",
             issue: "bags (issue 4)",
         }
-        .into()),
-        Some(BenchWhich::Env) | None => {
-            let env = bench_env(args.envs, args.seconds)?;
-            if args.json {
-                let mut value = serde_json::to_value(&env)?;
-                if args.which.is_none() {
-                    // With no argument: every figure built so far, and what is not.
-                    let missing: Vec<&str> = [BenchWhich::Train, BenchWhich::Bag]
-                        .iter()
-                        .filter(|b| !built_benches().contains(b))
-                        .map(|b| match b {
-                            BenchWhich::Env => "env",
-                            BenchWhich::Train => "train",
-                            BenchWhich::Bag => "bag",
-                        })
-                        .collect();
-                    value["not_built_yet"] = serde_json::json!(missing);
-                }
-                println!("{value}");
-            } else {
+        .into());
+    }
+    let mut json = serde_json::Map::new();
+    if want(BenchWhich::Env) {
+        let env = bench_env(args.envs, args.seconds)?;
+        if !args.json {
+            println!(
+                "control layer, 1 thread, {} environments, actions drawn beforehand:",
+                env.envs
+            );
+            for f in &env.by_scenario {
                 println!(
-                    "control layer, 1 thread, {} environments, actions drawn beforehand:",
-                    env.envs
-                );
-                for f in &env.by_scenario {
-                    println!(
-                        "  {:<20} {:>8.2} M agent-steps/s",
-                        f.scenario,
-                        f.agent_steps_per_s / 1e6
-                    );
-                }
-                println!(
-                    "  slowest              {:>8.2} M agent-steps/s",
-                    env.agent_steps_per_s / 1e6
-                );
-                println!(
-                    "motion layer, {} drones at {} Hz physics: {:.0}x real time",
-                    env.motion_drones, env.motion_physics_rate_hz, env.motion_realtime_factor
+                    "  {:<20} {:>8.2} M agent-steps/s",
+                    f.scenario,
+                    f.agent_steps_per_s / 1e6
                 );
             }
-            Ok(())
+            println!(
+                "  slowest              {:>8.2} M agent-steps/s",
+                env.agent_steps_per_s / 1e6
+            );
+            println!(
+                "motion layer, {} drones at {} Hz physics: {:.0}x real time",
+                env.motion_drones, env.motion_physics_rate_hz, env.motion_realtime_factor
+            );
         }
+        merge(&mut json, serde_json::to_value(&env)?);
+    }
+    if want(BenchWhich::Train) {
+        let train = bench_train(args.updates)?;
+        if !args.json {
+            println!(
+                "PS-MAPPO on {} ({} envs, {} agent-steps per update, {} epochs, {}): {:.0} agent-steps/s, {:.0} ms per update, {:.0}% of the time in rollouts",
+                train.train_scenario,
+                train.train_n_envs,
+                train.train_batch,
+                train.train_ppo_epochs,
+                train.train_backend,
+                train.train_agent_steps_per_s,
+                train.train_update_ms,
+                100.0 * train.train_rollout_share
+            );
+        }
+        merge(&mut json, serde_json::to_value(&train)?);
+    }
+    if args.json {
+        if args.which.is_none() {
+            let missing: Vec<&str> = [BenchWhich::Bag]
+                .iter()
+                .filter(|b| !built_benches().contains(b))
+                .map(|_| "bag")
+                .collect();
+            json.insert("not_built_yet".into(), serde_json::json!(missing));
+        }
+        println!("{}", serde_json::Value::Object(json));
+    }
+    Ok(())
+}
+
+fn merge(into: &mut serde_json::Map<String, serde_json::Value>, value: serde_json::Value) {
+    if let serde_json::Value::Object(map) = value {
+        into.extend(map);
     }
 }

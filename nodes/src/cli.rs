@@ -1,5 +1,7 @@
 //! The `swarmtwin` command line: every command of DESIGN.md section 7.
 
+use std::path::PathBuf;
+
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// swarmtwin: watch a robot swarm, learn its collective behaviour from recorded
@@ -37,12 +39,12 @@ pub enum Command {
     Twin(Pending),
     /// Run a scripted or random swarm in the control layer and print its true return
     Sim(SimArgs),
-    /// Train a PS-MAPPO expert for a scenario [not built yet: issue 3]
-    TrainExpert(Pending),
+    /// Train a PS-MAPPO expert for a scenario until its return plateaus
+    TrainExpert(TrainExpertArgs),
     /// Write an expert demonstration pool as a bag [not built yet: issue 4]
     Demos(Pending),
-    /// True-reward evaluation of a model [not built yet: issue 3]
-    Eval(Pending),
+    /// True-reward evaluation of a model, normalised against random and expert
+    Eval(EvalArgs),
     /// The paper's evaluation and the sweeps
     #[command(subcommand)]
     Experiment(ExperimentCommand),
@@ -115,7 +117,7 @@ pub struct SimArgs {
 pub enum BenchWhich {
     /// Control-layer throughput and the motion layer's real-time factor.
     Env,
-    /// PS-MAPPO training throughput [not built yet: issue 3].
+    /// PS-MAPPO training throughput.
     Train,
     /// Bag writing and reading [not built yet: issue 4].
     Bag,
@@ -133,6 +135,9 @@ pub struct BenchArgs {
     /// Seconds of measurement per figure.
     #[arg(long, default_value_t = 1.0, value_parser = positive_seconds)]
     pub seconds: f64,
+    /// PS-MAPPO updates timed by `bench train` (after one warm-up update).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub updates: u32,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -158,4 +163,77 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
     } else {
         Err(format!("{v} is not in (0, 3600] seconds"))
     }
+}
+
+/// `swarmtwin train-expert`
+#[derive(Debug, Args)]
+pub struct TrainExpertArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Stop after this many learner episodes at the latest.
+    #[arg(long, default_value_t = 100_000)]
+    pub episodes: u64,
+    /// Seed of the networks and of every episode.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The model folder to write (card.json, actor.bpk, training curve, checkpoint).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue the run in this folder from its last checkpoint.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// PS-MAPPO settings (TOML; any field of the config, the rest default).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Stop once the smoothed return has not improved for this many episodes.
+    #[arg(long, default_value_t = 6_000)]
+    pub patience: u64,
+    /// Never stop for a plateau before this many episodes.
+    #[arg(long, default_value_t = 4_000)]
+    pub min_episodes: u64,
+    /// Seconds between checkpoints.
+    #[arg(long, default_value_t = 120.0, value_parser = positive_seconds)]
+    pub checkpoint_every_s: f64,
+    /// Print one JSON object on stdout instead of a line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Where evaluation episodes start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InitArg {
+    /// Random distinct free cells from the seed (unforeseen states).
+    Random,
+    /// The initial states found in a bag's demonstrations (needs --bag).
+    Dataset,
+}
+
+/// `swarmtwin eval`
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The model folder (card.json + actor.bpk).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Episodes.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+    pub episodes: u32,
+    /// Where episodes start.
+    #[arg(long, value_enum, default_value_t = InitArg::Random)]
+    pub init: InitArg,
+    /// Bag whose initial states `--init dataset` uses.
+    #[arg(long)]
+    pub bag: Option<PathBuf>,
+    /// Seed of the initial states.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The expert to normalise against (default: the shipped expert of the scenario).
+    #[arg(long)]
+    pub expert: Option<PathBuf>,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }

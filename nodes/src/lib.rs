@@ -3,7 +3,12 @@
 
 pub mod bench;
 pub mod cli;
+pub mod eval;
+pub mod model_io;
+pub mod plot;
+pub mod shipped;
 pub mod sim;
+pub mod train;
 
 use std::process::ExitCode;
 
@@ -44,9 +49,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reconstruct(_) => not_built("reconstruct", "reconstruction (issue 5)"),
         Command::Replay(_) => not_built("replay", "the ROS 2 node stack (issue 6)"),
         Command::Twin(_) => not_built("twin", "the ROS 2 node stack (issue 6)"),
-        Command::TrainExpert(_) => not_built("train-expert", "PS-MAPPO experts (issue 3)"),
+        Command::TrainExpert(args) => train::run(&args),
         Command::Demos(_) => not_built("demos", "bags (issue 4)"),
-        Command::Eval(_) => not_built("eval", "PS-MAPPO experts (issue 3)"),
+        Command::Eval(args) => eval::run(&args),
         Command::Experiment(ExperimentCommand::Paper(_)) => {
             not_built("experiment paper", "reconstruction (issue 5)")
         }
@@ -110,5 +115,5 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Cli, 
 
 /// Which bench figures exist yet (used by `bench` with no argument).
 pub fn built_benches() -> &'static [BenchWhich] {
-    &[BenchWhich::Env]
+    &[BenchWhich::Env, BenchWhich::Train]
 }

@@ -1,4 +1,50 @@
-//! swarmtwin's learners: PS-MAPPO for the experts and as the MA-GAIL generator
-//! (issue 3), then MA-GAIL, BC and PS-AIRL for reconstruction (issue 5), on burn's
-//! `flex` CPU backend. Nothing is built here yet: the foundation (issue 2) only
-//! lays out the crate so that the dependency graph of ARCHITECTURE.md holds.
+//! swarmtwin's learners, on burn's `flex` CPU backend: PS-MAPPO for the experts
+//! and as the MA-GAIL generator ([`mappo`]), evaluation ([`eval`]) and model files
+//! with their cards ([`model`]). MA-GAIL, BC and PS-AIRL arrive with issue 5.
+//!
+//! Like `swarm_sim`, this crate is synchronous, seeded and touches no files or
+//! clocks: models and checkpoints come and go as bytes, and the binary times,
+//! saves and reports.
+
+pub mod advantage;
+pub mod backend;
+pub mod eval;
+pub mod mappo;
+pub mod model;
+pub mod nets;
+pub mod tensors;
+
+pub use mappo::{Mappo, MappoConfig};
+
+/// What can go wrong while learning or loading a model.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    /// A setting is out of range.
+    #[error("config field `{field}`: {problem}")]
+    Config {
+        /// The field.
+        field: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// Inputs of the wrong size or with non-finite values.
+    #[error("{0}")]
+    Shape(String),
+    /// The tensor backend refused an operation.
+    #[error("tensor backend: {0}")]
+    Backend(String),
+    /// A checkpoint or model record that cannot be read.
+    #[error("{0}")]
+    Checkpoint(String),
+    /// A model that does not fit the scenario it is used with.
+    #[error("model card does not match scenario `{scenario}`: {mismatches}")]
+    CardMismatch {
+        /// The scenario asked for.
+        scenario: String,
+        /// Every mismatch, `; `-separated.
+        mismatches: String,
+    },
+    /// The environment refused a step.
+    #[error(transparent)]
+    Env(#[from] swarm_sim::EnvError),
+}

@@ -1,0 +1,149 @@
+//! True-reward evaluation: a neural policy flying the control layer, and the
+//! normalised score `(model - random) / (expert - random)`.
+
+use swarm_sim::{Episode, Init, N_ACTIONS, Policy, Rng, Scenario, VecEnv, run_episodes};
+
+use crate::LearnError;
+use crate::mappo::{greedy, sample};
+use crate::model::PolicyModel;
+
+/// A [`PolicyModel`] as a control-layer [`Policy`].
+pub struct NeuralPolicy<'a> {
+    model: &'a PolicyModel,
+    /// Sample actions instead of taking the most likely one.
+    pub stochastic: bool,
+    /// The first backend error met (a policy cannot return one mid-episode).
+    pub error: Option<LearnError>,
+}
+
+impl<'a> NeuralPolicy<'a> {
+    /// The greedy policy of `model`.
+    pub fn greedy(model: &'a PolicyModel) -> Self {
+        Self {
+            model,
+            stochastic: false,
+            error: None,
+        }
+    }
+
+    /// The policy as the model's card says it flies (`greedy` or `sample`).
+    pub fn as_carded(model: &'a PolicyModel) -> Self {
+        Self {
+            model,
+            stochastic: model.card.action_selection == SAMPLE,
+            error: None,
+        }
+    }
+}
+
+/// Card value: take the most likely action.
+pub const GREEDY: &str = "greedy";
+/// Card value: sample actions from the policy.
+pub const SAMPLE: &str = "sample";
+
+impl Policy for NeuralPolicy<'_> {
+    fn act(&mut self, env: &VecEnv, rngs: &mut [Rng], actions: &mut [u8]) {
+        let rows = env.n_envs() * env.n_agents();
+        match self.model.logits(env.observations(), rows) {
+            Ok(logits) => {
+                for (lane, slot) in actions.iter_mut().enumerate() {
+                    let row = &logits[lane * N_ACTIONS..(lane + 1) * N_ACTIONS];
+                    *slot = if self.stochastic {
+                        sample(row, &mut rngs[lane / env.n_agents()]).0
+                    } else {
+                        greedy(row)
+                    };
+                }
+            }
+            Err(e) => {
+                actions.fill(0);
+                self.error.get_or_insert(e);
+            }
+        }
+    }
+}
+
+/// Episodes of `model` in `scenario`, choosing actions as its card says; the card
+/// is checked against the scenario first.
+pub fn evaluate_model(
+    model: &PolicyModel,
+    scenario: &Scenario,
+    episodes: usize,
+    seed: u64,
+    init: &Init,
+) -> Result<Vec<Episode>, LearnError> {
+    model.check(scenario)?;
+    let mut policy = NeuralPolicy::as_carded(model);
+    let out = run_episodes(scenario, &mut policy, episodes, seed, init, false)?;
+    match policy.error {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// Picks how `model` should choose actions: greedy or sampled, whichever earns
+/// the higher mean true return over `episodes` validation episodes from `seed`
+/// (use a seed no report uses). Returns the choice and both means.
+pub fn choose_action_selection(
+    model: &PolicyModel,
+    scenario: &Scenario,
+    episodes: usize,
+    seed: u64,
+) -> Result<(&'static str, f64, f64), LearnError> {
+    model.check(scenario)?;
+    let mean = |stochastic: bool| -> Result<f64, LearnError> {
+        let mut policy = NeuralPolicy {
+            model,
+            stochastic,
+            error: None,
+        };
+        let eps = run_episodes(scenario, &mut policy, episodes, seed, &Init::Random, false)?;
+        if let Some(e) = policy.error {
+            return Err(e);
+        }
+        Ok(eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len().max(1) as f64)
+    };
+    let (greedy, sampled) = (mean(false)?, mean(true)?);
+    Ok((
+        if sampled > greedy { SAMPLE } else { GREEDY },
+        greedy,
+        sampled,
+    ))
+}
+
+/// Episodes of `model` with greedy actions, whatever its card says.
+pub fn evaluate_greedy(
+    model: &PolicyModel,
+    scenario: &Scenario,
+    episodes: usize,
+    seed: u64,
+    init: &Init,
+) -> Result<Vec<Episode>, LearnError> {
+    model.check(scenario)?;
+    let mut policy = NeuralPolicy::greedy(model);
+    let out = run_episodes(scenario, &mut policy, episodes, seed, init, false)?;
+    match policy.error {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// `(model - random) / (expert - random)`: 0 for the random swarm, 1 for the
+/// expert; `None` when expert and random score the same.
+pub fn normalized(model: f64, random: f64, expert: f64) -> Option<f64> {
+    let span = expert - random;
+    (span.abs() > 1e-9).then(|| (model - random) / span)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normalized_is_zero_for_random_and_one_for_expert() {
+        assert_eq!(normalized(-20.0, -20.0, 100.0), Some(0.0));
+        assert_eq!(normalized(100.0, -20.0, 100.0), Some(1.0));
+        assert_eq!(normalized(40.0, -20.0, 100.0), Some(0.5));
+        assert_eq!(normalized(1.0, 3.0, 3.0), None);
+    }
+}

@@ -1,0 +1,318 @@
+//! Model files: a burn record of the shared actor plus a card that says what the
+//! model was trained on and how, so that loading it against the wrong scenario is
+//! refused with every mismatch named.
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use swarm_sim::{GridMap, N_ACTIONS, Scenario};
+
+use crate::LearnError;
+use crate::backend::{BACKEND_NAME, inference_device};
+use crate::mappo::load_record;
+use crate::nets::Mlp;
+use crate::tensors::{matrix, values};
+
+/// The card's format version.
+pub const CARD_VERSION: u32 = 1;
+
+/// What one input vector holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LayoutCard {
+    /// Number of values.
+    pub dim: usize,
+    /// Their order and scaling.
+    pub layout: String,
+}
+
+/// How grid cells map to the motion layer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridCard {
+    /// Cells along x.
+    pub width: u16,
+    /// Cells along y.
+    pub height: u16,
+    /// Cell size along x, metres.
+    pub cell_x_m: f64,
+    /// Cell size along y, metres.
+    pub cell_y_m: f64,
+    /// Hover height, metres.
+    pub hover_height_m: f64,
+}
+
+/// The network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NetworkCard {
+    /// Layer sizes, input first.
+    pub sizes: Vec<usize>,
+    /// Hidden activation.
+    pub activation: String,
+    /// The burn backend it was trained on.
+    pub backend: String,
+}
+
+/// How training went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingCard {
+    /// Seed of the run.
+    pub seed: u64,
+    /// Learner episodes.
+    pub episodes: u64,
+    /// Updates.
+    pub updates: u64,
+    /// Wall time, seconds.
+    pub wall_time_s: f64,
+    /// Mean true return of the last updates' rollouts (sampled actions).
+    pub final_return: f64,
+}
+
+/// Everything a model file says about itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelCard {
+    /// Card format version.
+    pub card_version: u32,
+    /// `ps-mappo`, `ma-gail`, `bc` or `ps-airl`.
+    pub algorithm: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Digest of the scenario's control-layer definition.
+    pub scenario_fingerprint: String,
+    /// Swarm agents.
+    pub n_agents: usize,
+    /// The policy's input.
+    pub observation: LayoutCard,
+    /// The cohesion features (discriminator input).
+    pub features: LayoutCard,
+    /// Grid mapping.
+    pub grid: GridCard,
+    /// The actor network.
+    pub network: NetworkCard,
+    /// How actions are chosen when the model flies: `greedy` (most likely) or
+    /// `sample` (drawn from the policy; chosen on validation episodes when the
+    /// greedy policy deadlocks, e.g. agents contending for one cell).
+    pub action_selection: String,
+    /// The algorithm's settings.
+    pub config: serde_json::Value,
+    /// Training summary.
+    pub training: TrainingCard,
+    /// `sha256:` of the actor record.
+    pub content_hash: String,
+}
+
+/// `sha256:<hex>` of `bytes`.
+pub fn content_hash(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+    format!("sha256:{hex}")
+}
+
+/// A digest of everything in a scenario that changes what a policy sees or earns
+/// (not its name, description or motion settings).
+pub fn scenario_fingerprint(scenario: &Scenario) -> String {
+    let relevant = serde_json::json!({
+        "grid": scenario.grid,
+        "agents": scenario.agents,
+        "entities": scenario.entities,
+        "episode": scenario.episode,
+        "features": scenario.features,
+        "reward": scenario.reward,
+    });
+    let hash = content_hash(relevant.to_string().as_bytes());
+    hash.chars().take(7 + 16).collect()
+}
+
+/// The observation layout of a scenario, in words.
+pub fn observation_card(scenario: &Scenario) -> LayoutCard {
+    LayoutCard {
+        dim: scenario.obs_dim(),
+        layout: format!(
+            "own (x, y); then (x, y) of the {} other agents by id and the {} fixed entities by id; each / (grid - 1); (-1, -1) beyond {} cells (Chebyshev)",
+            scenario.n_agents() - 1,
+            scenario.n_fixed(),
+            scenario.agents.perception_range
+        ),
+    }
+}
+
+/// The feature layout of a scenario, in words.
+pub fn feature_card(scenario: &Scenario) -> LayoutCard {
+    LayoutCard {
+        dim: scenario.feature_dim(),
+        layout: format!(
+            "-dist(i, j) / grid diagonal for the {} other agents ({}) then the {} fixed entities by id",
+            scenario.n_agents() - 1,
+            if scenario.features.sort_agents {
+                "nearest first"
+            } else {
+                "by id"
+            },
+            scenario.n_fixed()
+        ),
+    }
+}
+
+/// The grid mapping of a scenario.
+pub fn grid_card(scenario: &Scenario) -> GridCard {
+    let map = GridMap::of(scenario);
+    GridCard {
+        width: scenario.grid.width,
+        height: scenario.grid.height,
+        cell_x_m: map.cell_x_m,
+        cell_y_m: map.cell_y_m,
+        hover_height_m: scenario.motion.hover_height_m,
+    }
+}
+
+impl ModelCard {
+    /// A card for an actor of `sizes` trained by `algorithm` on `scenario`.
+    pub fn new(
+        algorithm: &str,
+        scenario: &Scenario,
+        sizes: Vec<usize>,
+        config: serde_json::Value,
+        training: TrainingCard,
+        record: &[u8],
+    ) -> Self {
+        Self {
+            card_version: CARD_VERSION,
+            algorithm: algorithm.into(),
+            scenario: scenario.name.clone(),
+            scenario_fingerprint: scenario_fingerprint(scenario),
+            n_agents: scenario.n_agents(),
+            observation: observation_card(scenario),
+            features: feature_card(scenario),
+            grid: grid_card(scenario),
+            network: NetworkCard {
+                sizes,
+                activation: "relu".into(),
+                backend: BACKEND_NAME.into(),
+            },
+            action_selection: crate::eval::GREEDY.into(),
+            config,
+            training,
+            content_hash: content_hash(record),
+        }
+    }
+
+    /// Every way this card disagrees with `scenario`; empty when it fits.
+    pub fn mismatches(&self, scenario: &Scenario) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.card_version != CARD_VERSION {
+            out.push(format!(
+                "card version {} (this swarmtwin reads {CARD_VERSION})",
+                self.card_version
+            ));
+        }
+        if self.scenario != scenario.name {
+            out.push(format!("trained on scenario `{}`", self.scenario));
+        }
+        if self.n_agents != scenario.n_agents() {
+            out.push(format!(
+                "{} agents, the scenario has {}",
+                self.n_agents,
+                scenario.n_agents()
+            ));
+        }
+        if self.observation.dim != scenario.obs_dim() {
+            out.push(format!(
+                "observations of {} values, the scenario gives {}",
+                self.observation.dim,
+                scenario.obs_dim()
+            ));
+        }
+        if self.features.dim != scenario.feature_dim() {
+            out.push(format!(
+                "features of {} values, the scenario gives {}",
+                self.features.dim,
+                scenario.feature_dim()
+            ));
+        }
+        let grid = grid_card(scenario);
+        if (self.grid.width, self.grid.height) != (grid.width, grid.height) {
+            out.push(format!(
+                "a {} x {} grid, the scenario's is {} x {}",
+                self.grid.width, self.grid.height, grid.width, grid.height
+            ));
+        }
+        if self.network.sizes.first() != Some(&scenario.obs_dim())
+            || self.network.sizes.last() != Some(&N_ACTIONS)
+        {
+            out.push(format!("a network of sizes {:?}", self.network.sizes));
+        }
+        let fp = scenario_fingerprint(scenario);
+        if out.is_empty() && self.scenario_fingerprint != fp {
+            out.push(format!(
+                "the scenario's definition changed since training (fingerprint {} vs {fp})",
+                self.scenario_fingerprint
+            ));
+        }
+        out
+    }
+}
+
+/// A trained policy, ready to fly: its card and its actor.
+#[derive(Debug, Clone)]
+pub struct PolicyModel {
+    /// The card.
+    pub card: ModelCard,
+    actor: Mlp,
+}
+
+impl PolicyModel {
+    /// Rebuilds a model from its card and actor record, checking the record
+    /// against the card's content hash.
+    pub fn from_parts(card: ModelCard, record: &[u8]) -> Result<Self, LearnError> {
+        let hash = content_hash(record);
+        if hash != card.content_hash {
+            return Err(LearnError::Checkpoint(format!(
+                "the actor record's hash {hash} is not the card's {}: the file is corrupt or from another model",
+                card.content_hash
+            )));
+        }
+        if card.network.sizes.len() < 2 {
+            return Err(LearnError::Checkpoint(format!(
+                "the card's network sizes {:?} name no layers",
+                card.network.sizes
+            )));
+        }
+        let device = inference_device();
+        let template = Mlp::new(
+            &card.network.sizes,
+            1.0,
+            &mut swarm_sim::Rng::new(0),
+            &device,
+        );
+        let actor = load_record(template, record, "actor")?;
+        Ok(Self { card, actor })
+    }
+
+    /// A model straight from a trained actor (no files involved).
+    pub fn from_actor(card: ModelCard, actor: Mlp) -> Self {
+        Self { card, actor }
+    }
+
+    /// Refuses the model for `scenario` unless its card fits, naming every mismatch.
+    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        let mismatches = self.card.mismatches(scenario);
+        if mismatches.is_empty() {
+            Ok(())
+        } else {
+            Err(LearnError::CardMismatch {
+                scenario: scenario.name.clone(),
+                mismatches: mismatches.join("; "),
+            })
+        }
+    }
+
+    /// Action logits for `rows` observations, `[row][action]`.
+    pub fn logits(&self, observations: &[f32], rows: usize) -> Result<Vec<f32>, LearnError> {
+        let dim = self.card.observation.dim;
+        if observations.len() != rows * dim {
+            return Err(LearnError::Shape(format!(
+                "{} observation values for {rows} rows of {dim}",
+                observations.len()
+            )));
+        }
+        let x = matrix(observations.to_vec(), rows, dim, &inference_device());
+        values(self.actor.forward(x))
+    }
+}

@@ -1,0 +1,152 @@
+//! `swarmtwin eval`: a model's true episode return over many episodes, beside the
+//! random swarm and the scenario's expert on the same initial states.
+
+use serde::Serialize;
+use swarm_learn::eval::{evaluate_model, normalized};
+use swarm_sim::{Init, RandomPolicy, Scenario, Summary, run_episodes};
+
+use crate::Outcome;
+use crate::cli::{EvalArgs, InitArg};
+use crate::model_io::load_model;
+use crate::shipped;
+
+/// What `eval --json` prints.
+#[derive(Debug, Serialize)]
+pub struct EvalReport {
+    /// Scenario.
+    pub scenario: String,
+    /// The model folder.
+    pub model: String,
+    /// The model's algorithm.
+    pub algorithm: String,
+    /// `random` or `dataset`.
+    pub init: &'static str,
+    /// Episodes.
+    pub episodes: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Mean true return of the model (greedy actions).
+    pub mean_return: f64,
+    /// Standard deviation.
+    pub std_return: f64,
+    /// Smallest.
+    pub min_return: f64,
+    /// 25th percentile.
+    pub q1_return: f64,
+    /// Median.
+    pub median_return: f64,
+    /// 75th percentile.
+    pub q3_return: f64,
+    /// Largest.
+    pub max_return: f64,
+    /// Every episode's return.
+    pub returns: Vec<f64>,
+    /// The random swarm's mean return on the same initial states.
+    pub random_mean_return: f64,
+    /// The expert's mean return on the same initial states.
+    pub expert_mean_return: f64,
+    /// Which expert.
+    pub expert: String,
+    /// `(model - random) / (expert - random)` of the means.
+    pub normalized: Option<f64>,
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Evaluates as `args` says.
+pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let model = load_model(&args.model)?;
+    model.check(&scenario)?;
+    let init = match args.init {
+        InitArg::Random => Init::Random,
+        InitArg::Dataset => {
+            return Err(Outcome::NotBuilt {
+                command: "eval --init dataset",
+                issue: "bags (issue 4), which read initial states from a bag",
+            }
+            .into());
+        }
+    };
+    let (expert, expert_name) = match &args.expert {
+        Some(dir) => (load_model(dir)?, dir.display().to_string()),
+        None => shipped::expert(&scenario.name)?,
+    };
+    let episodes = args.episodes as usize;
+    let returns = |eps: Vec<swarm_sim::Episode>| -> Vec<f64> {
+        eps.iter().map(|e| f64::from(e.episode_return)).collect()
+    };
+    let ours = returns(evaluate_model(
+        &model, &scenario, episodes, args.seed, &init,
+    )?);
+    let theirs = returns(evaluate_model(
+        &expert, &scenario, episodes, args.seed, &init,
+    )?);
+    let random = returns(run_episodes(
+        &scenario,
+        &mut RandomPolicy,
+        episodes,
+        args.seed,
+        &init,
+        false,
+    )?);
+    let s = Summary::of(&ours).ok_or_else(|| anyhow::anyhow!("no episodes were run"))?;
+    let (random_mean, expert_mean) = (mean(&random), mean(&theirs));
+    Ok(EvalReport {
+        scenario: scenario.name.clone(),
+        model: args.model.display().to_string(),
+        algorithm: model.card.algorithm.clone(),
+        init: match args.init {
+            InitArg::Random => "random",
+            InitArg::Dataset => "dataset",
+        },
+        episodes,
+        seed: args.seed,
+        mean_return: s.mean,
+        std_return: s.std,
+        min_return: s.min,
+        q1_return: s.q1,
+        median_return: s.median,
+        q3_return: s.q3,
+        max_return: s.max,
+        returns: ours,
+        random_mean_return: random_mean,
+        expert_mean_return: expert_mean,
+        expert: expert_name,
+        normalized: normalized(s.mean, random_mean, expert_mean),
+    })
+}
+
+/// `swarmtwin eval`.
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    let r = evaluate(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!(
+        "{} ({}) in {}: {} episodes from {} starts, seed {}",
+        r.model, r.algorithm, r.scenario, r.episodes, r.init, r.seed
+    );
+    println!(
+        "true episode return: mean {:.3}  std {:.3}  min {:.3}  q1 {:.3}  median {:.3}  q3 {:.3}  max {:.3}",
+        r.mean_return,
+        r.std_return,
+        r.min_return,
+        r.q1_return,
+        r.median_return,
+        r.q3_return,
+        r.max_return
+    );
+    println!(
+        "random swarm {:.3}, expert {:.3} ({}): normalised {}",
+        r.random_mean_return,
+        r.expert_mean_return,
+        r.expert,
+        r.normalized
+            .map_or("undefined (expert = random)".into(), |n| format!("{n:.3}"))
+    );
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! Model and checkpoint folders on disk.
+//!
+//! A model folder holds `card.json` and `actor.bpk` (the burn record); a training
+//! run's folder adds `checkpoint/` with everything `--resume` needs.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use swarm_learn::mappo::{Checkpoint, TrainerState};
+use swarm_learn::model::{ModelCard, PolicyModel};
+
+/// The card's file name.
+pub const CARD: &str = "card.json";
+/// The actor record's file name.
+pub const ACTOR: &str = "actor.bpk";
+/// The checkpoint folder's name.
+pub const CHECKPOINT: &str = "checkpoint";
+
+/// Writes `bytes` to `path` atomically (a temporary file, then a rename), so a
+/// crash never leaves a half-written model or checkpoint behind.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("moving {} into place", path.display()))
+}
+
+/// Saves a model folder.
+pub fn save_model(dir: &Path, card: &ModelCard, record: &[u8]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_atomic(&dir.join(ACTOR), record)?;
+    write_atomic(
+        &dir.join(CARD),
+        serde_json::to_string_pretty(card)?.as_bytes(),
+    )
+}
+
+/// Loads a model folder, checking the record against the card.
+pub fn load_model(dir: &Path) -> anyhow::Result<PolicyModel> {
+    let card_path = dir.join(CARD);
+    if !dir.is_dir() {
+        bail!(
+            "model folder {} does not exist (a model folder holds {CARD} and {ACTOR})",
+            dir.display()
+        );
+    }
+    let text = std::fs::read_to_string(&card_path).with_context(|| {
+        format!(
+            "reading {} (is {} a model folder?)",
+            card_path.display(),
+            dir.display()
+        )
+    })?;
+    let card: ModelCard = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a swarmtwin model card", card_path.display()))?;
+    let record_path = dir.join(ACTOR);
+    let record = std::fs::read(&record_path)
+        .with_context(|| format!("reading {}", record_path.display()))?;
+    PolicyModel::from_parts(card, &record)
+        .with_context(|| format!("loading the model in {}", dir.display()))
+}
+
+fn checkpoint_dir(run: &Path) -> PathBuf {
+    run.join(CHECKPOINT)
+}
+
+/// Writes a training checkpoint under `run/checkpoint/` (each file atomically; the
+/// state file last, so a checkpoint is complete once its state names it).
+pub fn save_checkpoint(run: &Path, checkpoint: &Checkpoint, curve_csv: &str) -> anyhow::Result<()> {
+    let dir = checkpoint_dir(run);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_atomic(&dir.join("actor.bpk"), &checkpoint.actor)?;
+    write_atomic(&dir.join("critic.bpk"), &checkpoint.critic)?;
+    write_atomic(&dir.join("actor_optim.bin"), &checkpoint.actor_optim)?;
+    write_atomic(&dir.join("critic_optim.bin"), &checkpoint.critic_optim)?;
+    write_atomic(&dir.join("curve.csv"), curve_csv.as_bytes())?;
+    write_atomic(
+        &dir.join("state.json"),
+        serde_json::to_string_pretty(&checkpoint.state)?.as_bytes(),
+    )
+}
+
+/// Reads a training checkpoint and the curve recorded up to it.
+pub fn load_checkpoint(run: &Path) -> anyhow::Result<(Checkpoint, String)> {
+    let dir = checkpoint_dir(run);
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read(&path).with_context(|| {
+            format!(
+                "reading {} (resume needs a run folder written by train-expert)",
+                path.display()
+            )
+        })
+    };
+    let state: TrainerState = serde_json::from_slice(&read("state.json")?).with_context(|| {
+        format!(
+            "{}: not a swarmtwin checkpoint state",
+            dir.join("state.json").display()
+        )
+    })?;
+    let curve = String::from_utf8(read("curve.csv")?).context("curve.csv is not text")?;
+    Ok((
+        Checkpoint {
+            actor: read("actor.bpk")?,
+            critic: read("critic.bpk")?,
+            actor_optim: read("actor_optim.bin")?,
+            critic_optim: read("critic_optim.bin")?,
+            state,
+        },
+        curve,
+    ))
+}
