@@ -126,6 +126,9 @@ pub struct TrainBench {
     pub train_updates: u32,
     /// The burn backend.
     pub train_backend: &'static str,
+    /// Microseconds per actor forward pass on 96 observations (one rollout step
+    /// of 32 environments x 3 agents), upload and read-back included.
+    pub inference_us_batch96: f64,
 }
 
 /// Times PS-MAPPO with the default config on aggregation: one warm-up update, then
@@ -150,6 +153,7 @@ pub fn bench_train(updates: u32) -> anyhow::Result<TrainBench> {
         steps += n;
     }
     let total = (rollout + update).as_secs_f64();
+    let inference_us_batch96 = actor_forward_us(&mappo, scenario.obs_dim(), 96, 2000)?;
     Ok(TrainBench {
         train_agent_steps_per_s: steps as f64 / total,
         train_rollout_share: rollout.as_secs_f64() / total,
@@ -160,7 +164,22 @@ pub fn bench_train(updates: u32) -> anyhow::Result<TrainBench> {
         train_ppo_epochs: config.ppo_epochs,
         train_updates: updates,
         train_backend: swarm_learn::backend::BACKEND_NAME,
+        inference_us_batch96,
     })
+}
+
+/// Mean microseconds of `calls` actor forward passes on `rows` observations.
+fn actor_forward_us(mappo: &swarm_learn::Mappo, obs_dim: usize, rows: usize, calls: u32) -> anyhow::Result<f64> {
+    use swarm_learn::tensors::{matrix, values};
+    let actor = mappo.policy();
+    let device = swarm_learn::backend::inference_device();
+    let obs: Vec<f32> = (0..rows * obs_dim).map(|i| (i % 10) as f32 / 9.0).collect();
+    let start = Instant::now();
+    for _ in 0..calls {
+        let logits = values(actor.forward(matrix(obs.clone(), rows, obs_dim, &device)))?;
+        std::hint::black_box(logits);
+    }
+    Ok(start.elapsed().as_secs_f64() * 1e6 / f64::from(calls))
 }
 
 /// Runs `bench env`.
@@ -231,7 +250,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let train = bench_train(args.updates)?;
         if !args.json {
             println!(
-                "PS-MAPPO on {} ({} envs, {} agent-steps per update, {} epochs, {}): {:.0} agent-steps/s, {:.0} ms per update, {:.0}% of the time in rollouts",
+                "PS-MAPPO on {} ({} envs, {} agent-steps per update, {} epochs, {}): {:.0} agent-steps/s, {:.0} ms per update, {:.0}% of the time in rollouts; actor forward on 96 rows {:.1} us",
                 train.train_scenario,
                 train.train_n_envs,
                 train.train_batch,
@@ -239,7 +258,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 train.train_backend,
                 train.train_agent_steps_per_s,
                 train.train_update_ms,
-                100.0 * train.train_rollout_share
+                100.0 * train.train_rollout_share,
+                train.inference_us_batch96
             );
         }
         merge(&mut json, serde_json::to_value(&train)?);

@@ -180,9 +180,9 @@ fn unbuilt_commands_say_so_and_exit_2() {
     for args in [
         vec!["demo"],
         vec!["observe", "--out", "x"],
-        vec!["train-expert", "--scenario", "homing"],
+        vec!["demos", "--scenario", "homing"],
         vec!["bag", "info", "x"],
-        vec!["bench", "train"],
+        vec!["bench", "bag"],
     ] {
         let out = swarmtwin(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -193,4 +193,167 @@ fn unbuilt_commands_say_so_and_exit_2() {
         );
         assert!(stdout(&out).is_empty());
     }
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("swarmtwin-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// A tiny training run writes a complete model folder, and `--resume` continues it
+/// to the same place as a straight run.
+#[test]
+fn train_expert_writes_a_model_and_resumes() {
+    let dir = temp_dir("train");
+    let straight = dir.join("straight");
+    let out = swarmtwin(&[
+        "train-expert",
+        "--scenario",
+        "homing",
+        "--episodes",
+        "128",
+        "--seed",
+        "3",
+        "--out",
+        straight.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(report["episodes"], 128);
+    for file in [
+        "card.json",
+        "actor.bpk",
+        "training_curve.csv",
+        "training_curve.png",
+        "checkpoint/state.json",
+    ] {
+        assert!(straight.join(file).is_file(), "{file} missing");
+    }
+    let csv = std::fs::read_to_string(straight.join("training_curve.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 128 / 32);
+
+    // Half the run, then resume to the full budget.
+    let split = dir.join("split");
+    let half = swarmtwin(&[
+        "train-expert",
+        "--scenario",
+        "homing",
+        "--episodes",
+        "64",
+        "--seed",
+        "3",
+        "--out",
+        split.to_str().unwrap(),
+    ]);
+    assert!(half.status.success(), "{}", stderr(&half));
+    let again = swarmtwin(&[
+        "train-expert",
+        "--scenario",
+        "homing",
+        "--episodes",
+        "64",
+        "--seed",
+        "3",
+        "--out",
+        split.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        again.status.code(),
+        Some(1),
+        "an existing run must not be overwritten"
+    );
+    assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
+    let rest = swarmtwin(&[
+        "train-expert",
+        "--scenario",
+        "homing",
+        "--episodes",
+        "128",
+        "--resume",
+        split.to_str().unwrap(),
+    ]);
+    assert!(rest.status.success(), "{}", stderr(&rest));
+
+    let eval = |model: &std::path::Path| -> Value {
+        let out = swarmtwin(&[
+            "eval",
+            "--model",
+            model.to_str().unwrap(),
+            "--scenario",
+            "homing",
+            "--episodes",
+            "20",
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str(&stdout(&out)).unwrap()
+    };
+    let (a, b) = (eval(&straight), eval(&split));
+    assert_eq!(
+        a["returns"], b["returns"],
+        "resumed run differs from the straight one"
+    );
+    for key in [
+        "mean_return",
+        "normalized",
+        "random_mean_return",
+        "expert_mean_return",
+        "returns",
+    ] {
+        assert!(a.get(key).is_some(), "{key} missing from eval --json");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every shipped expert closes at least 90% of the gap from the random swarm to
+/// the scripted one over 200 random-start episodes.
+#[test]
+fn shipped_experts_close_the_gap_to_scripted() {
+    for scenario in ["aggregation", "homing", "obstacle_avoidance"] {
+        let model = format!(
+            "{}/../models/experts/{scenario}",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let out = swarmtwin(&[
+            "eval",
+            "--model",
+            &model,
+            "--scenario",
+            scenario,
+            "--episodes",
+            "200",
+            "--seed",
+            "4",
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let eval: Value = serde_json::from_str(&stdout(&out)).unwrap();
+        let expert = eval["mean_return"].as_f64().unwrap();
+        let random = eval["random_mean_return"].as_f64().unwrap();
+        let scripted = sim_json(scenario, "scripted")["mean_return"]
+            .as_f64()
+            .unwrap();
+        let closed = (expert - random) / (scripted - random);
+        assert!(
+            closed >= 0.9,
+            "{scenario}: expert {expert}, scripted {scripted}, random {random}"
+        );
+    }
+}
+
+#[test]
+fn a_model_for_another_scenario_is_refused() {
+    let model = format!("{}/../models/experts/homing", env!("CARGO_MANIFEST_DIR"));
+    let err = one_line_error(&["eval", "--model", &model, "--scenario", "aggregation"]);
+    assert!(err.contains("trained on scenario `homing`"), "{err}");
+    let err = one_line_error(&[
+        "eval",
+        "--model",
+        "/nonexistent/model",
+        "--scenario",
+        "aggregation",
+    ]);
+    assert!(err.contains("/nonexistent/model"), "{err}");
 }

@@ -17,6 +17,7 @@ pub fn inference_device() -> Device {
 /// The device for rollouts and evaluation (no gradients): `ndarray`, for
 /// comparison only.
 #[cfg(feature = "ndarray")]
+#[allow(deprecated)] // burn 0.22 deprecates ndarray in favour of flex: we measured why.
 pub fn inference_device() -> Device {
     Device::ndarray()
 }
