@@ -169,7 +169,12 @@ pub fn bench_train(updates: u32) -> anyhow::Result<TrainBench> {
 }
 
 /// Mean microseconds of `calls` actor forward passes on `rows` observations.
-fn actor_forward_us(mappo: &swarm_learn::Mappo, obs_dim: usize, rows: usize, calls: u32) -> anyhow::Result<f64> {
+fn actor_forward_us(
+    mappo: &swarm_learn::Mappo,
+    obs_dim: usize,
+    rows: usize,
+    calls: u32,
+) -> anyhow::Result<f64> {
     use swarm_learn::tensors::{matrix, values};
     let actor = mappo.policy();
     let device = swarm_learn::backend::inference_device();
