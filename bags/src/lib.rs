@@ -1,3 +1,38 @@
-//! swarmtwin's bags: a rosbag2-compatible MCAP writer and reader, `metadata.yaml`,
-//! and ingestion of recorded poses into demonstrations (issue 4). Nothing is built
-//! here yet: the foundation (issue 2) only lays out the crate.
+//! swarmtwin's bags: rosbag2-compatible MCAP folders that `ros2 bag info`,
+//! `ros2 bag play`, Foxglove, the Python `mcap` and `rosbags` libraries open, and
+//! that bags from those tools can be read from.
+//!
+//! ```
+//! use swarm_bags::{Bag, BagWriter, Damage, QosProfile, WriterOptions};
+//! use swarm_msgs::{decode, std_msgs::UInt32};
+//!
+//! let dir = std::env::temp_dir().join(format!("swarm_bags_doc_{}", std::process::id()));
+//! let _ = std::fs::remove_dir_all(&dir);
+//! let mut writer = BagWriter::create(&dir, WriterOptions::default()).unwrap();
+//! let topic = writer.add_topic::<UInt32>("/arena/episode", vec![QosProfile::latched()]);
+//! writer.write(topic, 1_000, 1_000, &UInt32 { data: 7 }).unwrap();
+//! writer.finish().unwrap();
+//!
+//! let mut seen = Vec::new();
+//! Bag::open(&dir).unwrap().read(Damage::Refuse, |m| {
+//!     seen.push(decode::<UInt32>(m.data).unwrap().data);
+//!     Ok(())
+//! }).unwrap();
+//! assert_eq!(seen, [7]);
+//! # std::fs::remove_dir_all(&dir).unwrap();
+//! ```
+
+pub mod error;
+pub mod ingest;
+pub mod metadata;
+pub mod pool;
+pub mod qos;
+pub mod reader;
+pub mod writer;
+
+pub use error::BagError;
+pub use ingest::{Demonstration, IngestOptions, PoseSource, QualityReport, ingest};
+pub use pool::PoolRecorder;
+pub use qos::QosProfile;
+pub use reader::{Bag, BagSummary, ChannelInfo, Damage, MessageRef, ReadReport};
+pub use writer::{BagWriter, TopicId, WriterOptions};

@@ -14,7 +14,14 @@ pub struct Time {
     /// Nanoseconds past `sec`, in `0..1_000_000_000`.
     pub nanosec: u32,
 }
-ros_message!(Time, TIME, "builtin_interfaces", "Time", []);
+ros_message!(
+    Time,
+    TIME,
+    "builtin_interfaces",
+    "Time",
+    "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197",
+    []
+);
 
 impl Time {
     /// The time `ns` nanoseconds after the epoch (saturating at the i32 seconds limit).
@@ -40,7 +47,14 @@ pub struct Duration {
     /// Nanoseconds past `sec`.
     pub nanosec: u32,
 }
-ros_message!(Duration, DURATION, "builtin_interfaces", "Duration", []);
+ros_message!(
+    Duration,
+    DURATION,
+    "builtin_interfaces",
+    "Duration",
+    "RIHS01_e8d009f659816f758b75334ee1a9ca5b5c0b859843261f14c7f937349599d93b",
+    []
+);
 
 #[cfg(test)]
 mod tests {

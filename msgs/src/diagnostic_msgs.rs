@@ -13,7 +13,14 @@ pub struct KeyValue {
     /// The value, as text.
     pub value: String,
 }
-ros_message!(KeyValue, KEY_VALUE, "diagnostic_msgs", "KeyValue", []);
+ros_message!(
+    KeyValue,
+    KEY_VALUE,
+    "diagnostic_msgs",
+    "KeyValue",
+    "RIHS01_d68081eaa540288c5440753baecef0c4e16e81a5f78ad68902ded5100413bb42",
+    []
+);
 
 /// `diagnostic_msgs/msg/DiagnosticStatus`.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -34,6 +41,7 @@ ros_message!(
     DIAGNOSTIC_STATUS,
     "diagnostic_msgs",
     "DiagnosticStatus",
+    "RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4",
     [KEY_VALUE]
 );
 
@@ -61,5 +69,6 @@ ros_message!(
     DIAGNOSTIC_ARRAY,
     "diagnostic_msgs",
     "DiagnosticArray",
+    "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e",
     [HEADER, DIAGNOSTIC_STATUS]
 );

@@ -16,7 +16,14 @@ pub struct Point {
     /// z, metres.
     pub z: f64,
 }
-ros_message!(Point, POINT, "geometry_msgs", "Point", []);
+ros_message!(
+    Point,
+    POINT,
+    "geometry_msgs",
+    "Point",
+    "RIHS01_6963084842a9b04494d6b2941d11444708d892da2f4b09843b9c43f42a7f6881",
+    []
+);
 
 /// `geometry_msgs/msg/Quaternion`: an orientation (x, y, z, w).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -30,7 +37,14 @@ pub struct Quaternion {
     /// w.
     pub w: f64,
 }
-ros_message!(Quaternion, QUATERNION, "geometry_msgs", "Quaternion", []);
+ros_message!(
+    Quaternion,
+    QUATERNION,
+    "geometry_msgs",
+    "Quaternion",
+    "RIHS01_8a765f66778c8ff7c8ab94afcc590a2ed5325a1d9a076ffff38fbce36f458684",
+    []
+);
 
 impl Default for Quaternion {
     /// The identity rotation, as the `.msg` file's default `w = 1` says.
@@ -52,7 +66,14 @@ pub struct Pose {
     /// Orientation.
     pub orientation: Quaternion,
 }
-ros_message!(Pose, POSE, "geometry_msgs", "Pose", [POINT, QUATERNION]);
+ros_message!(
+    Pose,
+    POSE,
+    "geometry_msgs",
+    "Pose",
+    "RIHS01_d501954e9476cea2996984e812054b68026ae0bfae789d9a10b23daf35cc90fa",
+    [POINT, QUATERNION]
+);
 
 /// `geometry_msgs/msg/PoseStamped`: a pose with a frame and a stamp.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -67,6 +88,7 @@ ros_message!(
     POSE_STAMPED,
     "geometry_msgs",
     "PoseStamped",
+    "RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8",
     [HEADER, POSE]
 );
 
@@ -83,6 +105,7 @@ ros_message!(
     POSE_ARRAY,
     "geometry_msgs",
     "PoseArray",
+    "RIHS01_af0cc36d190e104d546d168d6b39df04fa4b4ccecf59cb4c9ed328d3d5004aa0",
     [HEADER, POSE]
 );
 
@@ -96,7 +119,14 @@ pub struct Vector3 {
     /// z.
     pub z: f64,
 }
-ros_message!(Vector3, VECTOR3, "geometry_msgs", "Vector3", []);
+ros_message!(
+    Vector3,
+    VECTOR3,
+    "geometry_msgs",
+    "Vector3",
+    "RIHS01_cc12fe83e4c02719f1ce8070bfd14aecd40f75a96696a67a2a1f37f7dbb0765d",
+    []
+);
 
 /// `geometry_msgs/msg/Twist`: linear and angular velocity.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -106,7 +136,14 @@ pub struct Twist {
     /// Angular velocity, rad/s.
     pub angular: Vector3,
 }
-ros_message!(Twist, TWIST, "geometry_msgs", "Twist", [VECTOR3]);
+ros_message!(
+    Twist,
+    TWIST,
+    "geometry_msgs",
+    "Twist",
+    "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a",
+    [VECTOR3]
+);
 
 /// `geometry_msgs/msg/Transform`: translation and rotation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -121,6 +158,7 @@ ros_message!(
     TRANSFORM,
     "geometry_msgs",
     "Transform",
+    "RIHS01_beb83fbe698636351461f6f35d1abb20010c43d55374d81bd041f1ba2581fddc",
     [VECTOR3, QUATERNION]
 );
 
@@ -140,6 +178,7 @@ ros_message!(
     TRANSFORM_STAMPED,
     "geometry_msgs",
     "TransformStamped",
+    "RIHS01_0a241f87d04668d94099cbb5ba11691d5ad32c2f29682e4eb5653424bd275206",
     [HEADER, TRANSFORM]
 );
 
@@ -156,6 +195,7 @@ ros_message!(
     POSE_WITH_COVARIANCE,
     "geometry_msgs",
     "PoseWithCovariance",
+    "RIHS01_9a7c0fd234b7f45c6098745ecccd773ca1085670e64107135397aee31c02e1bb",
     [POSE]
 );
 
@@ -172,5 +212,6 @@ ros_message!(
     TWIST_WITH_COVARIANCE,
     "geometry_msgs",
     "TwistWithCovariance",
+    "RIHS01_49f574f033f095d8b6cd1beaca5ca7925e296e84af1716d16c89d38b059c8c18",
     [TWIST]
 );

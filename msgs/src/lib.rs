@@ -87,6 +87,10 @@ pub struct Definition {
     pub text: &'static str,
     /// Message types this one uses as fields.
     pub dependencies: &'static [&'static Definition],
+    /// The ROS 2 type description hash (`RIHS01_...`) from the type's
+    /// `share/<pkg>/msg/<Type>.json`, which rosbag2 writes into `metadata.yaml`;
+    /// `None` where we had no description to read it from (`tf2_msgs`).
+    pub type_hash: Option<&'static str>,
 }
 
 impl Definition {
@@ -188,12 +192,13 @@ pub fn decode<M: RosMessage>(bytes: &[u8]) -> Result<M, CdrError> {
 
 /// Declares a message type's [`Definition`] static and its [`RosMessage`] impl.
 macro_rules! ros_message {
-    ($ty:ident, $static_name:ident, $pkg:literal, $name:literal, [$($dep:path),* $(,)?]) => {
+    ($ty:ident, $static_name:ident, $pkg:literal, $name:literal, $hash:literal, [$($dep:path),* $(,)?]) => {
         /// The `.msg` definition of this type, with its dependencies.
         pub static $static_name: $crate::Definition = $crate::Definition {
             type_name: concat!($pkg, "/msg/", $name),
             text: include_str!(concat!("../defs/", $pkg, "/", $name, ".msg")),
             dependencies: &[$(&$dep),*],
+            type_hash: if $hash.is_empty() { None } else { Some($hash) },
         };
         impl $crate::RosMessage for $ty {
             const TYPE_NAME: &'static str = concat!($pkg, "/msg/", $name);

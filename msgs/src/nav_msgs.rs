@@ -26,5 +26,6 @@ ros_message!(
     ODOMETRY,
     "nav_msgs",
     "Odometry",
+    "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0",
     [HEADER, POSE_WITH_COVARIANCE, TWIST_WITH_COVARIANCE]
 );

@@ -20,5 +20,6 @@ ros_message!(
     COMPRESSED_IMAGE,
     "sensor_msgs",
     "CompressedImage",
+    "RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a",
     [HEADER]
 );

@@ -16,5 +16,6 @@ ros_message!(
     TF_MESSAGE,
     "tf2_msgs",
     "TFMessage",
+    "",
     [TRANSFORM_STAMPED]
 );

@@ -21,6 +21,7 @@ ros_message!(
     UV_COORDINATE,
     "visualization_msgs",
     "UVCoordinate",
+    "RIHS01_f27f7ed21fe360c6066944f856b801a0c0d1e94e815b6886444b42d90b196a26",
     []
 );
 
@@ -32,7 +33,14 @@ pub struct MeshFile {
     /// The file's bytes.
     pub data: Vec<u8>,
 }
-ros_message!(MeshFile, MESH_FILE, "visualization_msgs", "MeshFile", []);
+ros_message!(
+    MeshFile,
+    MESH_FILE,
+    "visualization_msgs",
+    "MeshFile",
+    "RIHS01_7710ece15a148fb7c9b546364cfb215bb06098087bd6394fe5b73a493508f8c4",
+    []
+);
 
 /// `visualization_msgs/msg/Marker`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -82,6 +90,7 @@ ros_message!(
     MARKER,
     "visualization_msgs",
     "Marker",
+    "RIHS01_45b13ccf791f225962bf74e746f9644518855d783a6f42ba0cc14fde2b4f3ce0",
     [
         HEADER,
         POSE,
@@ -135,5 +144,6 @@ ros_message!(
     MARKER_ARRAY,
     "visualization_msgs",
     "MarkerArray",
+    "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
     [MARKER]
 );

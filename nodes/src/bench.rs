@@ -12,7 +12,6 @@ use swarm_sim::motion::ticks_for;
 use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, VecEnv};
 
 use crate::cli::{BenchArgs, BenchWhich};
-use crate::{Outcome, built_benches};
 
 /// Control-layer throughput in one scenario.
 #[derive(Debug, Serialize)]
@@ -187,6 +186,120 @@ fn actor_forward_us(
     Ok(start.elapsed().as_secs_f64() * 1e6 / f64::from(calls))
 }
 
+/// What `bench bag` measures.
+#[derive(Debug, Serialize)]
+pub struct BagBench {
+    /// PoseStamped messages written per second (CDR encoding, zstd chunks of
+    /// 1 MiB, indexes and summary included).
+    pub bag_write_msgs_per_s: f64,
+    /// Messages read, CRC-checked and decoded as PoseStamped per second.
+    pub bag_read_msgs_per_s: f64,
+    /// Messages in the write/read benchmark.
+    pub bag_messages: u64,
+    /// Seconds to ingest a pool of `bag_pool_episodes` episodes into demonstrations.
+    pub bag_ingest_pool_s: f64,
+    /// Episodes in that pool (scripted swarm, 20 Hz poses of 3 robots).
+    pub bag_pool_episodes: u32,
+    /// Messages in that pool.
+    pub bag_pool_messages: u64,
+    /// Bytes of that pool on disk.
+    pub bag_pool_bytes: u64,
+}
+
+/// Writes, reads and ingests bags in a scratch folder.
+pub fn bench_bag(pool_episodes: u32) -> anyhow::Result<BagBench> {
+    use swarm_bags::{
+        Bag, BagWriter, Damage, IngestOptions, PoolRecorder, QosProfile, WriterOptions, ingest,
+    };
+    use swarm_msgs::geometry_msgs::PoseStamped;
+    let scratch = std::env::temp_dir().join(format!("swarmtwin-bench-bag-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).with_context(|| format!("creating {}", scratch.display()))?;
+    let options = WriterOptions {
+        flush_every_ns: None,
+        ..WriterOptions::default()
+    };
+    let n: u64 = 2_000_000;
+    let dir = scratch.join("write");
+    let start = Instant::now();
+    let mut writer = BagWriter::create(&dir, options.clone())?;
+    let topics: Vec<_> = (0..3)
+        .map(|i| {
+            writer.add_topic::<PoseStamped>(
+                &swarm_bags::pool::pose_topic(i),
+                vec![QosProfile::pose()],
+            )
+        })
+        .collect();
+    let mut msg = swarm_bags::pool::pose_message(0, 0.0, 0.0, 0.5);
+    for k in 0..n {
+        let ns = swarm_bags::pool::POOL_START_NS + k * 16_666_667;
+        msg.header.stamp = swarm_msgs::builtin_interfaces::Time::from_nanos(ns);
+        msg.pose.position.x = (k % 300) as f64 * 0.01;
+        writer.write(topics[(k % 3) as usize], ns, ns, &msg)?;
+    }
+    writer.finish()?;
+    let write_s = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let bag = Bag::open(&dir)?;
+    let mut sum = 0.0;
+    let report = bag.read(Damage::Refuse, |m| {
+        let p: PoseStamped =
+            swarm_msgs::decode(m.data).map_err(|e| swarm_bags::BagError::Usage(e.to_string()))?;
+        sum += p.pose.position.x;
+        Ok(())
+    })?;
+    std::hint::black_box(sum);
+    let read_s = start.elapsed().as_secs_f64();
+
+    let scenario = Scenario::resolve("homing")?;
+    let episodes = swarm_sim::run_episodes(
+        &scenario,
+        &mut swarm_sim::scripted_for(&scenario),
+        pool_episodes as usize,
+        0,
+        &swarm_sim::Init::Random,
+        true,
+    )?;
+    let pool_dir = scratch.join("pool");
+    let mut recorder = PoolRecorder::create(
+        &pool_dir,
+        &scenario,
+        options,
+        swarm_bags::pool::POOL_START_NS,
+    )?;
+    for (k, ep) in episodes.iter().enumerate() {
+        recorder.record(k as u32, ep.cells.as_deref().unwrap_or_default())?;
+    }
+    let meta = recorder.finish()?;
+    let pool_bag = Bag::open(&pool_dir)?;
+    let pool_bytes = pool_bag
+        .files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    let start = Instant::now();
+    let (demos, _) = ingest(&pool_bag, &scenario, &IngestOptions::default())?;
+    let ingest_s = start.elapsed().as_secs_f64();
+    anyhow::ensure!(
+        demos.len() == pool_episodes as usize,
+        "ingested {} of {pool_episodes} episodes",
+        demos.len()
+    );
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(BagBench {
+        bag_write_msgs_per_s: n as f64 / write_s,
+        bag_read_msgs_per_s: report.messages as f64 / read_s,
+        bag_messages: n,
+        bag_ingest_pool_s: ingest_s,
+        bag_pool_episodes: pool_episodes,
+        bag_pool_messages: meta.rosbag2_bagfile_information.message_count,
+        bag_pool_bytes: pool_bytes,
+    })
+}
+
 /// Runs `bench env`.
 pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
     let mut by_scenario = Vec::new();
@@ -218,13 +331,6 @@ pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
 /// `swarmtwin bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let want = |b: BenchWhich| args.which.is_none_or(|w| w == b);
-    if args.which == Some(BenchWhich::Bag) {
-        return Err(Outcome::NotBuilt {
-            command: "bench bag",
-            issue: "bags (issue 4)",
-        }
-        .into());
-    }
     let mut json = serde_json::Map::new();
     if want(BenchWhich::Env) {
         let env = bench_env(args.envs, args.seconds)?;
@@ -269,15 +375,23 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         merge(&mut json, serde_json::to_value(&train)?);
     }
-    if args.json {
-        if args.which.is_none() {
-            let missing: Vec<&str> = [BenchWhich::Bag]
-                .iter()
-                .filter(|b| !built_benches().contains(b))
-                .map(|_| "bag")
-                .collect();
-            json.insert("not_built_yet".into(), serde_json::json!(missing));
+    if want(BenchWhich::Bag) {
+        let bag = bench_bag(args.pool_episodes)?;
+        if !args.json {
+            println!(
+                "bags: write {:.2} M PoseStamped/s, read + decode {:.2} M/s ({} messages); ingest {} episodes ({} messages, {:.0} MiB) in {:.2} s",
+                bag.bag_write_msgs_per_s / 1e6,
+                bag.bag_read_msgs_per_s / 1e6,
+                bag.bag_messages,
+                bag.bag_pool_episodes,
+                bag.bag_pool_messages,
+                bag.bag_pool_bytes as f64 / 1048576.0,
+                bag.bag_ingest_pool_s
+            );
         }
+        merge(&mut json, serde_json::to_value(&bag)?);
+    }
+    if args.json {
         println!("{}", serde_json::Value::Object(json));
     }
     Ok(())

@@ -41,8 +41,8 @@ pub enum Command {
     Sim(SimArgs),
     /// Train a PS-MAPPO expert for a scenario until its return plateaus
     TrainExpert(TrainExpertArgs),
-    /// Write an expert demonstration pool as a bag [not built yet: issue 4]
-    Demos(Pending),
+    /// Write a demonstration pool as a bag, exactly as the observer records a swarm
+    Demos(DemosArgs),
     /// True-reward evaluation of a model, normalised against random and expert
     Eval(EvalArgs),
     /// The paper's evaluation and the sweeps
@@ -64,11 +64,10 @@ pub struct Pending {
 /// `swarmtwin bag ...`
 #[derive(Debug, Subcommand)]
 pub enum BagCommand {
-    /// Topics, types, counts and duration of a bag [not built yet: issue 4]
-    Info(Pending),
-    /// Validate a bag and report gaps, jumps and dropped robots [not built yet:
-    /// issue 4]
-    Check(Pending),
+    /// Topics, types, counts and duration of a bag
+    Info(BagInfoArgs),
+    /// Validate a bag and report gaps, jumps, dropped robots and bad values
+    Check(BagCheckArgs),
 }
 
 /// `swarmtwin experiment ...`
@@ -119,7 +118,7 @@ pub enum BenchWhich {
     Env,
     /// PS-MAPPO training throughput.
     Train,
-    /// Bag writing and reading [not built yet: issue 4].
+    /// Bag writing, reading and ingestion.
     Bag,
 }
 
@@ -135,6 +134,9 @@ pub struct BenchArgs {
     /// Seconds of measurement per figure.
     #[arg(long, default_value_t = 1.0, value_parser = positive_seconds)]
     pub seconds: f64,
+    /// Episodes in the pool that `bench bag` ingests.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub pool_episodes: u32,
     /// PS-MAPPO updates timed by `bench train` (after one warm-up update).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub updates: u32,
@@ -234,6 +236,75 @@ pub struct EvalArgs {
     #[arg(long)]
     pub expert: Option<PathBuf>,
     /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `swarmtwin bag info`
+#[derive(Debug, Args)]
+pub struct BagInfoArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Where robot poses come from in a bag.
+#[derive(Debug, Args, Clone)]
+pub struct PoseSourceArgs {
+    /// PoseStamped topics of the robots; `*` names the robot.
+    #[arg(long, default_value = "/cf*/pose")]
+    pub topics: String,
+    /// Read robots from `/tf` instead: child frames matching this pattern (e.g. `cf*`).
+    #[arg(long, conflicts_with = "odom")]
+    pub tf: Option<String>,
+    /// Read robots from Odometry topics matching this pattern (e.g. `/cf*/odom`).
+    #[arg(long)]
+    pub odom: Option<String>,
+}
+
+/// `swarmtwin bag check`
+#[derive(Debug, Args)]
+pub struct BagCheckArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// The scenario the bag was recorded in (grid, episode length, entities).
+    #[arg(long)]
+    pub scenario: String,
+    /// Where robot poses come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
+    /// Print one JSON object on stdout instead of a report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `swarmtwin demos`
+#[derive(Debug, Args)]
+pub struct DemosArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    #[arg(long)]
+    pub scenario: String,
+    /// `scripted`, `random`, `expert` (the shipped expert) or a model folder.
+    #[arg(long, default_value = "expert")]
+    pub policy: String,
+    /// Episodes to record.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub count: u32,
+    /// Probability of replacing each action by a random one.
+    #[arg(long, default_value_t = 0.0, value_parser = unit_interval)]
+    pub epsilon: f32,
+    /// Seed of the initial states and of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The bag folder to create (must not exist).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Split into a new .mcap file every this many megabytes.
+    #[arg(long)]
+    pub max_bag_size: Option<u64>,
+    /// Print one JSON object on stdout instead of a line.
     #[arg(long)]
     pub json: bool,
 }

@@ -5,7 +5,6 @@ use serde::Serialize;
 use swarm_learn::eval::{evaluate_model, normalized};
 use swarm_sim::{Init, RandomPolicy, Scenario, Summary, run_episodes};
 
-use crate::Outcome;
 use crate::cli::{EvalArgs, InitArg};
 use crate::model_io::load_model;
 use crate::shipped;
@@ -60,14 +59,28 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
     let scenario = Scenario::resolve(&args.scenario)?;
     let model = load_model(&args.model)?;
     model.check(&scenario)?;
-    let init = match args.init {
-        InitArg::Random => Init::Random,
-        InitArg::Dataset => {
-            return Err(Outcome::NotBuilt {
-                command: "eval --init dataset",
-                issue: "bags (issue 4), which read initial states from a bag",
+    let init = match (args.init, &args.bag) {
+        (InitArg::Random, _) => Init::Random,
+        (InitArg::Dataset, None) => {
+            anyhow::bail!("--init dataset takes its initial states from a bag: add --bag DIR")
+        }
+        (InitArg::Dataset, Some(bag)) => {
+            let (demos, _) = swarm_bags::ingest(
+                &swarm_bags::Bag::open(bag)?,
+                &scenario,
+                &swarm_bags::IngestOptions::default(),
+            )?;
+            let starts: Vec<Vec<swarm_sim::Cell>> = demos
+                .into_iter()
+                .filter_map(|d| d.cells.into_iter().next())
+                .collect();
+            if starts.is_empty() {
+                anyhow::bail!(
+                    "{}: no complete demonstration to take initial states from (see `swarmtwin bag check`)",
+                    bag.display()
+                );
             }
-            .into());
+            Init::Dataset(starts)
         }
     };
     let (expert, expert_name) = match &args.expert {

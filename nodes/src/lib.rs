@@ -1,6 +1,7 @@
 //! swarmtwin's nodes and command line. `main.rs` only parses and maps the outcome
 //! to an exit code; each command is a function here.
 
+pub mod bags_cmd;
 pub mod bench;
 pub mod cli;
 pub mod eval;
@@ -12,7 +13,7 @@ pub mod train;
 
 use std::process::ExitCode;
 
-use cli::{BagCommand, BenchWhich, Cli, Command, ExperimentCommand};
+use cli::{BagCommand, Cli, Command, ExperimentCommand};
 
 /// How a command ended, beyond success.
 #[derive(Debug, thiserror::Error)]
@@ -44,13 +45,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(_) => not_built("demo", "the ROS 2 node stack (issue 6)"),
         Command::Swarm(_) => not_built("swarm", "the ROS 2 node stack (issue 6)"),
         Command::Observe(_) => not_built("observe", "the ROS 2 node stack (issue 6)"),
-        Command::Bag(BagCommand::Info(_)) => not_built("bag info", "bags (issue 4)"),
-        Command::Bag(BagCommand::Check(_)) => not_built("bag check", "bags (issue 4)"),
+        Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args),
+        Command::Bag(BagCommand::Check(args)) => bags_cmd::check(&args),
         Command::Reconstruct(_) => not_built("reconstruct", "reconstruction (issue 5)"),
         Command::Replay(_) => not_built("replay", "the ROS 2 node stack (issue 6)"),
         Command::Twin(_) => not_built("twin", "the ROS 2 node stack (issue 6)"),
         Command::TrainExpert(args) => train::run(&args),
-        Command::Demos(_) => not_built("demos", "bags (issue 4)"),
+        Command::Demos(args) => bags_cmd::demos(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Experiment(ExperimentCommand::Paper(_)) => {
             not_built("experiment paper", "reconstruction (issue 5)")
@@ -111,9 +112,4 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Cli, 
             }
         },
     }
-}
-
-/// Which bench figures exist yet (used by `bench` with no argument).
-pub fn built_benches() -> &'static [BenchWhich] {
-    &[BenchWhich::Env, BenchWhich::Train]
 }

@@ -367,10 +367,20 @@ impl MotionWorld {
         Ok(())
     }
 
-    /// Sends drone `drone` to the centre of `cell` at hover height.
+    /// Sends drone `drone` to the centre of `cell` at hover height; over a cell
+    /// where a fixed UAV hovers (which the control layer lets agents enter) it
+    /// hovers above that UAV, clear of the separation distance, so that the cell
+    /// under it is still the cell the control layer holds.
     pub fn set_goal_cell(&mut self, drone: usize, cell: Cell) -> Result<GoalOutcome, MotionError> {
         let (x, y) = self.map.centre(cell);
-        self.set_goal(drone, Vector3::new(x, y, self.config.hover_height_m))
+        let mut z = self.config.hover_height_m;
+        let occupied = self.fixed.iter().any(|b| {
+            b.blocks && (b.position.x - x).abs() < 1e-9 && (b.position.y - y).abs() < 1e-9
+        });
+        if occupied {
+            z = (z + self.config.min_separation_m + 0.05).min(self.config.ceiling_m);
+        }
+        self.set_goal(drone, Vector3::new(x, y, z))
     }
 
     /// Sends drone `drone` to `goal` (metres); a goal outside the geofence is moved
@@ -715,16 +725,26 @@ mod tests {
 
     #[test]
     fn active_uavs_are_seen_and_avoided() {
-        // Aggregation: an active UAV hovers at (2, 7). Fly through its cell.
-        let mut w = hovering("aggregation", &[(0, 7)]);
+        // Aggregation: an active UAV hovers at (2, 7). Fly into its cell.
+        let mut w = hovering("aggregation", &[(1, 7)]);
         let r = w.ranges(0).unwrap();
         let (ux, uy) = w.map().centre(Cell::new(2, 7));
-        let (px, _) = w.map().centre(Cell::new(0, 7));
+        let (px, _) = w.map().centre(Cell::new(1, 7));
         assert!((r[0] - (ux - px - 0.05)).abs() < 0.02, "{r:?}");
         w.set_goal_cell(0, Cell::new(2, 7)).unwrap();
-        w.advance(2_000);
-        let d = (w.drones()[0].position - Vector3::new(ux, uy, 0.5)).norm();
-        assert!(d >= 0.2 - 1e-6, "came within {d} of the hovering UAV");
+        let uav = Vector3::new(ux, uy, 0.5);
+        let mut closest = f64::INFINITY;
+        for _ in 0..600 {
+            w.step();
+            closest = closest.min((w.drones()[0].position - uav).norm());
+        }
+        assert!(
+            closest >= 0.2 - 1e-6,
+            "came within {closest} of the hovering UAV"
+        );
+        // Within one control period it hovers above the UAV, in the UAV's cell.
+        let p = w.drones()[0].position;
+        assert_eq!(w.map().cell_of(p.x, p.y), Some(Cell::new(2, 7)), "{p:?}");
     }
 
     #[test]

@@ -1,0 +1,166 @@
+//! Episodes recorded as the observer records a swarm ingest back into the same
+//! cells, and bad bags are refused with the file named.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+
+use swarm_bags::{Bag, BagError, Damage, IngestOptions, PoolRecorder, WriterOptions, ingest};
+use swarm_sim::{Init, Scenario, run_episodes, scripted_for};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("swarm_bags_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn record(dir: &std::path::Path, scenario: &Scenario, episodes: usize) -> Vec<swarm_sim::Episode> {
+    let eps = run_episodes(
+        scenario,
+        &mut scripted_for(scenario),
+        episodes,
+        2,
+        &Init::Random,
+        true,
+    )
+    .unwrap();
+    let mut rec = PoolRecorder::create(
+        dir,
+        scenario,
+        WriterOptions::default(),
+        1_767_225_600_000_000_000,
+    )
+    .unwrap();
+    for (k, ep) in eps.iter().enumerate() {
+        rec.record(k as u32, ep.cells.as_ref().unwrap()).unwrap();
+    }
+    rec.finish().unwrap();
+    eps
+}
+
+#[test]
+fn recorded_episodes_ingest_to_the_same_cells() {
+    for scenario in Scenario::builtins().unwrap() {
+        let dir = temp(&format!("rt_{}", scenario.name));
+        let eps = record(&dir, &scenario, 8);
+        let bag = Bag::open(&dir).unwrap();
+        let (demos, report) = ingest(&bag, &scenario, &IngestOptions::default()).unwrap();
+        assert_eq!(demos.len(), 8, "{report:?}");
+        for (demo, ep) in demos.iter().zip(&eps) {
+            assert_eq!(&demo.cells, ep.cells.as_ref().unwrap(), "{}", scenario.name);
+        }
+        assert_eq!(report.robots, ["1", "2", "3"]);
+        assert!(report.gaps.is_empty() && report.jumps == 0 && report.non_finite == 0);
+        assert!(!report.entities_mismatch && report.used_markers);
+        let summary = bag.summary().unwrap();
+        // 8 episodes x (1 marker + 1 entities + 3 robots x (303 s x 20 Hz + 1)).
+        assert_eq!(summary.messages, 8 * (2 + 3 * (303 * 20 + 1)));
+        assert_eq!(summary.topics.len(), 5);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn split_bags_read_in_order() {
+    let scenario = Scenario::resolve("homing").unwrap();
+    let dir = temp("split");
+    let eps = run_episodes(
+        &scenario,
+        &mut scripted_for(&scenario),
+        4,
+        5,
+        &Init::Random,
+        true,
+    )
+    .unwrap();
+    let options = WriterOptions {
+        max_bag_duration_ns: Some(400_000_000_000),
+        ..WriterOptions::default()
+    };
+    let mut rec =
+        PoolRecorder::create(&dir, &scenario, options, 1_000_000_000_000_000_000).unwrap();
+    for (k, ep) in eps.iter().enumerate() {
+        rec.record(k as u32, ep.cells.as_ref().unwrap()).unwrap();
+    }
+    let meta = rec.finish().unwrap();
+    assert!(meta.rosbag2_bagfile_information.files.len() >= 2);
+    let bag = Bag::open(&dir).unwrap();
+    assert_eq!(
+        bag.files.len(),
+        meta.rosbag2_bagfile_information.files.len()
+    );
+    let (demos, _) = ingest(&bag, &scenario, &IngestOptions::default()).unwrap();
+    assert_eq!(demos.len(), 4);
+    assert_eq!(demos[3].cells, *eps[3].cells.as_ref().unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_existing_bag_is_never_overwritten() {
+    let scenario = Scenario::resolve("homing").unwrap();
+    let dir = temp("exists");
+    record(&dir, &scenario, 1);
+    let err = PoolRecorder::create(&dir, &scenario, WriterOptions::default(), 0)
+        .err()
+        .unwrap();
+    assert!(matches!(err, BagError::Exists { .. }), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_bags_are_refused_with_the_file_named() {
+    let scenario = Scenario::resolve("homing").unwrap();
+    let dir = temp("bad");
+    record(&dir, &scenario, 1);
+    let file = dir.join(format!(
+        "{}_0.mcap",
+        dir.file_name().unwrap().to_str().unwrap()
+    ));
+    let bytes = std::fs::read(&file).unwrap();
+    let read =
+        |path: &std::path::Path| Bag::open(path).and_then(|b| b.read(Damage::Refuse, |_| Ok(())));
+
+    // Truncated.
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let err = read(&cut).unwrap_err().to_string();
+    assert!(err.contains("cut.mcap"), "{err}");
+    // A truncated file still yields what came before the damage.
+    let report = Bag::open(&cut)
+        .unwrap()
+        .read(Damage::ReadUpTo, |_| Ok(()))
+        .unwrap();
+    assert!(report.messages > 0 && report.damaged.len() == 1);
+
+    // A flipped byte, in the first chunk or among the indexes: a CRC catches it.
+    for k in [200, bytes.len() / 3] {
+        let mut flipped = bytes.clone();
+        flipped[k] ^= 0x55;
+        let flip = dir.join("flip.mcap");
+        std::fs::write(&flip, &flipped).unwrap();
+        let err = read(&flip).unwrap_err().to_string();
+        assert!(err.contains("flip.mcap"), "byte {k}: {err}");
+    }
+
+    // Not a bag.
+    let text = dir.join("notes.mcap");
+    std::fs::write(&text, b"hello, I am not an MCAP file at all").unwrap();
+    assert!(read(&text).unwrap_err().to_string().contains("notes.mcap"));
+    let err = Bag::open(&dir.join("nothing")).unwrap_err().to_string();
+    assert!(err.contains("no such file"), "{err}");
+
+    // A broken metadata.yaml.
+    std::fs::write(dir.join("metadata.yaml"), "rosbag2_bagfile_information: [").unwrap();
+    let err = Bag::open(&dir).unwrap_err().to_string();
+    assert!(
+        err.contains("metadata.yaml") && err.contains("broken"),
+        "{err}"
+    );
+
+    // An empty folder.
+    let empty = temp("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let err = Bag::open(&empty).unwrap_err().to_string();
+    assert!(err.contains("neither metadata.yaml nor any .mcap"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&empty).unwrap();
+}

@@ -1,0 +1,312 @@
+//! `swarmtwin bag info`, `bag check` and `demos`.
+
+use std::path::Path;
+
+use anyhow::Context;
+use serde::Serialize;
+use swarm_bags::{
+    Bag, Damage, IngestOptions, PoolRecorder, PoseSource, QualityReport, WriterOptions, ingest,
+};
+use swarm_learn::eval::NeuralPolicy;
+use swarm_sim::{EpsilonPolicy, Init, Policy, RandomPolicy, Scenario, run_episodes, scripted_for};
+
+use crate::cli::{BagCheckArgs, BagInfoArgs, DemosArgs, PoseSourceArgs};
+use crate::model_io::load_model;
+use crate::shipped;
+
+fn seconds(ns: u64) -> f64 {
+    ns as f64 / 1e9
+}
+
+/// `swarmtwin bag info`.
+pub fn info(args: &BagInfoArgs) -> anyhow::Result<()> {
+    let bag = Bag::open(&args.bag)?;
+    let s = bag.summary()?;
+    let duration_ns = match (s.start_ns, s.end_ns) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0,
+    };
+    if args.json {
+        let topics: Vec<_> = s
+            .topics
+            .iter()
+            .map(|t| serde_json::json!({"topic": t.topic, "type": t.type_name, "count": t.count, "serialization_format": t.encoding}))
+            .collect();
+        let files: Vec<String> = s.files.iter().map(|f| f.display().to_string()).collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "files": files,
+                "size_bytes": s.size_bytes,
+                "storage_identifier": "mcap",
+                "duration_s": seconds(duration_ns),
+                "start_ns": s.start_ns,
+                "end_ns": s.end_ns,
+                "messages": s.messages,
+                "topics": topics,
+            })
+        );
+        return Ok(());
+    }
+    let names: Vec<String> = s
+        .files
+        .iter()
+        .map(|f| {
+            f.file_name().map_or_else(
+                || f.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        })
+        .collect();
+    println!("Files:             {}", names.join(", "));
+    println!("Bag size:          {:.1} KiB", s.size_bytes as f64 / 1024.0);
+    println!("Storage id:        mcap");
+    println!("Duration:          {:.3}s", seconds(duration_ns));
+    if let (Some(a), Some(b)) = (s.start_ns, s.end_ns) {
+        println!("Start:             {:.9} (ns since epoch {a})", seconds(a));
+        println!("End:               {:.9} (ns since epoch {b})", seconds(b));
+    }
+    println!("Messages:          {}", s.messages);
+    println!("Topic information:");
+    for t in &s.topics {
+        println!(
+            "  Topic: {} | Type: {} | Count: {} | Serialization Format: {}",
+            t.topic, t.type_name, t.count, t.encoding
+        );
+    }
+    Ok(())
+}
+
+fn ingest_options(source: &PoseSourceArgs) -> anyhow::Result<IngestOptions> {
+    let source = match (&source.tf, &source.odom) {
+        (Some(tf), _) => PoseSource::Tf(tf.clone()),
+        (None, Some(odom)) => PoseSource::Odometry(odom.clone()),
+        (None, None) => PoseSource::PoseTopics(source.topics.clone()),
+    };
+    let pattern = match &source {
+        PoseSource::PoseTopics(p) | PoseSource::Tf(p) | PoseSource::Odometry(p) => p,
+    };
+    if pattern.matches('*').count() != 1 {
+        anyhow::bail!(
+            "robot pattern `{pattern}` needs exactly one `*` standing for the robot's name, e.g. /cf*/pose"
+        );
+    }
+    Ok(IngestOptions {
+        source,
+        ..IngestOptions::default()
+    })
+}
+
+/// What `bag check --json` prints.
+#[derive(Debug, Serialize)]
+pub struct CheckReport {
+    /// The bag.
+    pub bag: String,
+    /// Messages read (every record's CRC checked).
+    pub messages: u64,
+    /// Demonstrations that ingestion produced.
+    pub demonstrations: usize,
+    /// SHA-256 of the demonstrations' cells (JSON), to compare two bags of the
+    /// same trajectories recorded by different tools.
+    pub demonstrations_digest: String,
+    /// The quality report.
+    pub quality: QualityReport,
+}
+
+/// Checks a bag: every record readable, and ingestion's quality report.
+pub fn check_bag(
+    bag_path: &Path,
+    scenario: &Scenario,
+    source: &PoseSourceArgs,
+) -> anyhow::Result<CheckReport> {
+    let bag = Bag::open(bag_path)?;
+    let messages = bag.read(Damage::Refuse, |_| Ok(()))?.messages;
+    let (demos, quality) = ingest(&bag, scenario, &ingest_options(source)?)?;
+    if quality.robots.is_empty() {
+        anyhow::bail!(
+            "{}: no robot poses found (looked for {}); name the robots' topics with --topics, --tf or --odom",
+            bag_path.display(),
+            match &ingest_options(source)?.source {
+                PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
+                PoseSource::Tf(p) => format!("/tf child frames {p}"),
+                PoseSource::Odometry(p) => format!("Odometry topics {p}"),
+            }
+        );
+    }
+    Ok(CheckReport {
+        bag: bag_path.display().to_string(),
+        messages,
+        demonstrations: demos.len(),
+        demonstrations_digest: swarm_learn::model::content_hash(
+            serde_json::to_string(&demos.iter().map(|d| &d.cells).collect::<Vec<_>>())?.as_bytes(),
+        ),
+        quality,
+    })
+}
+
+/// `swarmtwin bag check`.
+pub fn check(args: &BagCheckArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let r = check_bag(&args.bag, &scenario, &args.source)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    let q = &r.quality;
+    println!(
+        "{}: {} messages, every record readable and its CRC sound",
+        r.bag, r.messages
+    );
+    println!(
+        "robots: {} ({} poses each: {})",
+        q.robots.join(", "),
+        q.poses_per_robot.len(),
+        q.poses_per_robot
+            .values()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "episodes: {} found ({}), {} complete demonstrations",
+        q.episodes_found,
+        if q.used_markers {
+            "split at /arena/episode"
+        } else {
+            "fixed length, no markers"
+        },
+        q.episodes_kept
+    );
+    println!(
+        "gaps: {}  jumps: {}  missing robots: {}  non-finite poses: {}  out-of-order stamps: {}  undecodable: {}  ambiguous actions: {}{}",
+        q.gaps.len(),
+        q.jumps,
+        q.missing_robots.len(),
+        q.non_finite,
+        q.out_of_order,
+        q.undecodable,
+        q.ambiguous_actions,
+        if q.entities_mismatch {
+            "  /arena/entities differs from the scenario!"
+        } else {
+            ""
+        }
+    );
+    for g in q.gaps.iter().take(10) {
+        println!(
+            "  gap: robot {} episode {} step {}",
+            g.robot, g.episode, g.step
+        );
+    }
+    Ok(())
+}
+
+/// What `demos --json` prints.
+#[derive(Debug, Serialize)]
+pub struct DemosReport {
+    /// The bag.
+    pub out: String,
+    /// Scenario.
+    pub scenario: String,
+    /// Policy.
+    pub policy: String,
+    /// Episodes.
+    pub episodes: usize,
+    /// Messages written.
+    pub messages: u64,
+    /// Mean true return of the recorded episodes.
+    pub mean_return: f64,
+    /// Files.
+    pub files: Vec<String>,
+}
+
+/// `swarmtwin demos`.
+pub fn demos(args: &DemosArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    if args.out.exists() {
+        anyhow::bail!(
+            "{} already exists; choose another --out (nothing was overwritten)",
+            args.out.display()
+        );
+    }
+    let model = match args.policy.as_str() {
+        "scripted" | "random" => None,
+        "expert" => Some(shipped::expert(&scenario.name)?.0),
+        dir => Some(load_model(Path::new(dir))?),
+    };
+    if let Some(m) = &model {
+        m.check(&scenario)?;
+    }
+    let inner: Box<dyn Policy + '_> = match (args.policy.as_str(), &model) {
+        ("scripted", _) => Box::new(scripted_for(&scenario)),
+        ("random", _) => Box::new(RandomPolicy),
+        (_, Some(m)) => Box::new(NeuralPolicy::as_carded(m)),
+        (_, None) => anyhow::bail!("unknown policy `{}`", args.policy),
+    };
+    let mut policy = EpsilonPolicy {
+        inner,
+        epsilon: args.epsilon,
+    };
+    let episodes = run_episodes(
+        &scenario,
+        &mut policy,
+        args.count as usize,
+        args.seed,
+        &Init::Random,
+        true,
+    )
+    .context("rolling out the policy")?;
+    let options = WriterOptions {
+        max_bag_size_bytes: args.max_bag_size.map(|mb| mb * 1024 * 1024),
+        // Offline: nothing is lost in a crash, so chunks close by size.
+        flush_every_ns: None,
+        ..WriterOptions::default()
+    };
+    let mut recorder = PoolRecorder::create(
+        &args.out,
+        &scenario,
+        options,
+        swarm_bags::pool::POOL_START_NS,
+    )?;
+    let bar = indicatif::ProgressBar::new(episodes.len() as u64);
+    bar.set_prefix(format!("demos {}", scenario.name));
+    for (k, ep) in episodes.iter().enumerate() {
+        let cells = ep
+            .cells
+            .as_ref()
+            .context("episode cells were not recorded")?;
+        recorder.record(k as u32, cells)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let meta = recorder.finish()?;
+    let info = meta.rosbag2_bagfile_information;
+    let report = DemosReport {
+        out: args.out.display().to_string(),
+        scenario: scenario.name.clone(),
+        policy: args.policy.clone(),
+        episodes: episodes.len(),
+        messages: info.message_count,
+        mean_return: episodes
+            .iter()
+            .map(|e| f64::from(e.episode_return))
+            .sum::<f64>()
+            / episodes.len().max(1) as f64,
+        files: info.relative_file_paths,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "wrote {} episodes of the {} swarm in {} (epsilon {}, mean true return {:.3}): {} messages in {}",
+            report.episodes,
+            report.policy,
+            report.scenario,
+            args.epsilon,
+            report.mean_return,
+            report.messages,
+            report.out
+        );
+    }
+    Ok(())
+}
