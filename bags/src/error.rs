@@ -63,6 +63,20 @@ pub enum BagError {
         /// What is wrong.
         problem: String,
     },
+    /// A robot topic whose messages are not of the type its name promises.
+    #[error(
+        "{path}: topic {topic} carries {found}, but robot poses there must be {expected}; name the robots' topics with a pattern that matches only {expected} topics"
+    )]
+    WrongType {
+        /// The bag.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+        /// Its type in the bag.
+        found: String,
+        /// The type we read there.
+        expected: String,
+    },
     /// The writer was used wrongly (unknown topic, finished bag).
     #[error("{0}")]
     Usage(String),

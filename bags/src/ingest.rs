@@ -13,11 +13,11 @@
 use std::collections::BTreeMap;
 
 use serde::Serialize;
-use swarm_msgs::decode;
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
 use swarm_msgs::nav_msgs::Odometry;
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::tf2_msgs::TFMessage;
+use swarm_msgs::{RosMessage, decode};
 use swarm_sim::{ACTION_DELTAS, Cell, GridMap, Scenario};
 
 use crate::error::BagError;
@@ -346,10 +346,24 @@ pub fn ingest(
         .iter()
         .map(|c| Cell::new(c[0] as i16, c[1] as i16))
         .collect();
+    let wrong = |m: &MessageRef, expected: &str| BagError::WrongType {
+        path: m.file.to_path_buf(),
+        topic: m.channel.topic.clone(),
+        found: m.channel.type_name.clone(),
+        expected: expected.into(),
+    };
     bag.read(Damage::Refuse, |m: &MessageRef| {
         let topic = m.channel.topic.as_str();
         let t = m.log_time_ns;
+        let expect = |type_name: &str| {
+            if m.channel.type_name == type_name {
+                Ok(())
+            } else {
+                Err(wrong(m, type_name))
+            }
+        };
         if topic == EPISODE_TOPIC {
+            expect(<UInt32 as RosMessage>::TYPE_NAME)?;
             match decode::<UInt32>(m.data) {
                 Ok(marker) => state.marker(t, marker.data),
                 Err(_) => state.report.undecodable += 1,
@@ -357,6 +371,7 @@ pub fn ingest(
             return Ok(());
         }
         if topic == ENTITIES_TOPIC {
+            expect(<PoseArray as RosMessage>::TYPE_NAME)?;
             match decode::<PoseArray>(m.data) {
                 Ok(array) => {
                     let found: Vec<Option<Cell>> = array
@@ -377,6 +392,7 @@ pub fn ingest(
         match &options.source {
             PoseSource::PoseTopics(pattern) => {
                 if let Some(robot) = match_star(pattern, topic) {
+                    expect(<PoseStamped as RosMessage>::TYPE_NAME)?;
                     match decode::<PoseStamped>(m.data) {
                         Ok(p) => state.pose(robot, t, p.pose.position.x, p.pose.position.y),
                         Err(_) => state.report.undecodable += 1,
@@ -385,6 +401,7 @@ pub fn ingest(
             }
             PoseSource::Odometry(pattern) => {
                 if let Some(robot) = match_star(pattern, topic) {
+                    expect(<Odometry as RosMessage>::TYPE_NAME)?;
                     match decode::<Odometry>(m.data) {
                         Ok(o) => {
                             state.pose(robot, t, o.pose.pose.position.x, o.pose.pose.position.y)
@@ -395,6 +412,7 @@ pub fn ingest(
             }
             PoseSource::Tf(pattern) => {
                 if topic == "/tf" {
+                    expect(<TFMessage as RosMessage>::TYPE_NAME)?;
                     match decode::<TFMessage>(m.data) {
                         Ok(tf) => {
                             for tr in &tf.transforms {

@@ -164,3 +164,35 @@ fn bad_bags_are_refused_with_the_file_named() {
     std::fs::remove_dir_all(&dir).unwrap();
     std::fs::remove_dir_all(&empty).unwrap();
 }
+
+#[test]
+fn a_pose_topic_of_the_wrong_type_is_named() {
+    use swarm_bags::{BagWriter, QosProfile};
+    use swarm_msgs::std_msgs::StringMsg;
+    let scenario = Scenario::resolve("homing").unwrap();
+    let dir = temp("wrongtype");
+    let mut w = BagWriter::create(&dir, WriterOptions::default()).unwrap();
+    let t = w.add_topic::<StringMsg>("/cf1/pose", vec![QosProfile::pose()]);
+    w.write(
+        t,
+        1,
+        1,
+        &StringMsg {
+            data: "not a pose".into(),
+        },
+    )
+    .unwrap();
+    w.finish().unwrap();
+    let err = ingest(
+        &Bag::open(&dir).unwrap(),
+        &scenario,
+        &IngestOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("/cf1/pose carries std_msgs/msg/String"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -5,7 +5,7 @@
 use std::io::Write;
 
 use serde_json::Value;
-use swarm_e2e::{stderr, stdout, swarmtwin};
+use swarm_e2e::{one_line_error, stderr, stdout, swarmtwin, temp_dir};
 
 const COMMANDS: [&str; 13] = [
     "demo",
@@ -115,20 +115,6 @@ fn bench_env_reports_its_figures() {
     assert_eq!(v["by_scenario"].as_array().unwrap().len(), 3);
 }
 
-/// Exit 1, nothing on stdout, exactly one line on stderr, no panic.
-fn one_line_error(args: &[&str]) -> String {
-    let out = swarmtwin(args);
-    assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
-    let err = stderr(&out);
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?} printed:\n{err}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
 #[test]
 fn unknown_scenario_is_one_clear_line() {
     let err = one_line_error(&["sim", "--scenario", "flocking"]);
@@ -180,9 +166,7 @@ fn unbuilt_commands_say_so_and_exit_2() {
     for args in [
         vec!["demo"],
         vec!["observe", "--out", "x"],
-        vec!["demos", "--scenario", "homing"],
-        vec!["bag", "info", "x"],
-        vec!["bench", "bag"],
+        vec!["reconstruct", "--bag", "x"],
     ] {
         let out = swarmtwin(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -193,12 +177,6 @@ fn unbuilt_commands_say_so_and_exit_2() {
         );
         assert!(stdout(&out).is_empty());
     }
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("swarmtwin-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
 }
 
 /// A tiny training run writes a complete model folder, and `--resume` continues it

@@ -1,0 +1,189 @@
+//! Bags from the command line: `demos` writes one, `bag info` and `bag check`
+//! describe it, `eval --init dataset` starts from it, and every bad bag is one
+//! clear line of error with exit 1.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use serde_json::Value;
+use swarm_e2e::{one_line_error, stderr, stdout, swarmtwin, temp_dir};
+
+fn json(args: &[&str]) -> Value {
+    let out = swarmtwin(args);
+    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    serde_json::from_str(&stdout(&out)).unwrap()
+}
+
+#[test]
+fn demos_info_check_and_dataset_starts() {
+    let dir = temp_dir("bags-demos");
+    let bag = dir.join("pool");
+    let b = bag.to_str().unwrap();
+    let made = json(&[
+        "demos",
+        "--scenario",
+        "aggregation",
+        "--policy",
+        "scripted",
+        "--count",
+        "4",
+        "--seed",
+        "2",
+        "--out",
+        b,
+        "--json",
+    ]);
+    assert_eq!(made["episodes"], 4);
+    let info = json(&["bag", "info", b, "--json"]);
+    assert_eq!(info["messages"], made["messages"]);
+    let topics: Vec<&str> = info["topics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["topic"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        topics,
+        [
+            "/arena/entities",
+            "/arena/episode",
+            "/cf1/pose",
+            "/cf2/pose",
+            "/cf3/pose"
+        ]
+    );
+    let table = stdout(&swarmtwin(&["bag", "info", b]));
+    assert!(
+        table.contains("Topic: /cf1/pose | Type: geometry_msgs/msg/PoseStamped"),
+        "{table}"
+    );
+
+    let check = json(&["bag", "check", b, "--scenario", "aggregation", "--json"]);
+    assert_eq!(check["demonstrations"], 4);
+    assert_eq!(check["quality"]["jumps"], 0);
+    assert_eq!(check["quality"]["gaps"].as_array().unwrap().len(), 0);
+
+    // The recorded episodes' returns, replayed from their own initial states.
+    let eval = json(&[
+        "eval",
+        "--model",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../models/experts/aggregation"),
+        "--scenario",
+        "aggregation",
+        "--init",
+        "dataset",
+        "--bag",
+        b,
+        "--episodes",
+        "4",
+        "--json",
+    ]);
+    assert_eq!(eval["init"], "dataset");
+    assert_eq!(eval["returns"].as_array().unwrap().len(), 4);
+
+    // Never overwrite a recording.
+    let err = one_line_error(&[
+        "demos",
+        "--scenario",
+        "aggregation",
+        "--count",
+        "1",
+        "--out",
+        b,
+    ]);
+    assert!(err.contains("already exists"), "{err}");
+    // Another scenario's expert is refused before anything is written.
+    let other = dir.join("other");
+    let err = one_line_error(&[
+        "demos",
+        "--scenario",
+        "homing",
+        "--policy",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../models/experts/aggregation"),
+        "--count",
+        "1",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert!(err.contains("trained on scenario `aggregation`"), "{err}");
+    assert!(!other.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_bags_are_one_clear_line() {
+    let dir = temp_dir("bags-bad");
+    let bag = dir.join("good");
+    let b = bag.to_str().unwrap();
+    json(&[
+        "demos",
+        "--scenario",
+        "homing",
+        "--policy",
+        "random",
+        "--count",
+        "1",
+        "--out",
+        b,
+        "--json",
+    ]);
+    let mcap = bag.join("good_0.mcap");
+    let bytes = std::fs::read(&mcap).unwrap();
+
+    let truncated = dir.join("truncated.mcap");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let mut flipped = bytes.clone();
+    flipped[300] ^= 0x40;
+    let crc = dir.join("crc.mcap");
+    std::fs::write(&crc, &flipped).unwrap();
+    let text = dir.join("text.mcap");
+    std::fs::write(&text, "not a bag").unwrap();
+    let broken = dir.join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::copy(&mcap, broken.join("good_0.mcap")).unwrap();
+    std::fs::write(
+        broken.join("metadata.yaml"),
+        "rosbag2_bagfile_information:\n  version: x\n",
+    )
+    .unwrap();
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let readme = dir.join("README.txt");
+    std::fs::write(&readme, "hi").unwrap();
+
+    for (path, says) in [
+        (&truncated, "truncated.mcap"),
+        (&crc, "crc.mcap"),
+        (&text, "text.mcap"),
+        (&broken, "metadata.yaml"),
+        (&empty, "neither metadata.yaml nor any .mcap"),
+        (&readme, "not a .mcap file"),
+        (&dir.join("missing"), "no such file"),
+    ] {
+        let p = path.to_str().unwrap();
+        let err = one_line_error(&["bag", "info", p]);
+        assert!(err.contains(says), "bag info {p}: {err}");
+        let err = one_line_error(&["bag", "check", p, "--scenario", "homing"]);
+        assert!(err.contains(says), "bag check {p}: {err}");
+    }
+    // A bag without robot poses, and a pattern without a `*`.
+    let err = one_line_error(&[
+        "bag",
+        "check",
+        b,
+        "--scenario",
+        "homing",
+        "--topics",
+        "/robot*/odom",
+    ]);
+    assert!(err.contains("no robot poses found"), "{err}");
+    let err = one_line_error(&[
+        "bag",
+        "check",
+        b,
+        "--scenario",
+        "homing",
+        "--topics",
+        "/cf1/pose",
+    ]);
+    assert!(err.contains("exactly one `*`"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
