@@ -186,11 +186,24 @@ fn read_file(
     visit: &mut impl FnMut(&MessageRef) -> Result<(), BagError>,
     count: &mut u64,
 ) -> Result<(), BagError> {
-    let mut file = File::open(path).map_err(|e| BagError::io(path, "opening a bag file", e))?;
+    let file = File::open(path).map_err(|e| BagError::io(path, "opening a bag file", e))?;
+    read_stream(file, path, visit, count)
+}
+
+/// Streams the messages of one MCAP file from any byte source; `path` names it
+/// in errors. (Also what the fuzz target drives.)
+pub fn read_stream(
+    mut file: impl Read,
+    path: &Path,
+    visit: &mut impl FnMut(&MessageRef) -> Result<(), BagError>,
+    count: &mut u64,
+) -> Result<(), BagError> {
     let options = LinearReaderOptions::default()
         .with_validate_chunk_crcs(true)
         .with_validate_data_section_crc(true)
-        .with_record_length_limit(1 << 30);
+        // Far above any real chunk (rosbag2 writes 768 KiB, we 1 MiB), far below
+        // what a corrupt length field could make us allocate.
+        .with_record_length_limit(256 << 20);
     let mut reader = LinearReader::new_with_options(options);
     let mut schemas: HashMap<u16, (String, String)> = HashMap::new();
     let mut channels: HashMap<u16, Arc<ChannelInfo>> = HashMap::new();
@@ -237,43 +250,103 @@ fn read_file(
                         file: path,
                     })?;
                 }
-                op::SCHEMA | op::CHANNEL => {
-                    let record =
-                        mcap::parse_record(opcode, data).map_err(|source| BagError::Mcap {
+                op::SCHEMA => {
+                    let (id, name, encoding) =
+                        parse_schema(data).ok_or_else(|| BagError::NotABag {
                             path: path.into(),
-                            offset: Some(offset),
-                            source,
+                            problem: format!("a schema record near byte {offset} is malformed"),
                         })?;
-                    match record {
-                        mcap::records::Record::Schema { header, .. } => {
-                            schemas.insert(header.id, (header.name, header.encoding));
-                        }
-                        mcap::records::Record::Channel(ch) => {
-                            let (type_name, schema_encoding) =
-                                schemas.get(&ch.schema_id).cloned().unwrap_or_default();
-                            channels.insert(
-                                ch.id,
-                                Arc::new(ChannelInfo {
-                                    topic: ch.topic,
-                                    type_name,
-                                    encoding: ch.message_encoding,
-                                    schema_encoding,
-                                    offered_qos: ch
-                                        .metadata
-                                        .get("offered_qos_profiles")
-                                        .cloned()
-                                        .unwrap_or_default(),
-                                }),
-                            );
-                        }
-                        _ => {}
-                    }
+                    schemas.insert(id, (name, encoding));
+                }
+                op::CHANNEL => {
+                    let ch = parse_channel(data).ok_or_else(|| BagError::NotABag {
+                        path: path.into(),
+                        problem: format!("a channel record near byte {offset} is malformed"),
+                    })?;
+                    let (type_name, schema_encoding) =
+                        schemas.get(&ch.schema_id).cloned().unwrap_or_default();
+                    channels.insert(
+                        ch.id,
+                        Arc::new(ChannelInfo {
+                            topic: ch.topic,
+                            type_name,
+                            encoding: ch.message_encoding,
+                            schema_encoding,
+                            offered_qos: ch.offered_qos,
+                        }),
+                    );
                 }
                 _ => {}
             },
         }
     }
     Ok(())
+}
+
+/// A bounds-checked reader over a record's bytes: every length read from the
+/// file is checked against what is there before anything is allocated.
+struct Cursor<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Cursor<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let (head, tail) = self.rest.split_at_checked(n)?;
+        self.rest = tail;
+        Some(head)
+    }
+    fn u16(&mut self) -> Option<u16> {
+        Some(u16::from_le_bytes(self.take(2)?.try_into().ok()?))
+    }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    fn string(&mut self) -> Option<String> {
+        let len = self.u32()? as usize;
+        String::from_utf8(self.take(len)?.to_vec()).ok()
+    }
+}
+
+/// A Schema record's id, name and encoding (its data is not needed to read).
+fn parse_schema(data: &[u8]) -> Option<(u16, String, String)> {
+    let mut c = Cursor { rest: data };
+    Some((c.u16()?, c.string()?, c.string()?))
+}
+
+struct RawChannel {
+    id: u16,
+    schema_id: u16,
+    topic: String,
+    message_encoding: String,
+    offered_qos: String,
+}
+
+/// A Channel record, with its `offered_qos_profiles` metadata entry.
+fn parse_channel(data: &[u8]) -> Option<RawChannel> {
+    let mut c = Cursor { rest: data };
+    let id = c.u16()?;
+    let schema_id = c.u16()?;
+    let topic = c.string()?;
+    let message_encoding = c.string()?;
+    let map_len = c.u32()? as usize;
+    let mut map = Cursor {
+        rest: c.take(map_len)?,
+    };
+    let mut offered_qos = String::new();
+    while !map.rest.is_empty() {
+        let key = map.string()?;
+        let value = map.string()?;
+        if key == "offered_qos_profiles" {
+            offered_qos = value;
+        }
+    }
+    Some(RawChannel {
+        id,
+        schema_id,
+        topic,
+        message_encoding,
+        offered_qos,
+    })
 }
 
 /// Splits a Message record into (channel id, log time, publish time, payload).

@@ -196,3 +196,19 @@ fn a_pose_topic_of_the_wrong_type_is_named() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Found by the fuzzer: a channel record whose topic string claims 3.4 GB. It is
+/// refused as malformed, without the allocation.
+#[test]
+fn a_lying_length_is_refused_without_allocating_it() {
+    let data = include_bytes!("data/oom_channel_string.mcap");
+    let mut count = 0;
+    let result = swarm_bags::reader::read_stream(
+        &data[..],
+        std::path::Path::new("oom.mcap"),
+        &mut |_| Ok(()),
+        &mut count,
+    );
+    let err = result.unwrap_err().to_string();
+    assert!(err.contains("oom.mcap"), "{err}");
+}
