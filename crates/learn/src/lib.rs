@@ -1,6 +1,7 @@
 //! swarmtwin's learners, on burn's `flex` CPU backend: PS-MAPPO for the experts
 //! and as the MA-GAIL generator ([`mappo`]), evaluation ([`eval`]) and model files
-//! with their cards ([`model`]). MA-GAIL, BC and PS-AIRL arrive with issue 5.
+//! with their cards ([`model`]), and MA-GAIL with demonstration sharing
+//! ([`magail`]). BC and PS-AIRL arrive with issue 5.
 //!
 //! Like `swarm_sim`, this crate is synchronous, seeded and touches no files or
 //! clocks: models and checkpoints come and go as bytes, and the binary times,
@@ -9,6 +10,7 @@
 pub mod advantage;
 pub mod backend;
 pub mod eval;
+pub mod magail;
 pub mod mappo;
 pub mod model;
 pub mod nets;

@@ -1,0 +1,454 @@
+//! MA-GAIL with demonstration sharing, after Agunloye, Ramchurn and Soorati,
+//! "Learning to Imitate Spatial Organization in Multi-robot Systems" (Algorithm 1),
+//! on Song et al. 2018's multi-agent GAIL.
+//!
+//! * `n` discriminators `D_1..D_n`, each an MLP of two 128-unit ReLU layers on the
+//!   cohesion features `f_i` (the paper's eq. 2), state only, Adam at lr 1e-5.
+//! * Demonstration sharing: `D_k` learns to tell agent `k`'s learner features from
+//!   the features of *all* expert agents, so a learner is rewarded for behaving
+//!   like any expert.
+//! * Reward: the paper writes `log D + log(1 - D)`; we read it as the standard
+//!   GAIL reward `log D - log(1 - D)` with `D = P(expert)`, which is the
+//!   discriminator's logit (DESIGN.md section 4).
+//! * Schedule: discriminators first train after 50 learner episodes, then every
+//!   50th episode up to episode 1,000, then every 500th.
+//! * Generator: PS-MAPPO ([`crate::mappo`]) fed with the discriminator rewards.
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::Tensor;
+use serde::{Deserialize, Serialize};
+use swarm_sim::{Cell, Rng, Scenario, VecEnv};
+
+use crate::LearnError;
+use crate::backend::{inference_device, training_device};
+use crate::mappo::{Mappo, MappoConfig, UpdateStats};
+use crate::nets::Mlp;
+use crate::tensors::{matrix, values};
+
+/// MA-GAIL settings; every field defaults to the paper's value or, where the
+/// paper is silent, to ours (documented in `docs/decisions.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MagailConfig {
+    /// Learner episodes (the paper: 10,000).
+    pub episodes: u64,
+    /// Hidden units of each of the discriminators' two layers.
+    pub disc_hidden: usize,
+    /// Discriminator learning rate (Adam).
+    pub disc_lr: f64,
+    /// First discriminator training after this many learner episodes.
+    pub first_update: u64,
+    /// Then every this many episodes...
+    pub early_every: u64,
+    /// ...up to this episode...
+    pub early_until: u64,
+    /// ...and every this many after it.
+    pub late_every: u64,
+    /// Mini-batch steps per discriminator per training.
+    pub disc_steps: usize,
+    /// Rows per discriminator mini-batch (half expert, half learner).
+    pub disc_batch: usize,
+    /// Each discriminator sees every expert agent's features (the paper's
+    /// demonstration sharing); off, `D_k` sees expert agent `k`'s only.
+    pub share_demonstrations: bool,
+    /// One discriminator for all agents instead of `n` (an ablation).
+    pub shared_discriminator: bool,
+    /// The generator.
+    pub mappo: MappoConfig,
+}
+
+impl Default for MagailConfig {
+    fn default() -> Self {
+        Self {
+            episodes: 10_000,
+            disc_hidden: 128,
+            disc_lr: 1e-5,
+            first_update: 50,
+            early_every: 50,
+            early_until: 1_000,
+            late_every: 500,
+            disc_steps: 100,
+            disc_batch: 512,
+            share_demonstrations: true,
+            shared_discriminator: false,
+            mappo: MappoConfig::default(),
+        }
+    }
+}
+
+impl MagailConfig {
+    /// Whether a discriminator training falls in `(before, after]` learner
+    /// episodes: at `first_update`, every `early_every` up to `early_until`, then
+    /// every `late_every`.
+    pub fn disc_update_due(&self, before: u64, after: u64) -> bool {
+        (before + 1..=after).any(|e| {
+            e >= self.first_update
+                && ((e <= self.early_until && e % self.early_every.max(1) == 0)
+                    || (e > self.early_until && e % self.late_every.max(1) == 0)
+                    || e == self.first_update)
+        })
+    }
+}
+
+/// The cohesion features of every agent after every step of demonstrations,
+/// `[row][feature]` per agent: `per_agent[k]` holds agent `k`'s rows.
+pub fn expert_features(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+) -> Result<Vec<Vec<f32>>, LearnError> {
+    let n = scenario.n_agents();
+    let fd = scenario.feature_dim();
+    let mut per_agent = vec![Vec::new(); n];
+    let mut env = VecEnv::new(scenario, 1);
+    for (d, cells) in demos.iter().enumerate() {
+        for (step, row) in cells.iter().enumerate().skip(1) {
+            env.reset_with(std::slice::from_ref(row))
+                .map_err(|e| LearnError::Shape(format!("demonstration {d}, step {step}: {e}")))?;
+            let f = env.features();
+            for (k, rows) in per_agent.iter_mut().enumerate() {
+                rows.extend_from_slice(&f[k * fd..(k + 1) * fd]);
+            }
+        }
+    }
+    Ok(per_agent)
+}
+
+/// The discriminators and their optimizers.
+struct Discriminators {
+    nets: Vec<Mlp>,
+    optims: Vec<ModuleOptimizer>,
+}
+
+/// `log(1 + exp(x))`, stable for large |x|.
+fn softplus(x: Tensor<1>) -> Tensor<1> {
+    let relu = x.clone().clamp_min(0.0);
+    relu + (x.abs().neg().exp() + 1.0).log()
+}
+
+/// The discriminator loss on logits: binary cross-entropy with expert = 1,
+/// learner = 0, i.e. `mean softplus(-expert) + mean softplus(learner)`.
+pub fn discriminator_loss(expert_logits: Tensor<1>, learner_logits: Tensor<1>) -> Tensor<1> {
+    softplus(expert_logits.neg()).mean() + softplus(learner_logits).mean()
+}
+
+/// The MA-GAIL trainer.
+pub struct Magail {
+    config: MagailConfig,
+    generator: Mappo,
+    discriminators: Discriminators,
+    /// Expert features per agent (with sharing, every pool is the union).
+    expert: Vec<Vec<f32>>,
+    /// Learner features per agent since the last discriminator training.
+    learner: Vec<Vec<f32>>,
+    n_agents: usize,
+    feature_dim: usize,
+    disc_updates: u64,
+    rng: Rng,
+}
+
+/// What one iteration (a rollout and an update) did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct IterationStats {
+    /// Learner episodes so far.
+    pub episodes: u64,
+    /// Mean true return of the rollout (when the scenario's reward is known).
+    pub true_return: f64,
+    /// Mean discriminator reward per agent per step.
+    pub disc_reward: f64,
+    /// Whether the discriminators trained this iteration.
+    pub disc_trained: bool,
+    /// Discriminator accuracy on the last training batch (expert and learner).
+    pub disc_accuracy: f64,
+    /// The generator's update.
+    pub update: UpdateStats,
+}
+
+impl Magail {
+    /// A trainer for `scenario` imitating `demos` (cells `[demo][step][agent]`).
+    pub fn new(
+        scenario: &Scenario,
+        demos: &[Vec<Vec<Cell>>],
+        config: MagailConfig,
+        seed: u64,
+    ) -> Result<Self, LearnError> {
+        if demos.is_empty() {
+            return Err(LearnError::Shape(
+                "MA-GAIL needs at least one demonstration".into(),
+            ));
+        }
+        let n = scenario.n_agents();
+        let fd = scenario.feature_dim();
+        let per_agent = expert_features(scenario, demos)?;
+        let expert = if config.share_demonstrations || config.shared_discriminator {
+            let all: Vec<f32> = per_agent.concat();
+            vec![all; n]
+        } else {
+            per_agent
+        };
+        let device = training_device();
+        let mut rng = Rng::stream(seed, u64::MAX - 1);
+        let count = if config.shared_discriminator { 1 } else { n };
+        let h = config.disc_hidden;
+        let nets = (0..count)
+            .map(|_| Mlp::new(&[fd, h, h, 1], 1.0, &mut rng, &device))
+            .collect();
+        let optims = (0..count).map(|_| AdamConfig::new().init()).collect();
+        Ok(Self {
+            generator: Mappo::new(scenario, config.mappo.clone(), seed)?,
+            discriminators: Discriminators { nets, optims },
+            expert,
+            learner: vec![Vec::new(); n],
+            n_agents: n,
+            feature_dim: fd,
+            disc_updates: 0,
+            rng,
+            config,
+        })
+    }
+
+    /// The generator (its policy is the reconstructed behaviour).
+    pub fn generator(&self) -> &Mappo {
+        &self.generator
+    }
+
+    /// Learner episodes so far.
+    pub fn episodes(&self) -> u64 {
+        self.generator.episodes()
+    }
+
+    /// The expert feature rows discriminator `k` trains against.
+    pub fn expert_pool(&self, k: usize) -> &[f32] {
+        &self.expert[k.min(self.expert.len() - 1)]
+    }
+
+    /// Whether the budget of learner episodes is spent.
+    pub fn done(&self) -> bool {
+        self.episodes() >= self.config.episodes
+    }
+
+    fn disc_index(&self, agent: usize) -> usize {
+        if self.config.shared_discriminator {
+            0
+        } else {
+            agent
+        }
+    }
+
+    /// Discriminator logits for `rows` feature rows of agent `agent`.
+    fn logits(&self, agent: usize, rows: &[f32]) -> Result<Vec<f32>, LearnError> {
+        let net = self.discriminators.nets[self.disc_index(agent)].valid();
+        let n = rows.len() / self.feature_dim;
+        values(net.forward(matrix(
+            rows.to_vec(),
+            n,
+            self.feature_dim,
+            &inference_device(),
+        )))
+    }
+
+    /// The rewards of the last rollout: `D_k`'s logit on agent `k`'s features.
+    pub fn rewards(&self) -> Result<Vec<f32>, LearnError> {
+        let r = self.generator.rollout();
+        let (lanes, fd, n) = (r.lanes, self.feature_dim, self.n_agents);
+        let mut out = vec![0.0f32; r.steps * lanes];
+        for agent in 0..n {
+            let mut rows = Vec::with_capacity(r.steps * lanes / n * fd);
+            let mut slots = Vec::new();
+            for t in 0..r.steps {
+                for lane in (agent..lanes).step_by(n) {
+                    let i = t * lanes + lane;
+                    rows.extend_from_slice(&r.features[i * fd..(i + 1) * fd]);
+                    slots.push(i);
+                }
+            }
+            for (slot, logit) in slots.into_iter().zip(self.logits(agent, &rows)?) {
+                out[slot] = logit;
+            }
+        }
+        Ok(out)
+    }
+
+    fn train_discriminators(&mut self) -> Result<f64, LearnError> {
+        let device = training_device();
+        let (fd, half) = (self.feature_dim, (self.config.disc_batch / 2).max(1));
+        let mut correct = 0usize;
+        let mut total = 0usize;
+        for d in 0..self.discriminators.nets.len() {
+            // With one shared discriminator it sees every agent's learner rows.
+            let agents: Vec<usize> = if self.config.shared_discriminator {
+                (0..self.n_agents).collect()
+            } else {
+                vec![d]
+            };
+            let learner: Vec<f32> = agents
+                .iter()
+                .flat_map(|&a| self.learner[a].iter().copied())
+                .collect();
+            let expert = &self.expert[agents[0]];
+            let (nl, ne) = (learner.len() / fd, expert.len() / fd);
+            if nl == 0 || ne == 0 {
+                continue;
+            }
+            for step in 0..self.config.disc_steps {
+                let mut e_rows = Vec::with_capacity(half * fd);
+                let mut l_rows = Vec::with_capacity(half * fd);
+                for _ in 0..half {
+                    let i = self.rng.below(ne as u32) as usize;
+                    e_rows.extend_from_slice(&expert[i * fd..(i + 1) * fd]);
+                    let j = self.rng.below(nl as u32) as usize;
+                    l_rows.extend_from_slice(&learner[j * fd..(j + 1) * fd]);
+                }
+                let net = &self.discriminators.nets[d];
+                let e: Tensor<1> = net
+                    .forward(matrix(e_rows, half, fd, &device))
+                    .squeeze_dim::<1>(1);
+                let l: Tensor<1> = net
+                    .forward(matrix(l_rows, half, fd, &device))
+                    .squeeze_dim::<1>(1);
+                if step + 1 == self.config.disc_steps {
+                    let (ev, lv) = (values(e.clone())?, values(l.clone())?);
+                    correct += ev.iter().filter(|&&x| x > 0.0).count()
+                        + lv.iter().filter(|&&x| x <= 0.0).count();
+                    total += ev.len() + lv.len();
+                }
+                let loss = discriminator_loss(e, l);
+                let grads = GradientsParams::from_grads(loss.backward(), net);
+                let net = self.discriminators.nets[d].clone();
+                self.discriminators.nets[d] =
+                    self.discriminators.optims[d].step(self.config.disc_lr, net, grads);
+            }
+        }
+        for rows in &mut self.learner {
+            rows.clear();
+        }
+        self.disc_updates += 1;
+        Ok(if total == 0 {
+            f64::NAN
+        } else {
+            correct as f64 / total as f64
+        })
+    }
+
+    /// One iteration of Algorithm 1: roll out, train the discriminators when the
+    /// schedule says so, reward the learners with the logits, update the policy.
+    pub fn iterate(&mut self) -> Result<IterationStats, LearnError> {
+        let before = self.generator.episodes();
+        let rollout = self.generator.collect()?;
+        let true_return = rollout
+            .episode_returns
+            .iter()
+            .map(|&r| f64::from(r))
+            .sum::<f64>()
+            / rollout.episode_returns.len().max(1) as f64;
+        let (lanes, fd, n) = (rollout.lanes, self.feature_dim, self.n_agents);
+        for t in 0..rollout.steps {
+            for lane in 0..lanes {
+                let i = t * lanes + lane;
+                self.learner[lane % n].extend_from_slice(&rollout.features[i * fd..(i + 1) * fd]);
+            }
+        }
+        let after = self.generator.episodes();
+        let due = self.config.disc_update_due(before, after);
+        let disc_accuracy = if due {
+            self.train_discriminators()?
+        } else {
+            f64::NAN
+        };
+        let rewards = self.rewards()?;
+        let disc_reward =
+            rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
+        let update = self.generator.update(&rewards)?;
+        Ok(IterationStats {
+            episodes: after,
+            true_return,
+            disc_reward,
+            disc_trained: due,
+            disc_accuracy,
+            update,
+        })
+    }
+}
+
+/// The GAIL reward for a discriminator output `d = P(expert)`:
+/// `log d - log(1 - d)`, which is the logit that [`Magail::rewards`] returns.
+pub fn gail_reward(d: f64) -> f64 {
+    d.ln() - (1.0 - d).ln()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tensors::{scalar, vector};
+
+    #[test]
+    fn the_schedule_is_the_papers() {
+        let c = MagailConfig::default();
+        let due: Vec<u64> = (1..=3000)
+            .filter(|&e| c.disc_update_due(e - 1, e))
+            .collect();
+        let mut want: Vec<u64> = (1..=20).map(|k| 50 * k).collect();
+        want.extend([1500, 2000, 2500, 3000]);
+        assert_eq!(due, want);
+        // Batched episodes: a window that contains a scheduled episode is due.
+        assert!(c.disc_update_due(32, 64));
+        assert!(!c.disc_update_due(1000, 1400));
+        assert!(c.disc_update_due(1480, 1512));
+    }
+
+    #[test]
+    fn the_loss_and_the_reward_have_the_right_sign() {
+        let device = inference_device();
+        // A discriminator sure of both (expert logit +5, learner -5) has low loss.
+        let good = scalar(discriminator_loss(
+            vector(vec![5.0], &device),
+            vector(vec![-5.0], &device),
+        ))
+        .unwrap();
+        let bad = scalar(discriminator_loss(
+            vector(vec![-5.0], &device),
+            vector(vec![5.0], &device),
+        ))
+        .unwrap();
+        assert!(good < 0.02 && bad > 9.9, "{good} {bad}");
+        // softplus(0) = ln 2 on each side.
+        let even = scalar(discriminator_loss(
+            vector(vec![0.0], &device),
+            vector(vec![0.0], &device),
+        ))
+        .unwrap();
+        assert!((even - 2.0 * 2f32.ln()).abs() < 1e-6);
+        // The reward is the logit: positive where D believes "expert".
+        for logit in [-3.0f64, 0.0, 2.5] {
+            let d = 1.0 / (1.0 + (-logit).exp());
+            assert!((gail_reward(d) - logit).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn sharing_feeds_every_discriminator_all_experts() {
+        let scenario = Scenario::resolve("homing").unwrap();
+        let demo: Vec<Vec<Cell>> = (0..=50)
+            .map(|t| vec![Cell::new(0, t % 10), Cell::new(5, 5), Cell::new(9, 0)])
+            .collect();
+        let demos = vec![demo];
+        let per_agent = expert_features(&scenario, &demos).unwrap();
+        assert_eq!(per_agent[0].len(), 50 * scenario.feature_dim());
+        let mut config = MagailConfig {
+            mappo: MappoConfig {
+                n_envs: 2,
+                ..MappoConfig::default()
+            },
+            ..MagailConfig::default()
+        };
+        let shared = Magail::new(&scenario, &demos, config.clone(), 0).unwrap();
+        for k in 0..3 {
+            assert_eq!(shared.expert_pool(k), per_agent.concat().as_slice());
+        }
+        config.share_demonstrations = false;
+        let apart = Magail::new(&scenario, &demos, config, 0).unwrap();
+        for (k, rows) in per_agent.iter().enumerate() {
+            assert_eq!(apart.expert_pool(k), rows.as_slice());
+        }
+    }
+}

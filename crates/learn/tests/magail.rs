@@ -1,0 +1,51 @@
+//! MA-GAIL on a small budget: learning from scripted homing demonstrations lifts
+//! the true return far above the random swarm's, without ever seeing the reward.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use swarm_learn::magail::{Magail, MagailConfig};
+use swarm_sim::{Init, RandomPolicy, Scenario, run_episodes, scripted_for};
+
+#[test]
+fn smoke_run_beats_random_on_homing() {
+    let scenario = Scenario::resolve("homing").unwrap();
+    let demos: Vec<_> = run_episodes(
+        &scenario,
+        &mut scripted_for(&scenario),
+        200,
+        1,
+        &Init::Random,
+        true,
+    )
+    .unwrap()
+    .into_iter()
+    .map(|e| e.cells.unwrap())
+    .collect();
+    let config = MagailConfig {
+        episodes: 1_600,
+        ..MagailConfig::default()
+    };
+    let mut magail = Magail::new(&scenario, &demos, config, 3).unwrap();
+    let mut last = Vec::new();
+    while !magail.done() {
+        let stats = magail.iterate().unwrap();
+        if stats.disc_trained {
+            println!(
+                "{} episodes: true return {:.1}, disc reward {:.3}, accuracy {:.2}",
+                stats.episodes, stats.true_return, stats.disc_reward, stats.disc_accuracy
+            );
+        }
+        last.push(stats.true_return);
+    }
+    let learned = last.iter().rev().take(5).sum::<f64>() / 5.0;
+    let random = run_episodes(&scenario, &mut RandomPolicy, 200, 9, &Init::Random, false).unwrap();
+    let random = random
+        .iter()
+        .map(|e| f64::from(e.episode_return))
+        .sum::<f64>()
+        / 200.0;
+    println!("learned {learned:.1}, random {random:.1}");
+    assert!(
+        learned > random + 100.0,
+        "learned {learned} vs random {random}"
+    );
+}
