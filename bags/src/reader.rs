@@ -198,20 +198,27 @@ pub fn read_stream(
     visit: &mut impl FnMut(&MessageRef) -> Result<(), BagError>,
     count: &mut u64,
 ) -> Result<(), BagError> {
+    // The mcap crate frames the file's top-level records (magic, lengths, the data
+    // section CRC); chunks we open ourselves, with every length checked, because its
+    // chunk walker can be driven into arithmetic overflow by a malformed file.
     let options = LinearReaderOptions::default()
-        .with_validate_chunk_crcs(true)
+        .with_emit_chunks(true)
         .with_validate_data_section_crc(true)
         // Far above any real chunk (rosbag2 writes 768 KiB, we 1 MiB), far below
         // what a corrupt length field could make us allocate.
-        .with_record_length_limit(256 << 20);
+        .with_record_length_limit(MAX_RECORD);
     let mut reader = LinearReader::new_with_options(options);
-    let mut schemas: HashMap<u16, (String, String)> = HashMap::new();
-    let mut channels: HashMap<u16, Arc<ChannelInfo>> = HashMap::new();
-    let mut offset: u64 = 0;
+    let mut state = FileState {
+        path,
+        schemas: HashMap::new(),
+        channels: HashMap::new(),
+        offset: 0,
+        scratch: Vec::new(),
+    };
     while let Some(event) = reader.next_event() {
         let event = event.map_err(|source| BagError::Mcap {
             path: path.into(),
-            offset: Some(offset),
+            offset: Some(state.offset),
             source,
         })?;
         match event {
@@ -220,67 +227,172 @@ pub fn read_stream(
                 let got = file
                     .read(buf)
                     .map_err(|e| BagError::io(path, "reading a bag file", e))?;
-                offset += got as u64;
+                state.offset += got as u64;
                 reader.notify_read(got);
             }
-            LinearReadEvent::Record { opcode, data } => match opcode {
-                op::MESSAGE => {
-                    let Some((channel_id, log, publish, payload)) = split_message(data) else {
-                        return Err(BagError::NotABag {
-                            path: path.into(),
-                            problem: format!(
-                                "a message record near byte {offset} is shorter than its header"
-                            ),
-                        });
-                    };
-                    let Some(channel) = channels.get(&channel_id) else {
-                        return Err(BagError::NotABag {
-                            path: path.into(),
-                            problem: format!(
-                                "a message near byte {offset} names channel {channel_id}, which was never declared"
-                            ),
-                        });
-                    };
-                    *count += 1;
-                    visit(&MessageRef {
-                        channel,
-                        log_time_ns: log,
-                        publish_time_ns: publish,
-                        data: payload,
-                        file: path,
-                    })?;
+            LinearReadEvent::Record { opcode, data } => {
+                if opcode == op::CHUNK {
+                    state.chunk(data, visit, count)?;
+                } else {
+                    state.record(opcode, data, visit, count)?;
                 }
-                op::SCHEMA => {
-                    let (id, name, encoding) =
-                        parse_schema(data).ok_or_else(|| BagError::NotABag {
-                            path: path.into(),
-                            problem: format!("a schema record near byte {offset} is malformed"),
-                        })?;
-                    schemas.insert(id, (name, encoding));
-                }
-                op::CHANNEL => {
-                    let ch = parse_channel(data).ok_or_else(|| BagError::NotABag {
-                        path: path.into(),
-                        problem: format!("a channel record near byte {offset} is malformed"),
-                    })?;
-                    let (type_name, schema_encoding) =
-                        schemas.get(&ch.schema_id).cloned().unwrap_or_default();
-                    channels.insert(
-                        ch.id,
-                        Arc::new(ChannelInfo {
-                            topic: ch.topic,
-                            type_name,
-                            encoding: ch.message_encoding,
-                            schema_encoding,
-                            offered_qos: ch.offered_qos,
-                        }),
-                    );
-                }
-                _ => {}
-            },
+            }
         }
     }
     Ok(())
+}
+
+/// Records longer than this are refused.
+const MAX_RECORD: usize = 256 << 20;
+
+struct FileState<'p> {
+    path: &'p Path,
+    schemas: HashMap<u16, (String, String)>,
+    channels: HashMap<u16, Arc<ChannelInfo>>,
+    offset: u64,
+    scratch: Vec<u8>,
+}
+
+impl FileState<'_> {
+    fn malformed(&self, what: &str) -> BagError {
+        BagError::NotABag {
+            path: self.path.into(),
+            problem: format!("{what} near byte {} is malformed", self.offset),
+        }
+    }
+
+    /// Opens a Chunk record: decompresses it (zstd or none), checks its CRC, and
+    /// walks the records inside.
+    fn chunk(
+        &mut self,
+        data: &[u8],
+        visit: &mut impl FnMut(&MessageRef) -> Result<(), BagError>,
+        count: &mut u64,
+    ) -> Result<(), BagError> {
+        let mut c = Cursor { rest: data };
+        let header = (|| {
+            let _start = c.u64()?;
+            let _end = c.u64()?;
+            let size = c.u64()?;
+            let crc = c.u32()?;
+            let compression = c.string()?;
+            let len = c.u64()?;
+            let records = c.take(usize::try_from(len).ok()?)?;
+            Some((size, crc, compression, records))
+        })();
+        let Some((size, crc, compression, records)) = header else {
+            return Err(self.malformed("a chunk"));
+        };
+        let size = usize::try_from(size)
+            .ok()
+            .filter(|&s| s <= MAX_RECORD)
+            .ok_or_else(|| self.malformed("a chunk's size"))?;
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let body: &[u8] = match compression.as_str() {
+            "" => records,
+            "zstd" => {
+                scratch.clear();
+                scratch.resize(size, 0);
+                let n = zstd::bulk::decompress_to_buffer(records, &mut scratch[..])
+                    .map_err(|_| self.malformed("a zstd chunk"))?;
+                scratch.truncate(n);
+                &scratch
+            }
+            other => {
+                return Err(BagError::NotABag {
+                    path: self.path.into(),
+                    problem: format!(
+                        "a chunk near byte {} is compressed with `{other}`; swarmtwin reads zstd or uncompressed chunks (recompress with `mcap convert`)",
+                        self.offset
+                    ),
+                });
+            }
+        };
+        if body.len() != size {
+            return Err(self.malformed("a chunk (its size field disagrees with its content)"));
+        }
+        if crc != 0 && crc32fast::hash(body) != crc {
+            return Err(BagError::NotABag {
+                path: self.path.into(),
+                problem: format!(
+                    "a chunk near byte {} fails its CRC: the file is damaged",
+                    self.offset
+                ),
+            });
+        }
+        let mut inner = Cursor { rest: body };
+        let result = (|| {
+            while !inner.rest.is_empty() {
+                let (opcode, len) = match (inner.take(1), inner.u64()) {
+                    (Some(op), Some(len)) => (op[0], len),
+                    _ => return Err(self.malformed("a record inside a chunk")),
+                };
+                let Some(record) = usize::try_from(len).ok().and_then(|l| inner.take(l)) else {
+                    return Err(self.malformed("a record inside a chunk"));
+                };
+                self.record(opcode, record, visit, count)?;
+            }
+            Ok(())
+        })();
+        self.scratch = scratch;
+        result
+    }
+
+    fn record(
+        &mut self,
+        opcode: u8,
+        data: &[u8],
+        visit: &mut impl FnMut(&MessageRef) -> Result<(), BagError>,
+        count: &mut u64,
+    ) -> Result<(), BagError> {
+        match opcode {
+            op::MESSAGE => {
+                let Some((channel_id, log, publish, payload)) = split_message(data) else {
+                    return Err(self.malformed("a message record"));
+                };
+                let Some(channel) = self.channels.get(&channel_id) else {
+                    return Err(BagError::NotABag {
+                        path: self.path.into(),
+                        problem: format!(
+                            "a message near byte {} names channel {channel_id}, which was never declared",
+                            self.offset
+                        ),
+                    });
+                };
+                *count += 1;
+                visit(&MessageRef {
+                    channel,
+                    log_time_ns: log,
+                    publish_time_ns: publish,
+                    data: payload,
+                    file: self.path,
+                })
+            }
+            op::SCHEMA => {
+                let (id, name, encoding) =
+                    parse_schema(data).ok_or_else(|| self.malformed("a schema record"))?;
+                self.schemas.insert(id, (name, encoding));
+                Ok(())
+            }
+            op::CHANNEL => {
+                let ch = parse_channel(data).ok_or_else(|| self.malformed("a channel record"))?;
+                let (type_name, schema_encoding) =
+                    self.schemas.get(&ch.schema_id).cloned().unwrap_or_default();
+                self.channels.insert(
+                    ch.id,
+                    Arc::new(ChannelInfo {
+                        topic: ch.topic,
+                        type_name,
+                        encoding: ch.message_encoding,
+                        schema_encoding,
+                        offered_qos: ch.offered_qos,
+                    }),
+                );
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 /// A bounds-checked reader over a record's bytes: every length read from the
@@ -300,6 +412,9 @@ impl<'a> Cursor<'a> {
     }
     fn u32(&mut self) -> Option<u32> {
         Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
     }
     fn string(&mut self) -> Option<String> {
         let len = self.u32()? as usize;

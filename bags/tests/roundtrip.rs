@@ -212,3 +212,19 @@ fn a_lying_length_is_refused_without_allocating_it() {
     let err = result.unwrap_err().to_string();
     assert!(err.contains("oom.mcap"), "{err}");
 }
+
+/// Found by the fuzzer: an uncompressed chunk whose inner record runs past the
+/// chunk's end (the mcap crate's chunk walker overflows on it). Refused as
+/// malformed.
+#[test]
+fn a_record_overrunning_its_chunk_is_refused() {
+    let data = include_bytes!("data/overflow_uncompressed_chunk.mcap");
+    let mut count = 0;
+    let result = swarm_bags::reader::read_stream(
+        &data[..],
+        std::path::Path::new("overflow.mcap"),
+        &mut |_| Ok(()),
+        &mut count,
+    );
+    assert!(result.unwrap_err().to_string().contains("overflow.mcap"));
+}

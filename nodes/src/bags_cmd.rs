@@ -77,7 +77,8 @@ pub fn info(args: &BagInfoArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn ingest_options(source: &PoseSourceArgs) -> anyhow::Result<IngestOptions> {
+/// Ingestion options from the command line's pose-source flags.
+pub fn ingest_options(source: &PoseSourceArgs) -> anyhow::Result<IngestOptions> {
     let source = match (&source.tf, &source.odom) {
         (Some(tf), _) => PoseSource::Tf(tf.clone()),
         (None, Some(odom)) => PoseSource::Odometry(odom.clone()),

@@ -30,8 +30,8 @@ pub enum Command {
     /// What a bag holds, and whether it is sound
     #[command(subcommand)]
     Bag(BagCommand),
-    /// Train MA-GAIL (or BC, PS-AIRL) from bags [not built yet: issue 5]
-    Reconstruct(Pending),
+    /// Reconstruct a swarm's behaviour from bags with MA-GAIL (BC and PS-AIRL: issue 5)
+    Reconstruct(ReconstructArgs),
     /// Fly a model on the twin, side by side with a bag or the live swarm [not built
     /// yet: issue 6]
     Replay(Pending),
@@ -304,6 +304,51 @@ pub struct DemosArgs {
     /// Split into a new .mcap file every this many megabytes.
     #[arg(long)]
     pub max_bag_size: Option<u64>,
+    /// Print one JSON object on stdout instead of a line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Reconstruction algorithms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Algo {
+    /// MA-GAIL with demonstration sharing on cohesion features (the paper's method).
+    #[value(name = "ma-gail")]
+    MaGail,
+    /// Behaviour cloning [not built yet: issue 5].
+    Bc,
+    /// PS-AIRL [not built yet: issue 5].
+    #[value(name = "ps-airl")]
+    PsAirl,
+}
+
+/// `swarmtwin reconstruct`
+#[derive(Debug, Args)]
+pub struct ReconstructArgs {
+    /// Bags to learn from (repeat for several).
+    #[arg(long = "bag", required = true)]
+    pub bags: Vec<PathBuf>,
+    /// Scenario the bags were recorded in.
+    #[arg(long)]
+    pub scenario: String,
+    /// Algorithm.
+    #[arg(long, value_enum, default_value_t = Algo::MaGail)]
+    pub algo: Algo,
+    /// Demonstrations to use (the first N complete episodes).
+    #[arg(long, default_value_t = 400)]
+    pub demos: usize,
+    /// Learner episodes.
+    #[arg(long, default_value_t = 10_000)]
+    pub episodes: u64,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The model folder to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where robot poses come from in the bags.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
     /// Print one JSON object on stdout instead of a line.
     #[arg(long)]
     pub json: bool,

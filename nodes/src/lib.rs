@@ -7,6 +7,7 @@ pub mod cli;
 pub mod eval;
 pub mod model_io;
 pub mod plot;
+pub mod reconstruct;
 pub mod shipped;
 pub mod sim;
 pub mod train;
@@ -47,7 +48,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Observe(_) => not_built("observe", "the ROS 2 node stack (issue 6)"),
         Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args),
         Command::Bag(BagCommand::Check(args)) => bags_cmd::check(&args),
-        Command::Reconstruct(_) => not_built("reconstruct", "reconstruction (issue 5)"),
+        Command::Reconstruct(args) => reconstruct::run(&args),
         Command::Replay(_) => not_built("replay", "the ROS 2 node stack (issue 6)"),
         Command::Twin(_) => not_built("twin", "the ROS 2 node stack (issue 6)"),
         Command::TrainExpert(args) => train::run(&args),
