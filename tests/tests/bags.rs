@@ -187,3 +187,87 @@ fn bad_bags_are_one_clear_line() {
     assert!(err.contains("exactly one `*`"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Bags in, a model out: a short MA-GAIL reconstruction from a recorded pool
+/// writes a model folder that `eval` accepts for its scenario and refuses for
+/// another.
+#[test]
+fn reconstruct_writes_a_model_from_bags() {
+    let dir = temp_dir("bags-reconstruct");
+    let bag = dir.join("pool");
+    let model = dir.join("model");
+    json(&[
+        "demos",
+        "--scenario",
+        "homing",
+        "--policy",
+        "expert",
+        "--count",
+        "20",
+        "--seed",
+        "1",
+        "--out",
+        bag.to_str().unwrap(),
+        "--json",
+    ]);
+    let r = json(&[
+        "reconstruct",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--episodes",
+        "320",
+        "--demos",
+        "20",
+        "--seed",
+        "2",
+        "--out",
+        model.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(r["demos"], 20);
+    assert_eq!(r["episodes"], 320);
+    for file in [
+        "card.json",
+        "actor.bpk",
+        "training_curve.csv",
+        "training_curve.png",
+    ] {
+        assert!(model.join(file).is_file(), "{file} missing");
+    }
+    let card: Value =
+        serde_json::from_str(&std::fs::read_to_string(model.join("card.json")).unwrap()).unwrap();
+    assert_eq!(card["algorithm"], "ma-gail");
+    json(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--episodes",
+        "10",
+        "--json",
+    ]);
+    let err = one_line_error(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--scenario",
+        "aggregation",
+    ]);
+    assert!(err.contains("trained on scenario `homing`"), "{err}");
+    let err = one_line_error(&[
+        "reconstruct",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--episodes",
+        "32",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(err.contains("already holds a model"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
