@@ -9,6 +9,7 @@
 
 pub mod advantage;
 pub mod backend;
+pub mod bc;
 pub mod eval;
 pub mod magail;
 pub mod mappo;

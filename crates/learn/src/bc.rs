@@ -1,0 +1,214 @@
+//! Behaviour cloning, the paper's first baseline: one MLP per agent (three layers
+//! of 128 ReLU units) trained by cross-entropy on (observation, action) pairs,
+//! the actions inferred from consecutive cells of the demonstrations (a
+//! demonstration carries no actions; steps without a single-cell move are left
+//! out).
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::activation::log_softmax;
+use serde::{Deserialize, Serialize};
+use swarm_sim::{Cell, N_ACTIONS, Rng, Scenario, VecEnv};
+
+use crate::LearnError;
+use crate::backend::training_device;
+use crate::nets::Mlp;
+use crate::tensors::{indices, matrix, scalar};
+
+/// BC settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BcConfig {
+    /// Hidden units per layer.
+    pub hidden: usize,
+    /// Hidden layers.
+    pub layers: usize,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Passes over the data.
+    pub epochs: usize,
+    /// Rows per mini-batch.
+    pub batch: usize,
+}
+
+impl Default for BcConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 128,
+            layers: 3,
+            lr: 1e-3,
+            epochs: 30,
+            batch: 256,
+        }
+    }
+}
+
+/// Observation rows and their inferred actions for agent `agent`.
+pub fn pairs(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    agent: usize,
+) -> Result<(Vec<f32>, Vec<u8>), LearnError> {
+    let od = scenario.obs_dim();
+    let mut env = VecEnv::new(scenario, 1);
+    let (mut obs, mut actions) = (Vec::new(), Vec::new());
+    for (d, cells) in demos.iter().enumerate() {
+        for (t, pair) in cells.windows(2).enumerate() {
+            let Some(action) = pair[0]
+                .get(agent)
+                .zip(pair[1].get(agent))
+                .and_then(|(a, b)| a.action_to(*b))
+            else {
+                continue;
+            };
+            env.reset_with(std::slice::from_ref(&pair[0]))
+                .map_err(|e| LearnError::Shape(format!("demonstration {d}, step {t}: {e}")))?;
+            obs.extend_from_slice(&env.observations()[agent * od..(agent + 1) * od]);
+            actions.push(action);
+        }
+    }
+    Ok((obs, actions))
+}
+
+/// Trains one network per agent; returns them with each one's final loss.
+pub fn train(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    config: &BcConfig,
+    seed: u64,
+) -> Result<Vec<(Mlp, f32)>, LearnError> {
+    let device = training_device();
+    let od = scenario.obs_dim();
+    let mut rng = Rng::stream(seed, 0xBC);
+    let mut sizes = vec![od];
+    sizes.extend(std::iter::repeat_n(config.hidden, config.layers.max(1)));
+    sizes.push(N_ACTIONS);
+    let mut out = Vec::new();
+    for agent in 0..scenario.n_agents() {
+        let (obs, actions) = pairs(scenario, demos, agent)?;
+        if actions.is_empty() {
+            return Err(LearnError::Shape(format!(
+                "no usable (observation, action) pair for agent {agent}"
+            )));
+        }
+        let mut net = Mlp::new(&sizes, 0.01, &mut rng, &device);
+        let mut optim = AdamConfig::new().init();
+        let n = actions.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut last = f32::NAN;
+        for _ in 0..config.epochs {
+            for i in (1..n).rev() {
+                order.swap(i, rng.below(i as u32 + 1) as usize);
+            }
+            for rows in order.chunks(config.batch.max(1)) {
+                let mut x = Vec::with_capacity(rows.len() * od);
+                for &r in rows {
+                    x.extend_from_slice(&obs[r * od..(r + 1) * od]);
+                }
+                let a: Vec<u8> = rows.iter().map(|&r| actions[r]).collect();
+                let logp = log_softmax(net.forward(matrix(x, rows.len(), od, &device)), 1);
+                let loss = logp.gather(1, indices(&a, &device)).mean().neg();
+                last = scalar(loss.clone().reshape([1]))?;
+                let grads = GradientsParams::from_grads(loss.backward(), &net);
+                net = optim.step(config.lr, net, grads);
+            }
+        }
+        out.push((net.valid(), last));
+    }
+    Ok(out)
+}
+
+/// Cloned agents flying the control layer: agent `k` acts with network `k`
+/// (greedy).
+pub struct BcPolicy {
+    /// One network per agent.
+    pub nets: Vec<Mlp>,
+    /// The first backend error met (a policy cannot return one mid-episode).
+    pub error: Option<LearnError>,
+}
+
+impl swarm_sim::Policy for BcPolicy {
+    fn act(&mut self, env: &VecEnv, _rngs: &mut [Rng], actions: &mut [u8]) {
+        let (n, od, envs) = (env.n_agents(), env.obs_dim(), env.n_envs());
+        let device = crate::backend::inference_device();
+        for (agent, net) in self.nets.iter().enumerate().take(n) {
+            let mut x = Vec::with_capacity(envs * od);
+            for e in 0..envs {
+                let slot = e * n + agent;
+                x.extend_from_slice(&env.observations()[slot * od..(slot + 1) * od]);
+            }
+            let logits = match crate::tensors::values(net.forward(matrix(x, envs, od, &device))) {
+                Ok(l) => l,
+                Err(e) => {
+                    self.error.get_or_insert(e);
+                    Vec::new()
+                }
+            };
+            for e in 0..envs {
+                actions[e * n + agent] = logits
+                    .get(e * N_ACTIONS..(e + 1) * N_ACTIONS)
+                    .map_or(0, crate::mappo::greedy);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Actions are inferred from consecutive cells; jumps are left out.
+    #[test]
+    fn action_inference_from_cells() {
+        let scenario = Scenario::resolve("homing").unwrap();
+        let demo = vec![
+            vec![Cell::new(0, 0), Cell::new(5, 5), Cell::new(9, 9)],
+            vec![Cell::new(1, 0), Cell::new(5, 5), Cell::new(9, 8)],
+            vec![Cell::new(1, 1), Cell::new(7, 5), Cell::new(9, 8)],
+        ];
+        let (obs, actions) = pairs(&scenario, &[demo.clone()], 0).unwrap();
+        assert_eq!(actions, [1, 3]); // right, then forward
+        assert_eq!(obs.len(), 2 * scenario.obs_dim());
+        let (_, actions) = pairs(&scenario, &[demo.clone()], 1).unwrap();
+        assert_eq!(actions, [0]); // stop; the jump of two cells is left out
+        let (_, actions) = pairs(&scenario, &[demo], 2).unwrap();
+        assert_eq!(actions, [4, 0]);
+    }
+
+    /// Cloning the scripted homing swarm from 100 demonstrations beats random.
+    #[test]
+    fn cloned_homing_beats_random() {
+        use swarm_sim::{Init, RandomPolicy, run_episodes, scripted_for};
+        let scenario = Scenario::resolve("homing").unwrap();
+        let demos: Vec<_> = run_episodes(
+            &scenario,
+            &mut scripted_for(&scenario),
+            100,
+            1,
+            &Init::Random,
+            true,
+        )
+        .unwrap()
+        .into_iter()
+        .map(|e| e.cells.unwrap())
+        .collect();
+        let config = BcConfig {
+            epochs: 5,
+            ..BcConfig::default()
+        };
+        let nets = train(&scenario, &demos, &config, 0)
+            .unwrap()
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect();
+        let mean = |eps: Vec<swarm_sim::Episode>| {
+            eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len() as f64
+        };
+        let mut policy = BcPolicy { nets, error: None };
+        let bc = mean(run_episodes(&scenario, &mut policy, 100, 4, &Init::Random, false).unwrap());
+        assert!(policy.error.is_none());
+        let random =
+            mean(run_episodes(&scenario, &mut RandomPolicy, 100, 4, &Init::Random, false).unwrap());
+        assert!(bc > random + 50.0, "bc {bc} vs random {random}");
+    }
+}
