@@ -166,10 +166,10 @@ mod tests {
             vec![Cell::new(1, 0), Cell::new(5, 5), Cell::new(9, 8)],
             vec![Cell::new(1, 1), Cell::new(7, 5), Cell::new(9, 8)],
         ];
-        let (obs, actions) = pairs(&scenario, &[demo.clone()], 0).unwrap();
+        let (obs, actions) = pairs(&scenario, std::slice::from_ref(&demo), 0).unwrap();
         assert_eq!(actions, [1, 3]); // right, then forward
         assert_eq!(obs.len(), 2 * scenario.obs_dim());
-        let (_, actions) = pairs(&scenario, &[demo.clone()], 1).unwrap();
+        let (_, actions) = pairs(&scenario, std::slice::from_ref(&demo), 1).unwrap();
         assert_eq!(actions, [0]); // stop; the jump of two cells is left out
         let (_, actions) = pairs(&scenario, &[demo], 2).unwrap();
         assert_eq!(actions, [4, 0]);
