@@ -1,7 +1,7 @@
 //! swarmtwin's learners, on burn's `flex` CPU backend: PS-MAPPO for the experts
 //! and as the MA-GAIL generator ([`mappo`]), evaluation ([`eval`]) and model files
 //! with their cards ([`model`]), and MA-GAIL with demonstration sharing
-//! ([`magail`]). BC and PS-AIRL arrive with issue 5.
+//! ([`magail`]), with the paper's baselines BC ([`bc`]) and PS-AIRL ([`psairl`]).
 //!
 //! Like `swarm_sim`, this crate is synchronous, seeded and touches no files or
 //! clocks: models and checkpoints come and go as bytes, and the binary times,
@@ -15,6 +15,7 @@ pub mod magail;
 pub mod mappo;
 pub mod model;
 pub mod nets;
+pub mod psairl;
 pub mod tensors;
 
 pub use mappo::{Mappo, MappoConfig};

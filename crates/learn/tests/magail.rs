@@ -49,3 +49,37 @@ fn smoke_run_beats_random_on_homing() {
         "learned {learned} vs random {random}"
     );
 }
+
+/// PS-AIRL, the baseline, on the same small budget also learns homing from the
+/// scripted demonstrations (less reliably than MA-GAIL; the bar is lower).
+#[test]
+fn psairl_smoke_run_beats_random_on_homing() {
+    use swarm_learn::psairl::{PsAirl, PsAirlConfig};
+    let scenario = Scenario::resolve("homing").unwrap();
+    let demos: Vec<_> = run_episodes(
+        &scenario,
+        &mut scripted_for(&scenario),
+        200,
+        1,
+        &Init::Random,
+        true,
+    )
+    .unwrap()
+    .into_iter()
+    .map(|e| e.cells.unwrap())
+    .collect();
+    let config = PsAirlConfig {
+        base: MagailConfig {
+            episodes: 1_600,
+            ..MagailConfig::default()
+        },
+    };
+    let mut airl = PsAirl::new(&scenario, &demos, config, 3).unwrap();
+    let mut last = Vec::new();
+    while !airl.done() {
+        last.push(airl.iterate().unwrap().0);
+    }
+    let learned = last.iter().rev().take(5).sum::<f64>() / 5.0;
+    println!("ps-airl learned {learned:.1}");
+    assert!(learned > -244.0 + 50.0, "ps-airl {learned}");
+}
