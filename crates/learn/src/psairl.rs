@@ -42,19 +42,11 @@ impl AirlNet {
 
 /// PS-AIRL settings: MA-GAIL's (schedule, discriminator size, generator), whose
 /// demonstration-sharing switches do not apply.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PsAirlConfig {
     /// Schedule, discriminator size and learning rate, generator.
     pub base: MagailConfig,
-}
-
-impl Default for PsAirlConfig {
-    fn default() -> Self {
-        Self {
-            base: MagailConfig::default(),
-        }
-    }
 }
 
 /// Expert transitions `(o, o')` of every agent from demonstrations, flattened.
