@@ -1,8 +1,9 @@
 //! Ingestion: a bag of recorded poses becomes control-layer demonstrations.
 //!
-//! Each robot's pose is sampled at the control period (`takeoff_s + k *
-//! control_period_s` after each `/arena/episode` marker, or after the start of each
-//! fixed-length episode when a bag has no markers), mapped to its grid cell, and
+//! Each robot's pose is sampled once per control step, a quarter period before
+//! each next goal (`takeoff_s + k * control_period_s - period / 4` after each
+//! `/arena/episode` marker, or after the start of each fixed-length episode when a
+//! bag has no markers), mapped to its grid cell, and
 //! the actions are inferred from consecutive cells. Everything odd is counted in a
 //! [`QualityReport`]: gaps, jumps of more than one cell per step, robots missing
 //! from an episode, NaN or infinite poses, stamps out of order, ambiguous actions.
@@ -97,12 +98,18 @@ pub struct QualityReport {
     pub missing_robots: Vec<(u32, String)>,
     /// Poses with NaN or infinite coordinates (skipped).
     pub non_finite: u64,
+    /// Poses outside the arena (skipped; an arena offset or a wrong scenario).
+    pub off_arena: u64,
+    /// Samples where two robots stood in one cell (the episode is left out).
+    pub shared_cells: u64,
+    /// Robots beyond the scenario's agent count (the first by number are used).
+    pub extra_robots: usize,
     /// Poses whose log time is earlier than the robot's previous one.
     pub out_of_order: u64,
     /// Messages that did not decode as their type (skipped).
     pub undecodable: u64,
-    /// Steps whose action cannot be told from the cells (a stay that a blocked
-    /// move would also explain, or a jump).
+    /// Stays that a blocked move would also explain (the action cannot be told
+    /// from the cells); jumps are counted apart.
     pub ambiguous_actions: usize,
     /// Whether `/arena/entities` disagreed with the scenario's fixed cells.
     pub entities_mismatch: bool,
@@ -164,6 +171,11 @@ impl Ingest<'_> {
             self.report.non_finite += 1;
             return;
         }
+        let m = &self.scenario.motion;
+        if !(0.0..=m.arena_x_m).contains(&x) || !(0.0..=m.arena_y_m).contains(&y) {
+            self.report.off_arena += 1;
+            return;
+        }
         if t < self.last_seen[i] {
             self.report.out_of_order += 1;
         }
@@ -175,10 +187,11 @@ impl Ingest<'_> {
             poses: Vec::new(),
         });
         if !self.report.used_markers && t >= current.start_ns + episode_len {
-            // Fixed-length episodes: this pose opens the next one.
+            // Fixed-length episodes: this pose opens the next one (so the spacing
+            // between episodes never accumulates into drift).
             let next = EpisodeBuffer {
                 episode: current.episode + 1,
-                start_ns: current.start_ns + episode_len * ((t - current.start_ns) / episode_len),
+                start_ns: t,
                 poses: Vec::new(),
             };
             let done = std::mem::replace(current, next);
@@ -217,6 +230,9 @@ impl Ingest<'_> {
         let steps = self.scenario.episode.steps as usize;
         let m = &self.scenario.motion;
         let tolerance = (self.options.tolerance_s * 1e9) as u64;
+        // Sample a quarter period before each next goal, when the drone has long
+        // arrived and hovers (see docs/decisions.md).
+        let lead = (0.25 * m.control_period_s).min(0.5 * m.takeoff_s);
         let mut robots: Vec<(usize, String)> = self.robots.iter().cloned().enumerate().collect();
         robots.sort_by_key(|(_, name)| robot_key(name));
         let mut ok = robots.len() >= n;
@@ -246,7 +262,8 @@ impl Ingest<'_> {
             let mut cursor = 0;
             for (step, row) in cells.iter_mut().enumerate() {
                 let at = buffer.start_ns
-                    + ((m.takeoff_s + step as f64 * m.control_period_s) * 1e9).round() as u64;
+                    + ((m.takeoff_s + step as f64 * m.control_period_s - lead) * 1e9).round()
+                        as u64;
                 while cursor + 1 < track.len() && track[cursor + 1].0 <= at {
                     cursor += 1;
                 }
@@ -272,6 +289,14 @@ impl Ingest<'_> {
         if !ok {
             return;
         }
+        let shared = cells
+            .iter()
+            .filter(|row| row.iter().enumerate().any(|(i, c)| row[..i].contains(c)))
+            .count();
+        if shared > 0 {
+            self.report.shared_cells += shared as u64;
+            return;
+        }
         let actions = self.infer_actions(&cells);
         self.report.episodes_kept += 1;
         self.demos.push(Demonstration {
@@ -293,22 +318,23 @@ impl Ingest<'_> {
                 before
                     .iter()
                     .zip(after)
-                    .map(|(&from, &to)| {
+                    .enumerate()
+                    .map(|(i, (&from, &to))| {
                         let action = from.action_to(to);
                         match action {
-                            None => {
-                                self.report.jumps += 1;
-                                self.report.ambiguous_actions += 1;
-                            }
+                            None => self.report.jumps += 1,
                             Some(0) => {
-                                // Staying put is also what a blocked move does.
+                                // Staying put is also what a blocked move does; moves
+                                // resolve in id order, so lower ids block from where
+                                // they went, higher ids from where they were.
                                 let blocked = ACTION_DELTAS[1..].iter().any(|&(dx, dy)| {
                                     let c = Cell::new(from.x + dx, from.y + dy);
                                     c.x < 0
                                         || c.y < 0
                                         || c.x >= w
                                         || c.y >= h
-                                        || before.contains(&c)
+                                        || after[..i].contains(&c)
+                                        || before[i + 1..].contains(&c)
                                 });
                                 if blocked {
                                     self.report.ambiguous_actions += 1;
@@ -434,6 +460,7 @@ pub fn ingest(
     }
     let mut robots = state.robots.clone();
     robots.sort_by_key(|r| robot_key(r));
+    state.report.extra_robots = robots.len().saturating_sub(scenario.n_agents());
     state.report.robots = robots;
     Ok((state.demos, state.report))
 }

@@ -119,6 +119,14 @@ pub struct BagWriter {
 impl BagWriter {
     /// Creates the bag folder `dir` (which must not exist yet, or be empty).
     pub fn create(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
+        if options.max_bag_size_bytes.is_some_and(|b| b < 4096)
+            || options.max_bag_duration_ns == Some(0)
+            || options.chunk_size_bytes == 0
+        {
+            return Err(BagError::Usage(format!(
+                "bag split limits must be positive (size at least 4 KiB): {options:?}"
+            )));
+        }
         if dir.exists() {
             let empty = std::fs::read_dir(dir)
                 .map_err(|e| BagError::io(dir, "looking into the output folder", e))?

@@ -114,6 +114,56 @@ pub struct CheckReport {
     pub quality: QualityReport,
 }
 
+fn no_robots(bag_path: &Path, options: &IngestOptions) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: no robot poses found (looked for {}); name the robots' topics with --topics, --tf or --odom",
+        bag_path.display(),
+        match &options.source {
+            PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
+            PoseSource::Tf(p) => format!("/tf child frames {p}"),
+            PoseSource::Odometry(p) => format!("Odometry topics {p}"),
+        }
+    )
+}
+
+/// The demonstrations of `bags` for `scenario`, refusing a bag without robots,
+/// without a complete episode, or recorded around other fixed entities.
+pub fn load_demonstrations(
+    bags: &[std::path::PathBuf],
+    scenario: &Scenario,
+    source: &PoseSourceArgs,
+) -> anyhow::Result<Vec<Vec<Vec<swarm_sim::Cell>>>> {
+    let options = ingest_options(source)?;
+    let mut demos = Vec::new();
+    for path in bags {
+        let bag = Bag::open(path)?;
+        let (found, quality) = ingest(&bag, scenario, &options)
+            .with_context(|| format!("ingesting {}", path.display()))?;
+        if quality.robots.is_empty() {
+            return Err(no_robots(path, &options));
+        }
+        if quality.entities_mismatch {
+            anyhow::bail!(
+                "{}: its /arena/entities are not the fixed cells of scenario `{}`; was it recorded in another scenario? (see `swarmtwin bag check`)",
+                path.display(),
+                scenario.name
+            );
+        }
+        if found.is_empty() {
+            anyhow::bail!(
+                "{}: no complete demonstration ({} episodes found, {} gaps, {} off the arena, {} shared cells); see `swarmtwin bag check`",
+                path.display(),
+                quality.episodes_found,
+                quality.gaps.len(),
+                quality.off_arena,
+                quality.shared_cells
+            );
+        }
+        demos.extend(found.into_iter().map(|d| d.cells));
+    }
+    Ok(demos)
+}
+
 /// Checks a bag: every record readable, and ingestion's quality report.
 pub fn check_bag(
     bag_path: &Path,
@@ -122,17 +172,10 @@ pub fn check_bag(
 ) -> anyhow::Result<CheckReport> {
     let bag = Bag::open(bag_path)?;
     let messages = bag.read(Damage::Refuse, |_| Ok(()))?.messages;
-    let (demos, quality) = ingest(&bag, scenario, &ingest_options(source)?)?;
+    let options = ingest_options(source)?;
+    let (demos, quality) = ingest(&bag, scenario, &options)?;
     if quality.robots.is_empty() {
-        anyhow::bail!(
-            "{}: no robot poses found (looked for {}); name the robots' topics with --topics, --tf or --odom",
-            bag_path.display(),
-            match &ingest_options(source)?.source {
-                PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
-                PoseSource::Tf(p) => format!("/tf child frames {p}"),
-                PoseSource::Odometry(p) => format!("Odometry topics {p}"),
-            }
-        );
+        return Err(no_robots(bag_path, &options));
     }
     Ok(CheckReport {
         bag: bag_path.display().to_string(),
@@ -159,12 +202,10 @@ pub fn check(args: &BagCheckArgs) -> anyhow::Result<()> {
         r.bag, r.messages
     );
     println!(
-        "robots: {} ({} poses each: {})",
-        q.robots.join(", "),
-        q.poses_per_robot.len(),
+        "robots: {}",
         q.poses_per_robot
-            .values()
-            .map(u64::to_string)
+            .iter()
+            .map(|(robot, n)| format!("{robot} ({n} poses)"))
             .collect::<Vec<_>>()
             .join(", ")
     );
@@ -179,10 +220,13 @@ pub fn check(args: &BagCheckArgs) -> anyhow::Result<()> {
         q.episodes_kept
     );
     println!(
-        "gaps: {}  jumps: {}  missing robots: {}  non-finite poses: {}  out-of-order stamps: {}  undecodable: {}  ambiguous actions: {}{}",
+        "gaps: {}  jumps: {}  missing robots: {}  extra robots: {}  off the arena: {}  shared cells: {}  non-finite poses: {}  out-of-order stamps: {}  undecodable: {}  ambiguous actions: {}{}",
         q.gaps.len(),
         q.jumps,
         q.missing_robots.len(),
+        q.extra_robots,
+        q.off_arena,
+        q.shared_cells,
         q.non_finite,
         q.out_of_order,
         q.undecodable,

@@ -212,7 +212,16 @@ pub fn bench_bag(pool_episodes: u32) -> anyhow::Result<BagBench> {
         Bag, BagWriter, Damage, IngestOptions, PoolRecorder, QosProfile, WriterOptions, ingest,
     };
     use swarm_msgs::geometry_msgs::PoseStamped;
-    let scratch = std::env::temp_dir().join(format!("swarmtwin-bench-bag-{}", std::process::id()));
+    /// Removes the scratch folder however the benchmark ends.
+    struct Scratch(std::path::PathBuf);
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+    let guard =
+        Scratch(std::env::temp_dir().join(format!("swarmtwin-bench-bag-{}", std::process::id())));
+    let scratch = guard.0.clone();
     let _ = std::fs::remove_dir_all(&scratch);
     std::fs::create_dir_all(&scratch).with_context(|| format!("creating {}", scratch.display()))?;
     let options = WriterOptions {
@@ -288,7 +297,7 @@ pub fn bench_bag(pool_episodes: u32) -> anyhow::Result<BagBench> {
         "ingested {} of {pool_episodes} episodes",
         demos.len()
     );
-    let _ = std::fs::remove_dir_all(&scratch);
+    drop(guard);
     Ok(BagBench {
         bag_write_msgs_per_s: n as f64 / write_s,
         bag_read_msgs_per_s: report.messages as f64 / read_s,

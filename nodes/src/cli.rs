@@ -301,8 +301,8 @@ pub struct DemosArgs {
     /// The bag folder to create (must not exist).
     #[arg(long)]
     pub out: PathBuf,
-    /// Split into a new .mcap file every this many megabytes.
-    #[arg(long)]
+    /// Split into a new .mcap file every this many MiB (1 to 1048576).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_048_576))]
     pub max_bag_size: Option<u64>,
     /// Print one JSON object on stdout instead of a line.
     #[arg(long)]

@@ -24,7 +24,7 @@ pub struct EvalReport {
     pub episodes: usize,
     /// Seed.
     pub seed: u64,
-    /// Mean true return of the model (greedy actions).
+    /// Mean true return of the model (actions chosen as its card says).
     pub mean_return: f64,
     /// Standard deviation.
     pub std_return: f64,
@@ -60,33 +60,42 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
     let model = load_model(&args.model)?;
     model.check(&scenario)?;
     let init = match (args.init, &args.bag) {
-        (InitArg::Random, _) => Init::Random,
+        (InitArg::Random, None) => Init::Random,
+        (InitArg::Random, Some(_)) => {
+            anyhow::bail!("--bag is only read with --init dataset (initial states from the bag)")
+        }
         (InitArg::Dataset, None) => {
             anyhow::bail!("--init dataset takes its initial states from a bag: add --bag DIR")
         }
         (InitArg::Dataset, Some(bag)) => {
-            let (demos, _) = swarm_bags::ingest(
-                &swarm_bags::Bag::open(bag)?,
+            let source = crate::cli::PoseSourceArgs {
+                topics: "/cf*/pose".into(),
+                tf: None,
+                odom: None,
+            };
+            let demos = crate::bags_cmd::load_demonstrations(
+                std::slice::from_ref(bag),
                 &scenario,
-                &swarm_bags::IngestOptions::default(),
+                &source,
             )?;
-            let starts: Vec<Vec<swarm_sim::Cell>> = demos
-                .into_iter()
-                .filter_map(|d| d.cells.into_iter().next())
-                .collect();
-            if starts.is_empty() {
-                anyhow::bail!(
-                    "{}: no complete demonstration to take initial states from (see `swarmtwin bag check`)",
-                    bag.display()
-                );
-            }
-            Init::Dataset(starts)
+            Init::Dataset(
+                demos
+                    .into_iter()
+                    .filter_map(|d| d.into_iter().next())
+                    .collect(),
+            )
         }
     };
     let (expert, expert_name) = match &args.expert {
         Some(dir) => (load_model(dir)?, dir.display().to_string()),
         None => shipped::expert(&scenario.name)?,
     };
+    if let Err(e) = expert.check(&scenario) {
+        anyhow::bail!(
+            "the expert to normalise against ({expert_name}) does not fit {}: {e}; pass one that does with --expert DIR",
+            args.scenario
+        );
+    }
     let episodes = args.episodes as usize;
     let returns = |eps: Vec<swarm_sim::Episode>| -> Vec<f64> {
         eps.iter().map(|e| f64::from(e.episode_return)).collect()

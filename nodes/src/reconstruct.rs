@@ -5,13 +5,12 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
-use swarm_bags::{Bag, ingest};
 use swarm_learn::magail::{Magail, MagailConfig};
 use swarm_learn::model::{ModelCard, TrainingCard};
 use swarm_sim::{N_ACTIONS, Scenario};
 
 use crate::Outcome;
-use crate::bags_cmd::ingest_options;
+use crate::bags_cmd::load_demonstrations;
 use crate::cli::{Algo, ReconstructArgs};
 use crate::model_io::save_model;
 use crate::plot::{Series, line_chart};
@@ -51,22 +50,13 @@ pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> 
             args.out.display()
         );
     }
-    let options = ingest_options(&args.source)?;
-    let mut demos = Vec::new();
-    for path in &args.bags {
-        let bag = Bag::open(path)?;
-        let (found, quality) = ingest(&bag, &scenario, &options)
-            .with_context(|| format!("ingesting {}", path.display()))?;
-        if found.is_empty() {
-            bail!(
-                "{}: no complete demonstration ({} episodes found, {} gaps, {} robots); see `swarmtwin bag check`",
-                path.display(),
-                quality.episodes_found,
-                quality.gaps.len(),
-                quality.robots.len()
-            );
-        }
-        demos.extend(found.into_iter().map(|d| d.cells));
+    let mut demos = load_demonstrations(&args.bags, &scenario, &args.source)?;
+    if demos.len() < args.demos {
+        eprintln!(
+            "reconstruct: the bags hold {} complete demonstrations; using all of them (--demos {} asked for more)",
+            demos.len(),
+            args.demos
+        );
     }
     demos.truncate(args.demos.max(1));
     let config = MagailConfig {
@@ -123,7 +113,14 @@ pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> 
         "ma-gail",
         &scenario,
         vec![scenario.obs_dim(), hidden, hidden, N_ACTIONS],
-        serde_json::to_value(&config)?,
+        serde_json::json!({
+            "algorithm": config,
+            "data": {
+                "bags": args.bags.iter().map(|b| b.display().to_string()).collect::<Vec<_>>(),
+                "demonstrations": demos.len(),
+                "demonstrations_digest": swarm_learn::model::content_hash(serde_json::to_string(&demos)?.as_bytes()),
+            },
+        }),
         TrainingCard {
             seed: args.seed,
             episodes: generator.episodes(),

@@ -52,7 +52,7 @@ pub fn curve_csv(rows: &[CurveRow]) -> String {
     out.push('\n');
     for r in rows {
         out.push_str(&format!(
-            "{},{:.3},{:.5},{:.5},{:.6},{:.6},{:.6}\n",
+            "{},{},{},{},{},{},{}\n",
             r.episodes,
             r.wall_s,
             r.mean_return,
@@ -110,6 +110,16 @@ pub fn time_to_95(rows: &[CurveRow]) -> Option<f64> {
             }
         })
         .map(|r| r.wall_s)
+}
+
+/// The plateau rule: the best smoothed return so far, and when it was set; a
+/// row improves on it only by rising more than 0.01 above it.
+fn improve(best: &mut f64, best_at: &mut u64, row: &CurveRow) {
+    let gain = row.smoothed_return - *best;
+    if !best.is_finite() || row.smoothed_return > *best + 0.01 * gain.abs().max(1.0) {
+        *best = best.max(row.smoothed_return);
+        *best_at = row.episodes;
+    }
 }
 
 /// What `train-expert` reports.
@@ -204,15 +214,12 @@ pub fn train_expert(args: &TrainExpertArgs) -> anyhow::Result<TrainReport> {
     let session = Instant::now();
     let mut last_checkpoint = Instant::now();
     let (mut rollout_time, mut agent_steps) = (Duration::ZERO, 0u64);
-    let mut best = rows
-        .iter()
-        .map(|r| r.smoothed_return)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut best_at = rows
-        .iter()
-        .find(|r| r.smoothed_return >= best)
-        .map_or(0, |r| r.episodes);
-    let first_smoothed = rows.first().map(|r| r.smoothed_return);
+    // Replay the plateau rule over the restored curve, so a resumed run stops
+    // where the uninterrupted one would.
+    let (mut best, mut best_at) = (f64::NEG_INFINITY, 0u64);
+    for r in &rows {
+        improve(&mut best, &mut best_at, r);
+    }
     let stopped = loop {
         if mappo.episodes() >= max_episodes {
             break "episodes";
@@ -246,11 +253,8 @@ pub fn train_expert(args: &TrainExpertArgs) -> anyhow::Result<TrainReport> {
         bar.set_position(mappo.episodes());
         bar.set_message(format!("mean return {smoothed:.2}"));
 
-        // Plateau: no gain of more than 1% of the rise so far for `patience` episodes.
-        let rise = (best - first_smoothed.unwrap_or(smoothed)).abs();
-        if smoothed > best + 0.01 * rise.max(1.0) || !best.is_finite() {
-            best = best.max(smoothed);
-            best_at = mappo.episodes();
+        if let Some(row) = rows.last() {
+            improve(&mut best, &mut best_at, row);
         }
         if mappo.episodes() >= args.min_episodes && mappo.episodes() - best_at >= args.patience {
             break "plateau";
@@ -341,7 +345,7 @@ pub fn run(args: &TrainExpertArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
-            "trained {} expert: {} episodes in {:.1} s ({}), smoothed return {:.3}, 95% of plateau after {} ; model in {}",
+            "trained {} expert: {} episodes in {:.1} s (stopped at {}), smoothed return {:.3}, 95% of the rise after {}; model in {}",
             report.scenario,
             report.episodes,
             report.wall_time_s,

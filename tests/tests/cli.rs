@@ -166,7 +166,17 @@ fn unbuilt_commands_say_so_and_exit_2() {
     for args in [
         vec!["demo"],
         vec!["observe", "--out", "x"],
-        vec!["reconstruct", "--bag", "x"],
+        vec![
+            "reconstruct",
+            "--bag",
+            "x",
+            "--scenario",
+            "homing",
+            "--algo",
+            "bc",
+            "--out",
+            "y",
+        ],
     ] {
         let out = swarmtwin(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");

@@ -131,6 +131,31 @@ impl MotionConfig {
                 ),
             ));
         }
+        let whole = |x: f64| (x - x.round()).abs() < 1e-6 && x.round() >= 1.0;
+        if !whole(self.physics_rate_hz / self.pose_rate_hz) {
+            return Err((
+                "pose_rate_hz".into(),
+                format!(
+                    "{} Hz does not divide physics_rate_hz ({} Hz) into whole steps",
+                    self.pose_rate_hz, self.physics_rate_hz
+                ),
+            ));
+        }
+        for (field, seconds) in [
+            ("control_period_s", self.control_period_s),
+            ("takeoff_s", self.takeoff_s),
+        ] {
+            let ticks = seconds * self.physics_rate_hz;
+            if (ticks - ticks.round()).abs() > 1e-6 {
+                return Err((
+                    field.into(),
+                    format!(
+                        "{seconds} s is not a whole number of physics steps at {} Hz",
+                        self.physics_rate_hz
+                    ),
+                ));
+            }
+        }
         let cell = (self.arena_x_m / f64::from(width)).min(self.arena_y_m / f64::from(height));
         if cell < self.min_separation_m {
             return Err((
