@@ -3,11 +3,12 @@
 
 use serde::Serialize;
 use swarm_learn::eval::{evaluate_model, normalized};
-use swarm_sim::{Init, RandomPolicy, Scenario, Summary, run_episodes};
+use swarm_sim::{Init, RandomPolicy, Scenario, run_episodes};
 
 use crate::cli::{EvalArgs, InitArg};
 use crate::model_io::load_model;
 use crate::shipped;
+use crate::sim::ReturnStats;
 
 /// What `eval --json` prints.
 #[derive(Debug, Serialize)]
@@ -24,20 +25,9 @@ pub struct EvalReport {
     pub episodes: usize,
     /// Seed.
     pub seed: u64,
-    /// Mean true return of the model (actions chosen as its card says).
-    pub mean_return: f64,
-    /// Standard deviation.
-    pub std_return: f64,
-    /// Smallest.
-    pub min_return: f64,
-    /// 25th percentile.
-    pub q1_return: f64,
-    /// Median.
-    pub median_return: f64,
-    /// 75th percentile.
-    pub q3_return: f64,
-    /// Largest.
-    pub max_return: f64,
+    /// The model's returns (actions chosen as its card says).
+    #[serde(flatten)]
+    pub stats: ReturnStats,
     /// Every episode's return.
     pub returns: Vec<f64>,
     /// The random swarm's mean return on the same initial states.
@@ -114,7 +104,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
         &init,
         false,
     )?);
-    let s = Summary::of(&ours).ok_or_else(|| anyhow::anyhow!("no episodes were run"))?;
+    let stats = ReturnStats::of(&ours)?;
     let (random_mean, expert_mean) = (mean(&random), mean(&theirs));
     Ok(EvalReport {
         scenario: scenario.name.clone(),
@@ -126,18 +116,12 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
         },
         episodes,
         seed: args.seed,
-        mean_return: s.mean,
-        std_return: s.std,
-        min_return: s.min,
-        q1_return: s.q1,
-        median_return: s.median,
-        q3_return: s.q3,
-        max_return: s.max,
+        stats,
         returns: ours,
         random_mean_return: random_mean,
         expert_mean_return: expert_mean,
         expert: expert_name,
-        normalized: normalized(s.mean, random_mean, expert_mean),
+        normalized: normalized(stats.mean_return, random_mean, expert_mean),
     })
 }
 
@@ -152,16 +136,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         "{} ({}) in {}: {} episodes from {} starts, seed {}",
         r.model, r.algorithm, r.scenario, r.episodes, r.init, r.seed
     );
-    println!(
-        "true episode return: mean {:.3}  std {:.3}  min {:.3}  q1 {:.3}  median {:.3}  q3 {:.3}  max {:.3}",
-        r.mean_return,
-        r.std_return,
-        r.min_return,
-        r.q1_return,
-        r.median_return,
-        r.q3_return,
-        r.max_return
-    );
+    println!("{}", r.stats.line());
     println!(
         "random swarm {:.3}, expert {:.3} ({}): normalised {}",
         r.random_mean_return,

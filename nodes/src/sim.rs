@@ -9,6 +9,55 @@ use swarm_sim::{
 
 use crate::cli::{SimArgs, SimPolicy};
 
+/// Mean, spread and quartiles of episode returns, as every command reports them.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ReturnStats {
+    /// Mean true episode return (per-agent sums averaged over agents).
+    pub mean_return: f64,
+    /// Standard deviation of the episode returns.
+    pub std_return: f64,
+    /// Smallest return.
+    pub min_return: f64,
+    /// 25th percentile.
+    pub q1_return: f64,
+    /// Median.
+    pub median_return: f64,
+    /// 75th percentile.
+    pub q3_return: f64,
+    /// Largest return.
+    pub max_return: f64,
+}
+
+impl ReturnStats {
+    /// The statistics of `returns`; an error for none.
+    pub fn of(returns: &[f64]) -> anyhow::Result<Self> {
+        let s = Summary::of(returns).context("no episodes were run")?;
+        Ok(Self {
+            mean_return: s.mean,
+            std_return: s.std,
+            min_return: s.min,
+            q1_return: s.q1,
+            median_return: s.median,
+            q3_return: s.q3,
+            max_return: s.max,
+        })
+    }
+
+    /// One line for humans.
+    pub fn line(&self) -> String {
+        format!(
+            "true episode return: mean {:.3}  std {:.3}  min {:.3}  q1 {:.3}  median {:.3}  q3 {:.3}  max {:.3}",
+            self.mean_return,
+            self.std_return,
+            self.min_return,
+            self.q1_return,
+            self.median_return,
+            self.q3_return,
+            self.max_return
+        )
+    }
+}
+
 /// What `sim --json` prints.
 #[derive(Debug, Serialize)]
 pub struct SimReport {
@@ -24,20 +73,9 @@ pub struct SimReport {
     pub epsilon: f32,
     /// Where episodes started.
     pub init: &'static str,
-    /// Mean true episode return (per-agent sums averaged over agents).
-    pub mean_return: f64,
-    /// Standard deviation of the episode returns.
-    pub std_return: f64,
-    /// Smallest return.
-    pub min_return: f64,
-    /// 25th percentile.
-    pub q1_return: f64,
-    /// Median.
-    pub median_return: f64,
-    /// 75th percentile.
-    pub q3_return: f64,
-    /// Largest return.
-    pub max_return: f64,
+    /// Mean, spread and quartiles of the episode returns.
+    #[serde(flatten)]
+    pub stats: ReturnStats,
     /// Every episode's return, in episode order.
     pub returns: Vec<f64>,
 }
@@ -66,7 +104,6 @@ pub fn simulate(args: &SimArgs) -> anyhow::Result<SimReport> {
         .iter()
         .map(|e| f64::from(e.episode_return))
         .collect();
-    let s = Summary::of(&returns).context("no episodes were run")?;
     Ok(SimReport {
         scenario: scenario.name.clone(),
         policy: name,
@@ -74,13 +111,7 @@ pub fn simulate(args: &SimArgs) -> anyhow::Result<SimReport> {
         seed: args.seed,
         epsilon: args.epsilon,
         init: "random",
-        mean_return: s.mean,
-        std_return: s.std,
-        min_return: s.min,
-        q1_return: s.q1,
-        median_return: s.median,
-        q3_return: s.q3,
-        max_return: s.max,
+        stats: ReturnStats::of(&returns)?,
         returns,
     })
 }
@@ -96,15 +127,6 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         "{} swarm in {}: {} episodes from random starts, seed {}, epsilon {}",
         r.policy, r.scenario, r.episodes, r.seed, r.epsilon
     );
-    println!(
-        "true episode return: mean {:.3}  std {:.3}  min {:.3}  q1 {:.3}  median {:.3}  q3 {:.3}  max {:.3}",
-        r.mean_return,
-        r.std_return,
-        r.min_return,
-        r.q1_return,
-        r.median_return,
-        r.q3_return,
-        r.max_return
-    );
+    println!("{}", r.stats.line());
     Ok(())
 }

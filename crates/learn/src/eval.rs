@@ -63,8 +63,30 @@ impl Policy for NeuralPolicy<'_> {
     }
 }
 
-/// Episodes of `model` in `scenario`, choosing actions as its card says; the card
-/// is checked against the scenario first.
+/// Episodes of `model` in `scenario` with sampled (`stochastic`) or greedy
+/// actions; the card is checked against the scenario first.
+pub fn evaluate_with(
+    model: &PolicyModel,
+    scenario: &Scenario,
+    episodes: usize,
+    seed: u64,
+    init: &Init,
+    stochastic: bool,
+) -> Result<Vec<Episode>, LearnError> {
+    model.check(scenario)?;
+    let mut policy = NeuralPolicy {
+        model,
+        stochastic,
+        error: None,
+    };
+    let out = run_episodes(scenario, &mut policy, episodes, seed, init, false)?;
+    match policy.error {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// Episodes of `model` in `scenario`, choosing actions as its card says.
 pub fn evaluate_model(
     model: &PolicyModel,
     scenario: &Scenario,
@@ -72,13 +94,19 @@ pub fn evaluate_model(
     seed: u64,
     init: &Init,
 ) -> Result<Vec<Episode>, LearnError> {
-    model.check(scenario)?;
-    let mut policy = NeuralPolicy::as_carded(model);
-    let out = run_episodes(scenario, &mut policy, episodes, seed, init, false)?;
-    match policy.error {
-        Some(e) => Err(e),
-        None => Ok(out),
-    }
+    let stochastic = model.card.action_selection == SAMPLE;
+    evaluate_with(model, scenario, episodes, seed, init, stochastic)
+}
+
+/// Episodes of `model` with greedy actions, whatever its card says.
+pub fn evaluate_greedy(
+    model: &PolicyModel,
+    scenario: &Scenario,
+    episodes: usize,
+    seed: u64,
+    init: &Init,
+) -> Result<Vec<Episode>, LearnError> {
+    evaluate_with(model, scenario, episodes, seed, init, false)
 }
 
 /// Picks how `model` should choose actions: greedy or sampled, whichever earns
@@ -90,17 +118,8 @@ pub fn choose_action_selection(
     episodes: usize,
     seed: u64,
 ) -> Result<(&'static str, f64, f64), LearnError> {
-    model.check(scenario)?;
     let mean = |stochastic: bool| -> Result<f64, LearnError> {
-        let mut policy = NeuralPolicy {
-            model,
-            stochastic,
-            error: None,
-        };
-        let eps = run_episodes(scenario, &mut policy, episodes, seed, &Init::Random, false)?;
-        if let Some(e) = policy.error {
-            return Err(e);
-        }
+        let eps = evaluate_with(model, scenario, episodes, seed, &Init::Random, stochastic)?;
         Ok(eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len().max(1) as f64)
     };
     let (greedy, sampled) = (mean(false)?, mean(true)?);
@@ -109,23 +128,6 @@ pub fn choose_action_selection(
         greedy,
         sampled,
     ))
-}
-
-/// Episodes of `model` with greedy actions, whatever its card says.
-pub fn evaluate_greedy(
-    model: &PolicyModel,
-    scenario: &Scenario,
-    episodes: usize,
-    seed: u64,
-    init: &Init,
-) -> Result<Vec<Episode>, LearnError> {
-    model.check(scenario)?;
-    let mut policy = NeuralPolicy::greedy(model);
-    let out = run_episodes(scenario, &mut policy, episodes, seed, init, false)?;
-    match policy.error {
-        Some(e) => Err(e),
-        None => Ok(out),
-    }
 }
 
 /// `(model - random) / (expert - random)`: 0 for the random swarm, 1 for the
