@@ -8,7 +8,7 @@ use swarm_bags::{
     Bag, Damage, IngestOptions, PoolRecorder, PoseSource, QualityReport, WriterOptions, ingest,
 };
 use swarm_learn::eval::NeuralPolicy;
-use swarm_sim::{EpsilonPolicy, Init, Policy, RandomPolicy, Scenario, run_episodes, scripted_for};
+use swarm_sim::{Policy, RandomPolicy, Scenario, scripted_for};
 
 use crate::cli::{BagCheckArgs, BagInfoArgs, DemosArgs, PoseSourceArgs};
 use crate::model_io::load_model;
@@ -288,16 +288,12 @@ pub fn demos(args: &DemosArgs) -> anyhow::Result<()> {
         (_, Some(m)) => Box::new(NeuralPolicy::as_carded(m)),
         (_, None) => anyhow::bail!("unknown policy `{}`", args.policy),
     };
-    let mut policy = EpsilonPolicy {
-        inner,
-        epsilon: args.epsilon,
-    };
-    let episodes = run_episodes(
+    let episodes = crate::sim::noisy_episodes(
         &scenario,
-        &mut policy,
+        inner,
+        args.epsilon,
         args.count as usize,
         args.seed,
-        &Init::Random,
         true,
     )
     .context("rolling out the policy")?;

@@ -80,6 +80,19 @@ pub struct SimReport {
     pub returns: Vec<f64>,
 }
 
+/// `count` random-start episodes of `inner` with action noise `epsilon`.
+pub fn noisy_episodes<'a>(
+    scenario: &Scenario,
+    inner: Box<dyn Policy + 'a>,
+    epsilon: f32,
+    count: usize,
+    seed: u64,
+    record: bool,
+) -> Result<Vec<swarm_sim::Episode>, swarm_sim::EnvError> {
+    let mut policy = EpsilonPolicy { inner, epsilon };
+    run_episodes(scenario, &mut policy, count, seed, &Init::Random, record)
+}
+
 /// Runs the episodes and summarises them.
 pub fn simulate(args: &SimArgs) -> anyhow::Result<SimReport> {
     let scenario = Scenario::resolve(&args.scenario)?;
@@ -87,16 +100,12 @@ pub fn simulate(args: &SimArgs) -> anyhow::Result<SimReport> {
         SimPolicy::Scripted => ("scripted", scripted_for(&scenario)),
         SimPolicy::Random => ("random", Box::new(RandomPolicy)),
     };
-    let mut policy = EpsilonPolicy {
-        inner,
-        epsilon: args.epsilon,
-    };
-    let episodes = run_episodes(
+    let episodes = noisy_episodes(
         &scenario,
-        &mut policy,
+        inner,
+        args.epsilon,
         args.episodes as usize,
         args.seed,
-        &Init::Random,
         false,
     )
     .context("running episodes")?;
