@@ -30,7 +30,7 @@ pub enum Command {
     /// What a bag holds, and whether it is sound
     #[command(subcommand)]
     Bag(BagCommand),
-    /// Reconstruct a swarm's behaviour from bags with MA-GAIL (BC and PS-AIRL: issue 5)
+    /// Reconstruct a swarm's behaviour from bags with MA-GAIL, BC or PS-AIRL
     Reconstruct(ReconstructArgs),
     /// Fly a model on the twin, side by side with a bag or the live swarm [not built
     /// yet: issue 6]
@@ -226,7 +226,8 @@ pub struct EvalArgs {
     /// Where episodes start.
     #[arg(long, value_enum, default_value_t = InitArg::Random)]
     pub init: InitArg,
-    /// Bag whose initial states `--init dataset` uses.
+    /// Demonstrations: their initial states for `--init dataset`, and with any
+    /// init, each swarm's behaviour distance to them.
     #[arg(long)]
     pub bag: Option<PathBuf>,
     /// Seed of the initial states.
@@ -315,11 +316,21 @@ pub enum Algo {
     /// MA-GAIL with demonstration sharing on cohesion features (the paper's method).
     #[value(name = "ma-gail")]
     MaGail,
-    /// Behaviour cloning [not built yet: issue 5].
+    /// Behaviour cloning: one MLP per agent on inferred actions (a baseline).
     Bc,
-    /// PS-AIRL [not built yet: issue 5].
+    /// PS-AIRL: one shared AIRL discriminator on raw observations (a baseline).
     #[value(name = "ps-airl")]
     PsAirl,
+}
+
+/// Settings the adversarial learners start from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Preset {
+    /// Pairs of feature vectors, a remembering discriminator at lr 1e-3, the
+    /// snapshot that flies closest to the demonstrations (docs/decisions.md).
+    Swarmtwin,
+    /// The paper's: single feature vectors, lr 1e-5, the final policy.
+    Paper,
 }
 
 /// `swarmtwin reconstruct`
@@ -346,6 +357,13 @@ pub struct ReconstructArgs {
     /// The model folder to write.
     #[arg(long)]
     pub out: PathBuf,
+    /// Settings MA-GAIL and PS-AIRL start from.
+    #[arg(long, value_enum, default_value_t = Preset::Swarmtwin)]
+    pub preset: Preset,
+    /// Algorithm settings (TOML; any field of the algorithm's config, over the
+    /// preset; `--episodes` wins over the file's).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Where robot poses come from in the bags.
     #[command(flatten)]
     pub source: PoseSourceArgs,

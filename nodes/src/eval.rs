@@ -2,7 +2,8 @@
 //! random swarm and the scenario's expert on the same initial states.
 
 use serde::Serialize;
-use swarm_learn::eval::{evaluate_model, normalized};
+use swarm_learn::distance::{FeatureReference, behaviour_rows, demonstration_rows};
+use swarm_learn::eval::{NeuralPolicy, evaluate_model, normalized};
 use swarm_sim::{Init, RandomPolicy, Scenario, run_episodes};
 
 use crate::cli::{EvalArgs, InitArg};
@@ -38,6 +39,8 @@ pub struct EvalReport {
     pub expert: String,
     /// `(model - random) / (expert - random)` of the means.
     pub normalized: Option<f64>,
+    /// With `--bag`: each swarm's behaviour distance to the bag's demonstrations.
+    pub feature_distance: Option<Distances>,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -49,31 +52,28 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
     let scenario = Scenario::resolve(&args.scenario)?;
     let model = load_model(&args.model)?;
     model.check(&scenario)?;
-    let init = match (args.init, &args.bag) {
-        (InitArg::Random, None) => Init::Random,
-        (InitArg::Random, Some(_)) => {
-            anyhow::bail!("--bag is only read with --init dataset (initial states from the bag)")
-        }
-        (InitArg::Dataset, None) => {
-            anyhow::bail!("--init dataset takes its initial states from a bag: add --bag DIR")
-        }
-        (InitArg::Dataset, Some(bag)) => {
+    let demos = match &args.bag {
+        Some(bag) => {
             let source = crate::cli::PoseSourceArgs {
                 topics: "/cf*/pose".into(),
                 tf: None,
                 odom: None,
             };
-            let demos = crate::bags_cmd::load_demonstrations(
+            Some(crate::bags_cmd::load_demonstrations(
                 std::slice::from_ref(bag),
                 &scenario,
                 &source,
-            )?;
-            Init::Dataset(
-                demos
-                    .into_iter()
-                    .filter_map(|d| d.into_iter().next())
-                    .collect(),
-            )
+            )?)
+        }
+        None => None,
+    };
+    let init = match (args.init, &demos) {
+        (InitArg::Random, _) => Init::Random,
+        (InitArg::Dataset, None) => {
+            anyhow::bail!("--init dataset takes its initial states from a bag: add --bag DIR")
+        }
+        (InitArg::Dataset, Some(demos)) => {
+            Init::Dataset(demos.iter().filter_map(|d| d.first().cloned()).collect())
         }
     };
     let (expert, expert_name) = match &args.expert {
@@ -104,6 +104,12 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
         &init,
         false,
     )?);
+    let distances = match &demos {
+        Some(demos) => Some(distances(
+            &scenario, demos, &model, &expert, episodes, args.seed, &init,
+        )?),
+        None => None,
+    };
     let stats = ReturnStats::of(&ours)?;
     let (random_mean, expert_mean) = (mean(&random), mean(&theirs));
     Ok(EvalReport {
@@ -122,7 +128,43 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
         expert_mean_return: expert_mean,
         expert: expert_name,
         normalized: normalized(stats.mean_return, random_mean, expert_mean),
+        feature_distance: distances,
     })
+}
+
+/// Each swarm's behaviour distance to the bag's demonstrations.
+fn distances(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<swarm_sim::Cell>>],
+    model: &swarm_learn::model::PolicyModel,
+    expert: &swarm_learn::model::PolicyModel,
+    episodes: usize,
+    seed: u64,
+    init: &Init,
+) -> anyhow::Result<Distances> {
+    let rows = demonstration_rows(scenario, demos)?;
+    let reference = FeatureReference::new(&rows, 2 * scenario.feature_dim(), 0)?;
+    let of = |policy: &mut dyn swarm_sim::Policy| -> anyhow::Result<f64> {
+        let rows = behaviour_rows(scenario, policy, init, episodes, seed)?;
+        Ok(reference.distance(&rows)?)
+    };
+    Ok(Distances {
+        model: of(&mut NeuralPolicy::as_carded(model))?,
+        expert: of(&mut NeuralPolicy::as_carded(expert))?,
+        random: of(&mut RandomPolicy)?,
+    })
+}
+
+/// Sliced Wasserstein distances between each swarm's cohesion-feature pairs and
+/// the demonstrations' (`swarm_learn::distance`): 0 is indistinguishable.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Distances {
+    /// The model's swarm.
+    pub model: f64,
+    /// The expert's swarm.
+    pub expert: f64,
+    /// The random swarm.
+    pub random: f64,
 }
 
 /// `swarmtwin eval`.
@@ -145,5 +187,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         r.normalized
             .map_or("undefined (expert = random)".into(), |n| format!("{n:.3}"))
     );
+    if let Some(d) = r.feature_distance {
+        println!(
+            "behaviour distance to the bag's demonstrations: model {:.4}, expert {:.4}, random {:.4}",
+            d.model, d.expert, d.random
+        );
+    }
     Ok(())
 }

@@ -109,3 +109,47 @@ pub fn load_checkpoint(run: &Path) -> anyhow::Result<(Checkpoint, String)> {
         curve,
     ))
 }
+
+/// Settings from a TOML file (any field, the rest default), or the defaults
+/// without one. Unknown fields are refused by the settings' own serde attributes.
+pub fn load_toml<T: serde::de::DeserializeOwned + Default>(
+    path: Option<&Path>,
+) -> anyhow::Result<T> {
+    let Some(path) = path else {
+        return Ok(T::default());
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))
+}
+
+/// `base`, with the fields a TOML file sets replaced (tables merge field by
+/// field, so `[mappo]` with one key keeps the other generator settings).
+pub fn load_toml_over<T: serde::Serialize + serde::de::DeserializeOwned>(
+    base: T,
+    path: Option<&Path>,
+) -> anyhow::Result<T> {
+    let Some(path) = path else {
+        return Ok(base);
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let over: toml::Table = toml::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))?;
+    let mut merged = toml::Table::try_from(base).context("settings as TOML")?;
+    merge(&mut merged, over);
+    merged
+        .try_into()
+        .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))
+}
+
+fn merge(into: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (into.get_mut(&key), value) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            (_, value) => {
+                into.insert(key, value);
+            }
+        }
+    }
+}

@@ -1,18 +1,23 @@
-//! `swarmtwin reconstruct`: bags in, a reconstructed policy out (MA-GAIL).
+//! `swarmtwin reconstruct`: bags in, a reconstructed policy out (MA-GAIL, or the
+//! paper's baselines BC and PS-AIRL).
 
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
-use swarm_learn::magail::{Magail, MagailConfig};
-use swarm_learn::model::{ModelCard, TrainingCard};
-use swarm_sim::{N_ACTIONS, Scenario};
+use swarm_learn::bc::{self, BcConfig};
+use swarm_learn::distance::{Snapshot, SnapshotSelector};
+use swarm_learn::eval::{GREEDY, SAMPLE};
+use swarm_learn::magail::{Imitator, Magail, MagailConfig};
+use swarm_learn::model::{ModelCard, TrainingCard, content_hash};
+use swarm_learn::psairl::{PsAirl, PsAirlConfig};
+use swarm_sim::{Cell, N_ACTIONS, Scenario};
 
-use crate::Outcome;
 use crate::bags_cmd::load_demonstrations;
-use crate::cli::{Algo, ReconstructArgs};
-use crate::model_io::save_model;
+use crate::cli::{Algo, Preset, ReconstructArgs};
+use crate::model_io::{CARD, save_model};
 use crate::plot::{Series, line_chart};
 
 /// What `reconstruct --json` prints.
@@ -24,74 +29,220 @@ pub struct ReconstructReport {
     pub algo: &'static str,
     /// Demonstrations used.
     pub demos: usize,
-    /// Learner episodes.
+    /// Learner episodes (0 for BC, which never flies while it learns).
     pub episodes: u64,
     /// Wall time, seconds.
     pub wall_time_s: f64,
-    /// True return of the last rollouts (the scenario's reward, never trained on).
+    /// True return of the last rollouts (the scenario's reward, never trained
+    /// on); NaN for BC.
     pub final_true_return: f64,
+    /// Learner episodes of the snapshot kept (the one whose swarm flew closest
+    /// to the demonstrations).
+    pub selected_episode: u64,
+    /// Its behaviour distance to the demonstrations.
+    pub selected_distance: f64,
+    /// How it chooses actions (`greedy` or `sample`).
+    pub action_selection: String,
     /// The model folder.
     pub out: String,
 }
 
-/// Runs a reconstruction.
-pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> {
-    if args.algo != Algo::MaGail {
-        return Err(Outcome::NotBuilt {
-            command: "reconstruct --algo bc|ps-airl",
-            issue: "the baselines of issue 5",
+/// Everything that says how to train, apart from the data.
+#[derive(Debug, Clone)]
+pub struct Recipe {
+    /// Algorithm.
+    pub algo: Algo,
+    /// MA-GAIL / PS-AIRL settings (the episode budget included).
+    pub imitation: MagailConfig,
+    /// BC settings.
+    pub bc: BcConfig,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Recipe {
+    /// The recipe `--algo`, `--preset`, `--config` and `--episodes` describe.
+    pub fn from_args(
+        algo: Algo,
+        preset: Preset,
+        config: Option<&Path>,
+        episodes: u64,
+        seed: u64,
+    ) -> anyhow::Result<Self> {
+        let base = match preset {
+            Preset::Swarmtwin => MagailConfig::default(),
+            Preset::Paper => MagailConfig::paper(),
+        };
+        let (mut imitation, bc) = match algo {
+            Algo::Bc => (
+                base,
+                crate::model_io::load_toml_over(BcConfig::default(), config)?,
+            ),
+            _ => (
+                crate::model_io::load_toml_over(base, config)?,
+                BcConfig::default(),
+            ),
+        };
+        imitation.episodes = episodes;
+        if let Some(path) = config {
+            imitation
+                .mappo
+                .validate()
+                .with_context(|| format!("{} [mappo]", path.display()))?;
         }
-        .into());
+        Ok(Self {
+            algo,
+            imitation,
+            bc,
+            seed,
+        })
     }
-    let scenario = Scenario::resolve(&args.scenario)?;
-    if args.out.join(crate::model_io::CARD).exists() {
-        bail!(
-            "{} already holds a model; choose another --out (nothing was overwritten)",
-            args.out.display()
-        );
+}
+
+/// A training curve's plot: axis labels and labelled series.
+#[derive(Debug, Clone)]
+pub struct CurvePlot {
+    /// x axis.
+    pub x: &'static str,
+    /// y axis.
+    pub y: &'static str,
+    /// `(label, points)`.
+    pub series: Vec<(&'static str, Vec<(f64, f64)>)>,
+}
+
+/// A trained policy and how it got there.
+pub struct Trained {
+    /// The card, ready to save.
+    pub card: ModelCard,
+    /// The actor record.
+    pub record: Vec<u8>,
+    /// The training curve (CSV text).
+    pub csv: String,
+    /// Its plot.
+    pub plot: CurvePlot,
+    /// The snapshot kept.
+    pub selected_episode: u64,
+    /// Its distance to the demonstrations.
+    pub selected_distance: f64,
+    /// Mean true return of the last rollouts (NaN for BC).
+    pub final_true_return: f64,
+    /// Learner episodes.
+    pub episodes: u64,
+    /// Wall time, seconds.
+    pub wall_time_s: f64,
+}
+
+fn bar(len: u64, prefix: String, unit: &str, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
     }
-    let mut demos = load_demonstrations(&args.bags, &scenario, &args.source)?;
-    if demos.len() < args.demos {
-        eprintln!(
-            "reconstruct: the bags hold {} complete demonstrations; using all of them (--demos {} asked for more)",
-            demos.len(),
-            args.demos
-        );
-    }
-    demos.truncate(args.demos.max(1));
-    let config = MagailConfig {
-        episodes: args.episodes,
-        ..MagailConfig::default()
-    };
-    let mut magail = Magail::new(&scenario, &demos, config.clone(), args.seed)?;
-    let bar = ProgressBar::new(args.episodes);
+    let bar = ProgressBar::new(len);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} episodes, {per_sec}, {msg}",
-        )
+        ProgressStyle::with_template(&format!(
+            "{{prefix}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} {unit}, {{per_sec}}, {{msg}}"
+        ))
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    bar.set_prefix(format!("reconstruct {} (ma-gail)", scenario.name));
+    bar.set_prefix(prefix);
+    bar
+}
+
+/// Trains `recipe` on `demos` (cells `[demo][step][agent]`) in `scenario`;
+/// `data` describes where the demonstrations came from, for the card.
+pub fn train(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    recipe: &Recipe,
+    data: serde_json::Value,
+    quiet: bool,
+) -> anyhow::Result<Trained> {
+    let data = serde_json::json!({
+        "source": data,
+        "demonstrations": demos.len(),
+        "demonstrations_digest": content_hash(serde_json::to_string(demos)?.as_bytes()),
+    });
+    match recipe.algo {
+        Algo::MaGail => {
+            let trainer = Magail::new(scenario, demos, recipe.imitation.clone(), recipe.seed)?;
+            let config = serde_json::to_value(&recipe.imitation)?;
+            imitate(scenario, trainer, "ma-gail", config, data, recipe, quiet)
+        }
+        Algo::PsAirl => {
+            let config = PsAirlConfig {
+                base: recipe.imitation.clone(),
+            };
+            let trainer = PsAirl::new(scenario, demos, config.clone(), recipe.seed)?;
+            let config = serde_json::to_value(&config)?;
+            imitate(scenario, trainer, "ps-airl", config, data, recipe, quiet)
+        }
+        Algo::Bc => clone(scenario, demos, recipe, data, quiet),
+    }
+}
+
+fn finish_card(
+    scenario: &Scenario,
+    algo: &str,
+    sizes: Vec<usize>,
+    config: serde_json::Value,
+    data: serde_json::Value,
+    training: TrainingCard,
+    best: &Snapshot,
+) -> ModelCard {
+    let mut card = ModelCard::new(
+        algo,
+        scenario,
+        sizes,
+        serde_json::json!({ "algorithm": config, "data": data }),
+        training,
+        &best.record,
+    );
+    // Greedy or sampled, whichever flew closer to the demonstrations.
+    card.action_selection = if best.stochastic { SAMPLE } else { GREEDY }.into();
+    card
+}
+
+fn imitate(
+    scenario: &Scenario,
+    mut trainer: impl Imitator,
+    algo: &'static str,
+    config: serde_json::Value,
+    data: serde_json::Value,
+    recipe: &Recipe,
+    quiet: bool,
+) -> anyhow::Result<Trained> {
+    let budget = recipe.imitation.episodes;
+    let bar = bar(
+        budget,
+        format!("reconstruct {} ({algo})", scenario.name),
+        "episodes",
+        quiet,
+    );
     let start = Instant::now();
     let mut csv = String::from(
-        "episodes,wall_s,true_return,disc_reward,disc_accuracy,policy_loss,value_loss,entropy\n",
+        "episodes,wall_s,true_return,disc_reward,disc_accuracy,policy_loss,value_loss,entropy,distance_greedy,distance_sampled\n",
     );
-    let (mut truth, mut disc) = (Vec::new(), Vec::new());
-    let mut last = Vec::new();
-    while !magail.done() {
-        let s = magail.iterate()?;
+    let (mut truth, mut disc, mut last) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut acc, mut dist) = (Vec::new(), Vec::new());
+    while !trainer.done() {
+        let s = trainer.iterate()?;
         let wall = start.elapsed().as_secs_f64();
+        let (dg, ds) = s
+            .selection
+            .map_or((String::new(), String::new()), |(g, d)| {
+                dist.push((s.episodes as f64, g.min(d)));
+                (format!("{g:.5}"), format!("{d:.5}"))
+            });
+        let accuracy = if s.disc_accuracy.is_finite() {
+            acc.push((s.episodes as f64, s.disc_accuracy));
+            format!("{:.4}", s.disc_accuracy)
+        } else {
+            String::new()
+        };
         csv.push_str(&format!(
-            "{},{:.3},{:.5},{:.5},{},{:.6},{:.6},{:.6}\n",
+            "{},{wall:.3},{:.5},{:.5},{accuracy},{:.6},{:.6},{:.6},{dg},{ds}\n",
             s.episodes,
-            wall,
             s.true_return,
             s.disc_reward,
-            if s.disc_accuracy.is_finite() {
-                format!("{:.4}", s.disc_accuracy)
-            } else {
-                String::new()
-            },
             s.update.policy_loss,
             s.update.value_loss,
             s.update.entropy
@@ -106,61 +257,222 @@ pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> 
     let wall_time_s = start.elapsed().as_secs_f64();
     let tail: Vec<f64> = last.iter().rev().take(10).copied().collect();
     let final_true_return = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
-    let generator = magail.generator();
-    let record = generator.actor_record()?;
-    let hidden = config.mappo.hidden;
-    let mut card = ModelCard::new(
-        "ma-gail",
-        &scenario,
+    let best = trainer
+        .best()
+        .context("training finished without scoring its final policy")?;
+    let generator = trainer.generator();
+    let hidden = generator.config().hidden;
+    let card = finish_card(
+        scenario,
+        algo,
         vec![scenario.obs_dim(), hidden, hidden, N_ACTIONS],
-        serde_json::json!({
-            "algorithm": config,
-            "data": {
-                "bags": args.bags.iter().map(|b| b.display().to_string()).collect::<Vec<_>>(),
-                "demonstrations": demos.len(),
-                "demonstrations_digest": swarm_learn::model::content_hash(serde_json::to_string(&demos)?.as_bytes()),
-            },
-        }),
+        config,
+        data,
         TrainingCard {
-            seed: args.seed,
+            seed: recipe.seed,
             episodes: generator.episodes(),
             updates: generator.updates(),
             wall_time_s,
-            final_return: final_true_return,
+            final_return: Some(final_true_return),
         },
-        &record,
+        best,
     );
-    // The learner imitates the experts' state distribution under its stochastic
-    // policy, so it flies as it was trained.
-    card.action_selection = swarm_learn::eval::SAMPLE.into();
-    save_model(&args.out, &card, &record)?;
-    std::fs::write(args.out.join("training_curve.csv"), csv)
-        .with_context(|| format!("writing {}", args.out.join("training_curve.csv").display()))?;
-    line_chart(
-        &args.out.join("training_curve.png"),
-        &format!("MA-GAIL, {}", scenario.name),
-        "learner episodes",
-        "per episode",
-        &[
-            Series {
-                label: "true return (never trained on)",
-                points: truth,
-            },
-            Series {
-                label: "discriminator reward per agent-step",
-                points: disc,
-            },
-        ],
-    )?;
-    Ok(ReconstructReport {
-        scenario: scenario.name.clone(),
-        algo: "ma-gail",
-        demos: demos.len(),
+    Ok(Trained {
+        card,
+        record: best.record.clone(),
+        csv,
+        plot: CurvePlot {
+            x: "learner episodes",
+            y: "per episode / per agent-step / accuracy",
+            series: vec![
+                ("true return (never trained on)", truth),
+                ("discriminator reward per agent-step", disc),
+                ("discriminator accuracy", acc),
+                ("behaviour distance to the demonstrations", dist),
+            ],
+        },
+        selected_episode: best.episodes,
+        selected_distance: best.distance,
+        final_true_return,
         episodes: generator.episodes(),
         wall_time_s,
-        final_true_return,
+    })
+}
+
+fn clone(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    recipe: &Recipe,
+    data: serde_json::Value,
+    quiet: bool,
+) -> anyhow::Result<Trained> {
+    let config = &recipe.bc;
+    let n = scenario.n_agents();
+    let bar = bar(
+        (config.epochs * n) as u64,
+        format!("reconstruct {} (bc)", scenario.name),
+        "agent-epochs",
+        quiet,
+    );
+    let start = Instant::now();
+    let trained = bc::train(
+        scenario,
+        demos,
+        config,
+        recipe.seed,
+        &mut |agent, _, loss| {
+            bar.inc(1);
+            bar.set_message(format!("agent {agent}: loss {loss:.4}"));
+        },
+    )?;
+    bar.finish_and_clear();
+    let mut csv = String::from("agent,epoch,loss\n");
+    let mut series = Vec::new();
+    for (agent, (_, curve)) in trained.iter().enumerate() {
+        for (epoch, loss) in curve.iter().enumerate() {
+            csv.push_str(&format!("{agent},{},{loss:.6}\n", epoch + 1));
+        }
+        let label: &'static str = match agent {
+            0 => "agent 0: cross-entropy",
+            1 => "agent 1: cross-entropy",
+            2 => "agent 2: cross-entropy",
+            _ => "other agents: cross-entropy",
+        };
+        series.push((
+            label,
+            curve
+                .iter()
+                .enumerate()
+                .map(|(e, &l)| ((e + 1) as f64, f64::from(l)))
+                .collect(),
+        ));
+    }
+    let nets: Vec<_> = trained.into_iter().map(|(net, _)| net).collect();
+    let mut selector = SnapshotSelector::new(
+        scenario,
+        demos,
+        recipe.imitation.select_episodes,
+        recipe.seed,
+    )?;
+    selector.offer(&nets, 0)?;
+    let best = selector
+        .best()
+        .context("BC finished without scoring its policy")?;
+    let wall_time_s = start.elapsed().as_secs_f64();
+    let mut sizes = vec![scenario.obs_dim()];
+    sizes.extend(std::iter::repeat_n(config.hidden, config.layers.max(1)));
+    sizes.push(N_ACTIONS);
+    let mut card = finish_card(
+        scenario,
+        "bc",
+        sizes,
+        serde_json::to_value(config)?,
+        data,
+        TrainingCard {
+            seed: recipe.seed,
+            episodes: 0,
+            updates: config.epochs as u64,
+            wall_time_s,
+            final_return: None,
+        },
+        best,
+    );
+    card.network.per_agent = true;
+    Ok(Trained {
+        card,
+        record: best.record.clone(),
+        csv,
+        plot: CurvePlot {
+            x: "epoch",
+            y: "mean cross-entropy",
+            series,
+        },
+        selected_episode: 0,
+        selected_distance: best.distance,
+        final_true_return: f64::NAN,
+        episodes: 0,
+        wall_time_s,
+    })
+}
+
+/// Writes a trained model with its curve (CSV and PNG) to `out`.
+pub fn save_trained(out: &Path, scenario: &Scenario, trained: &Trained) -> anyhow::Result<()> {
+    save_model(out, &trained.card, &trained.record)?;
+    let csv = out.join("training_curve.csv");
+    std::fs::write(&csv, &trained.csv).with_context(|| format!("writing {}", csv.display()))?;
+    let CurvePlot { x, y, series } = &trained.plot;
+    let series: Vec<Series> = series
+        .iter()
+        .filter(|(_, points)| !points.is_empty())
+        .map(|(label, points)| Series {
+            label,
+            points: points.clone(),
+        })
+        .collect();
+    line_chart(
+        &out.join("training_curve.png"),
+        &format!("{}, {}", trained.card.algorithm, scenario.name),
+        x,
+        y,
+        &series,
+    )
+}
+
+/// Runs a reconstruction.
+pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    if args.out.join(CARD).exists() {
+        bail!(
+            "{} already holds a model; choose another --out (nothing was overwritten)",
+            args.out.display()
+        );
+    }
+    let recipe = Recipe::from_args(
+        args.algo,
+        args.preset,
+        args.config.as_deref(),
+        args.episodes,
+        args.seed,
+    )?;
+    let mut demos = load_demonstrations(&args.bags, &scenario, &args.source)?;
+    if demos.len() < args.demos {
+        eprintln!(
+            "reconstruct: the bags hold {} complete demonstrations; using all of them (--demos {} asked for more)",
+            demos.len(),
+            args.demos
+        );
+    }
+    demos.truncate(args.demos.max(1));
+    let bags: Vec<String> = args.bags.iter().map(|b| b.display().to_string()).collect();
+    let trained = train(
+        &scenario,
+        &demos,
+        &recipe,
+        serde_json::json!({ "bags": bags }),
+        false,
+    )?;
+    save_trained(&args.out, &scenario, &trained)?;
+    Ok(ReconstructReport {
+        scenario: scenario.name.clone(),
+        algo: algo_name(args.algo),
+        demos: demos.len(),
+        episodes: trained.episodes,
+        wall_time_s: trained.wall_time_s,
+        final_true_return: trained.final_true_return,
+        selected_episode: trained.selected_episode,
+        selected_distance: trained.selected_distance,
+        action_selection: trained.card.action_selection.clone(),
         out: args.out.display().to_string(),
     })
+}
+
+/// The card's name of an algorithm.
+pub fn algo_name(algo: Algo) -> &'static str {
+    match algo {
+        Algo::MaGail => "ma-gail",
+        Algo::Bc => "bc",
+        Algo::PsAirl => "ps-airl",
+    }
 }
 
 /// `swarmtwin reconstruct`.
@@ -168,10 +480,30 @@ pub fn run(args: &ReconstructArgs) -> anyhow::Result<()> {
     let r = reconstruct(args)?;
     if args.json {
         println!("{}", serde_json::to_string(&r)?);
+    } else if r.episodes == 0 {
+        println!(
+            "reconstructed {} with {} from {} demonstrations in {:.1} s ({}, behaviour distance {:.4}); model in {}",
+            r.scenario,
+            r.algo,
+            r.demos,
+            r.wall_time_s,
+            r.action_selection,
+            r.selected_distance,
+            r.out
+        );
     } else {
         println!(
-            "reconstructed {} with {} from {} demonstrations: {} learner episodes in {:.1} s, true return {:.3}; model in {}",
-            r.scenario, r.algo, r.demos, r.episodes, r.wall_time_s, r.final_true_return, r.out
+            "reconstructed {} with {} from {} demonstrations: {} learner episodes in {:.1} s, true return {:.3}; kept the snapshot of episode {} ({}, behaviour distance {:.4}); model in {}",
+            r.scenario,
+            r.algo,
+            r.demos,
+            r.episodes,
+            r.wall_time_s,
+            r.final_true_return,
+            r.selected_episode,
+            r.action_selection,
+            r.selected_distance,
+            r.out
         );
     }
     Ok(())

@@ -154,16 +154,12 @@ pub struct TrainReport {
 }
 
 fn load_config(path: Option<&Path>) -> anyhow::Result<MappoConfig> {
-    let Some(path) = path else {
-        return Ok(MappoConfig::default());
-    };
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let config: MappoConfig = toml::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))?;
-    config
-        .validate()
-        .with_context(|| format!("{}", path.display()))?;
+    let config: MappoConfig = crate::model_io::load_toml(path)?;
+    if let Some(path) = path {
+        config
+            .validate()
+            .with_context(|| format!("{}", path.display()))?;
+    }
     Ok(config)
 }
 
@@ -287,7 +283,7 @@ pub fn train_expert(args: &TrainExpertArgs) -> anyhow::Result<TrainReport> {
             episodes: mappo.episodes(),
             updates: mappo.updates(),
             wall_time_s,
-            final_return,
+            final_return: Some(final_return),
         },
         &record,
     );

@@ -271,3 +271,104 @@ fn reconstruct_writes_a_model_from_bags() {
     assert!(err.contains("already holds a model"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The baselines from the CLI: BC writes per-agent networks, PS-AIRL a shared
+/// actor; both evaluate, and BC's swarm flies nearer the demonstrations than the
+/// random swarm (`eval --bag` measures it). A config with an unknown field is
+/// refused by name.
+#[test]
+fn reconstruct_baselines_and_configs() {
+    let dir = temp_dir("bags-baselines");
+    let bag = dir.join("pool");
+    json(&[
+        "demos",
+        "--scenario",
+        "homing",
+        "--count",
+        "30",
+        "--seed",
+        "4",
+        "--out",
+        bag.to_str().unwrap(),
+        "--json",
+    ]);
+    let bc = dir.join("bc");
+    let r = json(&[
+        "reconstruct",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--algo",
+        "bc",
+        "--out",
+        bc.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(r["algo"], "bc");
+    let card: Value =
+        serde_json::from_str(&std::fs::read_to_string(bc.join("card.json")).unwrap()).unwrap();
+    assert_eq!(card["algorithm"], "bc");
+    assert_eq!(card["network"]["per_agent"], true);
+    assert_eq!(card["training"]["final_return"], Value::Null);
+    let e = json(&[
+        "eval",
+        "--model",
+        bc.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--episodes",
+        "30",
+        "--init",
+        "dataset",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--json",
+    ]);
+    let d = &e["feature_distance"];
+    assert!(
+        d["model"].as_f64().unwrap() < d["random"].as_f64().unwrap() / 2.0,
+        "{d}"
+    );
+    let airl = dir.join("airl");
+    let r = json(&[
+        "reconstruct",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--algo",
+        "ps-airl",
+        "--episodes",
+        "128",
+        "--out",
+        airl.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(r["episodes"], 128);
+    json(&[
+        "eval",
+        "--model",
+        airl.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--episodes",
+        "10",
+        "--json",
+    ]);
+    let config = dir.join("bad.toml");
+    std::fs::write(&config, "disc_lr = 1e-4\nwarm_up = 3\n").unwrap();
+    let err = one_line_error(&[
+        "reconstruct",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--scenario",
+        "homing",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        dir.join("m").to_str().unwrap(),
+    ]);
+    assert!(err.contains("warm_up") && err.contains("bad.toml"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

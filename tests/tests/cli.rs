@@ -163,21 +163,7 @@ fn bad_flags_are_one_clear_line() {
 
 #[test]
 fn unbuilt_commands_say_so_and_exit_2() {
-    for args in [
-        vec!["demo"],
-        vec!["observe", "--out", "x"],
-        vec![
-            "reconstruct",
-            "--bag",
-            "x",
-            "--scenario",
-            "homing",
-            "--algo",
-            "bc",
-            "--out",
-            "y",
-        ],
-    ] {
+    for args in [vec!["demo"], vec!["observe", "--out", "x"]] {
         let out = swarmtwin(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = stderr(&out);

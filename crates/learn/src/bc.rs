@@ -70,13 +70,15 @@ pub fn pairs(
     Ok((obs, actions))
 }
 
-/// Trains one network per agent; returns them with each one's final loss.
+/// Trains one network per agent; returns them with each one's mean loss per
+/// epoch. `on_epoch(agent, epoch, mean_loss)` is called after every epoch.
 pub fn train(
     scenario: &Scenario,
     demos: &[Vec<Vec<Cell>>],
     config: &BcConfig,
     seed: u64,
-) -> Result<Vec<(Mlp, f32)>, LearnError> {
+    on_epoch: &mut dyn FnMut(usize, usize, f32),
+) -> Result<Vec<(Mlp, Vec<f32>)>, LearnError> {
     let device = training_device();
     let od = scenario.obs_dim();
     let mut rng = Rng::stream(seed, 0xBC);
@@ -91,66 +93,61 @@ pub fn train(
                 "no usable (observation, action) pair for agent {agent}"
             )));
         }
-        let mut net = Mlp::new(&sizes, 0.01, &mut rng, &device);
-        let mut optim = AdamConfig::new().init();
-        let n = actions.len();
-        let mut order: Vec<usize> = (0..n).collect();
-        let mut last = f32::NAN;
-        for _ in 0..config.epochs {
-            for i in (1..n).rev() {
-                order.swap(i, rng.below(i as u32 + 1) as usize);
-            }
-            for rows in order.chunks(config.batch.max(1)) {
-                let mut x = Vec::with_capacity(rows.len() * od);
-                for &r in rows {
-                    x.extend_from_slice(&obs[r * od..(r + 1) * od]);
-                }
-                let a: Vec<u8> = rows.iter().map(|&r| actions[r]).collect();
-                let logp = log_softmax(net.forward(matrix(x, rows.len(), od, &device)), 1);
-                let loss = logp.gather(1, indices(&a, &device)).mean().neg();
-                last = scalar(loss.clone().reshape([1]))?;
-                let grads = GradientsParams::from_grads(loss.backward(), &net);
-                net = optim.step(config.lr, net, grads);
-            }
-        }
-        out.push((net.valid(), last));
+        let net = Mlp::new(&sizes, 0.01, &mut rng, &device);
+        let (net, curve) = fit(net, &obs, &actions, config, &mut rng, &mut |epoch, loss| {
+            on_epoch(agent, epoch, loss)
+        })?;
+        out.push((net.valid(), curve));
     }
     Ok(out)
 }
 
-/// Cloned agents flying the control layer: agent `k` acts with network `k`
-/// (greedy).
-pub struct BcPolicy {
-    /// One network per agent.
-    pub nets: Vec<Mlp>,
-    /// The first backend error met (a policy cannot return one mid-episode).
-    pub error: Option<LearnError>,
-}
-
-impl swarm_sim::Policy for BcPolicy {
-    fn act(&mut self, env: &VecEnv, _rngs: &mut [Rng], actions: &mut [u8]) {
-        let (n, od, envs) = (env.n_agents(), env.obs_dim(), env.n_envs());
-        let device = crate::backend::inference_device();
-        for (agent, net) in self.nets.iter().enumerate().take(n) {
-            let mut x = Vec::with_capacity(envs * od);
-            for e in 0..envs {
-                let slot = e * n + agent;
-                x.extend_from_slice(&env.observations()[slot * od..(slot + 1) * od]);
-            }
-            let logits = match crate::tensors::values(net.forward(matrix(x, envs, od, &device))) {
-                Ok(l) => l,
-                Err(e) => {
-                    self.error.get_or_insert(e);
-                    Vec::new()
-                }
-            };
-            for e in 0..envs {
-                actions[e * n + agent] = logits
-                    .get(e * N_ACTIONS..(e + 1) * N_ACTIONS)
-                    .map_or(0, crate::mappo::greedy);
-            }
-        }
+/// Fits `net` (on the training device) to `(obs, actions)` by cross-entropy with
+/// `config`'s learning rate, epochs and batch; returns it with the mean loss per
+/// epoch. The layer sizes of `config` are not used: `net` has its own.
+pub fn fit(
+    mut net: Mlp,
+    obs: &[f32],
+    actions: &[u8],
+    config: &BcConfig,
+    rng: &mut Rng,
+    on_epoch: &mut dyn FnMut(usize, f32),
+) -> Result<(Mlp, Vec<f32>), LearnError> {
+    let device = training_device();
+    let n = actions.len();
+    if n == 0 || !obs.len().is_multiple_of(n) {
+        return Err(LearnError::Shape(format!(
+            "{} observation values for {n} actions",
+            obs.len()
+        )));
     }
+    let od = obs.len() / n;
+    let mut optim = AdamConfig::new().init();
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut curve = Vec::with_capacity(config.epochs);
+    for epoch in 0..config.epochs {
+        for i in (1..n).rev() {
+            order.swap(i, rng.below(i as u32 + 1) as usize);
+        }
+        let (mut sum, mut batches) = (0.0f32, 0usize);
+        for rows in order.chunks(config.batch.max(1)) {
+            let mut x = Vec::with_capacity(rows.len() * od);
+            for &r in rows {
+                x.extend_from_slice(&obs[r * od..(r + 1) * od]);
+            }
+            let a: Vec<u8> = rows.iter().map(|&r| actions[r]).collect();
+            let logp = log_softmax(net.forward(matrix(x, rows.len(), od, &device)), 1);
+            let loss = logp.gather(1, indices(&a, &device)).mean().neg();
+            sum += scalar(loss.clone().reshape([1]))?;
+            batches += 1;
+            let grads = GradientsParams::from_grads(loss.backward(), &net);
+            net = optim.step(config.lr, net, grads);
+        }
+        let mean = sum / batches.max(1) as f32;
+        on_epoch(epoch, mean);
+        curve.push(mean);
+    }
+    Ok((net, curve))
 }
 
 #[cfg(test)]
@@ -196,7 +193,7 @@ mod tests {
             epochs: 5,
             ..BcConfig::default()
         };
-        let nets = train(&scenario, &demos, &config, 0)
+        let nets: Vec<Mlp> = train(&scenario, &demos, &config, 0, &mut |_, _, _| {})
             .unwrap()
             .into_iter()
             .map(|(n, _)| n)
@@ -204,7 +201,7 @@ mod tests {
         let mean = |eps: Vec<swarm_sim::Episode>| {
             eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len() as f64
         };
-        let mut policy = BcPolicy { nets, error: None };
+        let mut policy = crate::eval::NeuralPolicy::of_actors(&nets, scenario.obs_dim(), false);
         let bc = mean(run_episodes(&scenario, &mut policy, 100, 4, &Init::Random, false).unwrap());
         assert!(policy.error.is_none());
         let random =

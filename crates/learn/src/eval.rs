@@ -4,12 +4,75 @@
 use swarm_sim::{Episode, Init, N_ACTIONS, Policy, Rng, Scenario, VecEnv, run_episodes};
 
 use crate::LearnError;
+use crate::backend::inference_device;
 use crate::mappo::{greedy, sample};
 use crate::model::PolicyModel;
+use crate::nets::Mlp;
+use crate::tensors::{matrix, values};
 
-/// A [`PolicyModel`] as a control-layer [`Policy`].
+/// Action logits of `actor` for `rows` observations of `dim`, `[row][action]`.
+pub fn actor_logits(
+    actor: &Mlp,
+    observations: &[f32],
+    rows: usize,
+    dim: usize,
+) -> Result<Vec<f32>, LearnError> {
+    if observations.len() != rows * dim {
+        return Err(LearnError::Shape(format!(
+            "{} observation values for {rows} rows of {dim}",
+            observations.len()
+        )));
+    }
+    let x = matrix(observations.to_vec(), rows, dim, &inference_device());
+    values(actor.forward(x))
+}
+
+/// Action logits of one shared actor or of one actor per agent (`actors[k]` for
+/// the rows of agent `k`, rows being `[env][agent]`).
+pub fn policy_logits(
+    actors: &[Mlp],
+    observations: &[f32],
+    rows: usize,
+    dim: usize,
+) -> Result<Vec<f32>, LearnError> {
+    match actors {
+        [] => Err(LearnError::Shape(
+            "a policy without an actor network".into(),
+        )),
+        [one] => actor_logits(one, observations, rows, dim),
+        many => {
+            let n = many.len();
+            if !rows.is_multiple_of(n) || observations.len() != rows * dim {
+                return Err(LearnError::Shape(format!(
+                    "{} observation values for {rows} rows of {dim} and {n} agents",
+                    observations.len()
+                )));
+            }
+            let mut out = vec![0.0f32; rows * N_ACTIONS];
+            for (agent, actor) in many.iter().enumerate() {
+                let x: Vec<f32> = observations
+                    .chunks_exact(dim)
+                    .skip(agent)
+                    .step_by(n)
+                    .flatten()
+                    .copied()
+                    .collect();
+                let logits = actor_logits(actor, &x, rows / n, dim)?;
+                for (k, row) in logits.chunks_exact(N_ACTIONS).enumerate() {
+                    let lane = k * n + agent;
+                    out[lane * N_ACTIONS..(lane + 1) * N_ACTIONS].copy_from_slice(row);
+                }
+            }
+            Ok(out)
+        }
+    }
+}
+
+/// An actor network (a [`PolicyModel`]'s, or a trainer's) as a control-layer
+/// [`Policy`].
 pub struct NeuralPolicy<'a> {
-    model: &'a PolicyModel,
+    actors: &'a [Mlp],
+    obs_dim: usize,
     /// Sample actions instead of taking the most likely one.
     pub stochastic: bool,
     /// The first backend error met (a policy cannot return one mid-episode).
@@ -19,18 +82,30 @@ pub struct NeuralPolicy<'a> {
 impl<'a> NeuralPolicy<'a> {
     /// The greedy policy of `model`.
     pub fn greedy(model: &'a PolicyModel) -> Self {
-        Self {
-            model,
-            stochastic: false,
-            error: None,
-        }
+        Self::of_model(model, false)
     }
 
     /// The policy as the model's card says it flies (`greedy` or `sample`).
     pub fn as_carded(model: &'a PolicyModel) -> Self {
+        Self::of_model(model, model.card.action_selection == SAMPLE)
+    }
+
+    /// `model`'s policy, sampling actions when `stochastic`.
+    pub fn of_model(model: &'a PolicyModel, stochastic: bool) -> Self {
+        Self::of_actors(model.actors(), model.card.observation.dim, stochastic)
+    }
+
+    /// An actor's policy on observations of `obs_dim`.
+    pub fn of_actor(actor: &'a Mlp, obs_dim: usize, stochastic: bool) -> Self {
+        Self::of_actors(std::slice::from_ref(actor), obs_dim, stochastic)
+    }
+
+    /// One shared actor, or one per agent.
+    pub fn of_actors(actors: &'a [Mlp], obs_dim: usize, stochastic: bool) -> Self {
         Self {
-            model,
-            stochastic: model.card.action_selection == SAMPLE,
+            actors,
+            obs_dim,
+            stochastic,
             error: None,
         }
     }
@@ -44,7 +119,7 @@ pub const SAMPLE: &str = "sample";
 impl Policy for NeuralPolicy<'_> {
     fn act(&mut self, env: &VecEnv, rngs: &mut [Rng], actions: &mut [u8]) {
         let rows = env.n_envs() * env.n_agents();
-        match self.model.logits(env.observations(), rows) {
+        match policy_logits(self.actors, env.observations(), rows, self.obs_dim) {
             Ok(logits) => {
                 for (lane, slot) in actions.iter_mut().enumerate() {
                     let row = &logits[lane * N_ACTIONS..(lane + 1) * N_ACTIONS];
@@ -74,11 +149,7 @@ pub fn evaluate_with(
     stochastic: bool,
 ) -> Result<Vec<Episode>, LearnError> {
     model.check(scenario)?;
-    let mut policy = NeuralPolicy {
-        model,
-        stochastic,
-        error: None,
-    };
+    let mut policy = NeuralPolicy::of_model(model, stochastic);
     let out = run_episodes(scenario, &mut policy, episodes, seed, init, false)?;
     match policy.error {
         Some(e) => Err(e),

@@ -22,9 +22,21 @@ use swarm_sim::{Cell, Rng, Scenario, VecEnv};
 
 use crate::LearnError;
 use crate::backend::{inference_device, training_device};
-use crate::mappo::{Mappo, MappoConfig, UpdateStats};
+use crate::distance::{Snapshot, SnapshotSelector};
+use crate::mappo::{Mappo, MappoConfig, Rollout, UpdateStats};
 use crate::nets::Mlp;
 use crate::tensors::{matrix, values};
+
+/// What a discriminator scores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscInputs {
+    /// Cohesion features: minus normalised distances to the other agents and
+    /// the fixed entities (the paper's eq. 2).
+    Features,
+    /// The policy's raw observation (positions; an ablation).
+    Observations,
+}
 
 /// MA-GAIL settings; every field defaults to the paper's value or, where the
 /// paper is silent, to ours (documented in `docs/decisions.md`).
@@ -54,6 +66,31 @@ pub struct MagailConfig {
     pub share_demonstrations: bool,
     /// One discriminator for all agents instead of `n` (an ablation).
     pub shared_discriminator: bool,
+    /// Score consecutive pairs `(f_t, f_{t+1})` of cohesion features instead of
+    /// single `f_t` (still state-only: no actions). A single-step discriminator
+    /// cannot tell a swarm that explores from one that sits still on the same
+    /// cells; a pair can (GAIfO, Torabi et al. 2018). Off is the paper's setting.
+    pub transitions: bool,
+    /// Learner rows per discriminator kept across trainings (the newest); 0
+    /// keeps only those since the last training. A discriminator that forgets
+    /// the learner's old mistakes stops penalising them, and the learner drifts
+    /// back into them.
+    pub learner_buffer: usize,
+    /// Snapshots are scored from this fraction of the budget on (0 to 1)...
+    pub select_from: f64,
+    /// ...every this many learner episodes (0: keep the final policy only)...
+    pub select_every: u64,
+    /// ...on this many episodes from the demonstrations' starts; the snapshot
+    /// whose swarm flies closest to the demonstrations (greedy or sampled,
+    /// [`crate::distance`]) is the result. No reward is used.
+    pub select_episodes: usize,
+    /// Epochs of behaviour cloning on the demonstrations' inferred actions that
+    /// start the shared policy before adversarial training (0: a random start,
+    /// the paper's).
+    pub warm_start_epochs: usize,
+    /// What the discriminators see: the cohesion features (the paper's) or the
+    /// raw observations (an ablation).
+    pub inputs: DiscInputs,
     /// The generator.
     pub mappo: MappoConfig,
 }
@@ -63,21 +100,53 @@ impl Default for MagailConfig {
         Self {
             episodes: 10_000,
             disc_hidden: 128,
-            disc_lr: 1e-5,
+            disc_lr: 1e-3,
             first_update: 50,
             early_every: 50,
             early_until: 1_000,
             late_every: 500,
-            disc_steps: 100,
+            disc_steps: 300,
             disc_batch: 512,
             share_demonstrations: true,
             shared_discriminator: false,
-            mappo: MappoConfig::default(),
+            transitions: true,
+            learner_buffer: 100_000,
+            select_from: 0.5,
+            select_every: 500,
+            select_episodes: 64,
+            warm_start_epochs: 10,
+            // Advantages left unnormalised: near the experts' behaviour the
+            // discriminator's rewards are mostly noise, and rescaling noise to
+            // unit variance walks the policy away from a good start.
+            mappo: MappoConfig {
+                advantage_norm: false,
+                ..MappoConfig::default()
+            },
+            inputs: DiscInputs::Features,
         }
     }
 }
 
 impl MagailConfig {
+    /// The paper's settings where it gives them: discriminators at lr 1e-5 on
+    /// single cohesion-feature vectors, trained on the learner's newest rows only,
+    /// and the final policy kept. [`Default`] is swarmtwin's: pairs of feature
+    /// vectors, a remembering discriminator at lr 1e-3 with 300 steps per
+    /// training, and the snapshot that flies closest to the demonstrations
+    /// (`docs/decisions.md` measures what each change buys).
+    pub fn paper() -> Self {
+        Self {
+            disc_lr: 1e-5,
+            disc_steps: 100,
+            transitions: false,
+            learner_buffer: 0,
+            select_every: 0,
+            warm_start_epochs: 0,
+            mappo: MappoConfig::default(),
+            ..Self::default()
+        }
+    }
+
     /// Whether a discriminator training falls in `(before, after]` learner
     /// episodes: at `first_update`, every `early_every` up to `early_until`, then
     /// every `late_every`.
@@ -92,26 +161,125 @@ impl MagailConfig {
 }
 
 /// The cohesion features of every agent after every step of demonstrations,
-/// `[row][feature]` per agent: `per_agent[k]` holds agent `k`'s rows.
+/// `[row][input]` per agent: `per_agent[k]` holds agent `k`'s rows; with
+/// `transitions`, each row is the features before the step, then after it.
 pub fn expert_features(
     scenario: &Scenario,
     demos: &[Vec<Vec<Cell>>],
+    transitions: bool,
+) -> Result<Vec<Vec<f32>>, LearnError> {
+    demo_inputs(scenario, demos, transitions, DiscInputs::Features)
+}
+
+/// The discriminator inputs of every agent after every step of demonstrations,
+/// per agent, as [`expert_features`] but of either kind.
+pub fn demo_inputs(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    transitions: bool,
+    inputs: DiscInputs,
 ) -> Result<Vec<Vec<f32>>, LearnError> {
     let n = scenario.n_agents();
-    let fd = scenario.feature_dim();
+    let dim = inputs.dim(scenario);
     let mut per_agent = vec![Vec::new(); n];
     let mut env = VecEnv::new(scenario, 1);
+    let mut before = Vec::new();
     for (d, cells) in demos.iter().enumerate() {
-        for (step, row) in cells.iter().enumerate().skip(1) {
+        for (step, row) in cells.iter().enumerate() {
             env.reset_with(std::slice::from_ref(row))
                 .map_err(|e| LearnError::Shape(format!("demonstration {d}, step {step}: {e}")))?;
-            let f = env.features();
-            for (k, rows) in per_agent.iter_mut().enumerate() {
-                rows.extend_from_slice(&f[k * fd..(k + 1) * fd]);
+            let f = match inputs {
+                DiscInputs::Features => env.features(),
+                DiscInputs::Observations => env.observations(),
+            };
+            if step > 0 {
+                for (k, rows) in per_agent.iter_mut().enumerate() {
+                    if transitions {
+                        rows.extend_from_slice(&before[k * dim..(k + 1) * dim]);
+                    }
+                    rows.extend_from_slice(&f[k * dim..(k + 1) * dim]);
+                }
             }
+            before.clear();
+            before.extend_from_slice(f);
         }
     }
     Ok(per_agent)
+}
+
+impl DiscInputs {
+    /// Values per agent and step.
+    pub fn dim(self, scenario: &Scenario) -> usize {
+        match self {
+            Self::Features => scenario.feature_dim(),
+            Self::Observations => scenario.obs_dim(),
+        }
+    }
+}
+
+/// The discriminator inputs of a rollout, `[t][lane][input]`: the features (or
+/// observations) after each step, preceded by those before it with
+/// `transitions`.
+pub fn rollout_inputs(rollout: &Rollout, transitions: bool, inputs: DiscInputs) -> Vec<f32> {
+    let (steps, lanes) = (rollout.steps, rollout.lanes);
+    // `after(t)` and `before(t)`: one agent-step's values.
+    let (values, first, last): (&[f32], &[f32], &[f32]) = match inputs {
+        DiscInputs::Features => (&rollout.features, &rollout.initial_features, &[]),
+        DiscInputs::Observations => (&rollout.obs, &[], &rollout.final_obs),
+    };
+    let dim = values.len() / (steps * lanes).max(1);
+    let row =
+        |t: usize, lane: usize| &values[(t * lanes + lane) * dim..(t * lanes + lane + 1) * dim];
+    let after = |t: usize, lane: usize| -> &[f32] {
+        match inputs {
+            DiscInputs::Features => row(t, lane),
+            DiscInputs::Observations if t + 1 < steps => row(t + 1, lane),
+            DiscInputs::Observations => &last[lane * dim..(lane + 1) * dim],
+        }
+    };
+    let before = |t: usize, lane: usize| -> &[f32] {
+        match inputs {
+            DiscInputs::Features if t == 0 => &first[lane * dim..(lane + 1) * dim],
+            DiscInputs::Features => row(t - 1, lane),
+            DiscInputs::Observations => row(t, lane),
+        }
+    };
+    let width = if transitions { 2 } else { 1 };
+    let mut out = Vec::with_capacity(width * steps * lanes * dim);
+    for t in 0..steps {
+        for lane in 0..lanes {
+            if transitions {
+                out.extend_from_slice(before(t, lane));
+            }
+            out.extend_from_slice(after(t, lane));
+        }
+    }
+    out
+}
+
+/// Behaviour-clones the generator's shared actor on every agent's inferred
+/// (observation, action) pairs for `epochs` epochs.
+pub fn warm_start(
+    generator: &mut Mappo,
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    epochs: usize,
+    seed: u64,
+) -> Result<(), LearnError> {
+    let (mut obs, mut actions) = (Vec::new(), Vec::new());
+    for agent in 0..scenario.n_agents() {
+        let (o, a) = crate::bc::pairs(scenario, demos, agent)?;
+        obs.extend(o);
+        actions.extend(a);
+    }
+    let config = crate::bc::BcConfig {
+        epochs,
+        ..crate::bc::BcConfig::default()
+    };
+    let mut rng = Rng::stream(seed, 0xB0C);
+    generator.reshape_actor(|actor| {
+        crate::bc::fit(actor, &obs, &actions, &config, &mut rng, &mut |_, _| {}).map(|(a, _)| a)
+    })
 }
 
 /// The discriminators and their optimizers.
@@ -142,9 +310,12 @@ pub struct Magail {
     /// Learner features per agent since the last discriminator training.
     learner: Vec<Vec<f32>>,
     n_agents: usize,
-    feature_dim: usize,
+    /// Length of a discriminator input (features, or a pair of them).
+    input_dim: usize,
     disc_updates: u64,
     rng: Rng,
+    selector: SnapshotSelector,
+    next_selection: u64,
 }
 
 /// What one iteration (a rollout and an update) did.
@@ -162,6 +333,9 @@ pub struct IterationStats {
     pub disc_accuracy: f64,
     /// The generator's update.
     pub update: UpdateStats,
+    /// When a snapshot was scored: its swarm's distance to the demonstrations,
+    /// greedy and sampled.
+    pub selection: Option<(f64, f64)>,
 }
 
 impl Magail {
@@ -178,8 +352,8 @@ impl Magail {
             ));
         }
         let n = scenario.n_agents();
-        let fd = scenario.feature_dim();
-        let per_agent = expert_features(scenario, demos)?;
+        let fd = config.inputs.dim(scenario) * if config.transitions { 2 } else { 1 };
+        let per_agent = demo_inputs(scenario, demos, config.transitions, config.inputs)?;
         let expert = if config.share_demonstrations || config.shared_discriminator {
             let all: Vec<f32> = per_agent.concat();
             vec![all; n]
@@ -194,13 +368,27 @@ impl Magail {
             .map(|_| Mlp::new(&[fd, h, h, 1], 1.0, &mut rng, &device))
             .collect();
         let optims = (0..count).map(|_| AdamConfig::new().init()).collect();
+        let selector = SnapshotSelector::new(scenario, demos, config.select_episodes, seed)?;
+        let mut generator = Mappo::new(scenario, config.mappo.clone(), seed)?;
+        if config.warm_start_epochs > 0 {
+            warm_start(
+                &mut generator,
+                scenario,
+                demos,
+                config.warm_start_epochs,
+                seed,
+            )?;
+        }
+        let next_selection = (config.select_from.clamp(0.0, 1.0) * config.episodes as f64) as u64;
         Ok(Self {
-            generator: Mappo::new(scenario, config.mappo.clone(), seed)?,
+            selector,
+            next_selection,
+            generator,
             discriminators: Discriminators { nets, optims },
             expert,
             learner: vec![Vec::new(); n],
             n_agents: n,
-            feature_dim: fd,
+            input_dim: fd,
             disc_updates: 0,
             rng,
             config,
@@ -222,6 +410,12 @@ impl Magail {
         &self.expert[k.min(self.expert.len() - 1)]
     }
 
+    /// The snapshot closest to the demonstrations so far (the final policy is
+    /// always offered when the budget is spent).
+    pub fn best(&self) -> Option<&Snapshot> {
+        self.selector.best()
+    }
+
     /// Whether the budget of learner episodes is spent.
     pub fn done(&self) -> bool {
         self.episodes() >= self.config.episodes
@@ -235,30 +429,40 @@ impl Magail {
         }
     }
 
-    /// Discriminator logits for `rows` feature rows of agent `agent`.
+    /// Discriminator logits for `rows` input rows of agent `agent`.
     fn logits(&self, agent: usize, rows: &[f32]) -> Result<Vec<f32>, LearnError> {
         let net = self.discriminators.nets[self.disc_index(agent)].valid();
-        let n = rows.len() / self.feature_dim;
+        let n = rows.len() / self.input_dim;
         values(net.forward(matrix(
             rows.to_vec(),
             n,
-            self.feature_dim,
+            self.input_dim,
             &inference_device(),
         )))
     }
 
-    /// The rewards of the last rollout: `D_k`'s logit on agent `k`'s features.
+    /// The rewards of the last rollout: `D_k`'s logit on agent `k`'s inputs.
     pub fn rewards(&self) -> Result<Vec<f32>, LearnError> {
         let r = self.generator.rollout();
-        let (lanes, fd, n) = (r.lanes, self.feature_dim, self.n_agents);
-        let mut out = vec![0.0f32; r.steps * lanes];
+        let inputs = rollout_inputs(r, self.config.transitions, self.config.inputs);
+        self.rewards_on(r.steps, r.lanes, &inputs)
+    }
+
+    fn rewards_on(
+        &self,
+        steps: usize,
+        lanes: usize,
+        inputs: &[f32],
+    ) -> Result<Vec<f32>, LearnError> {
+        let (fd, n) = (self.input_dim, self.n_agents);
+        let mut out = vec![0.0f32; steps * lanes];
         for agent in 0..n {
-            let mut rows = Vec::with_capacity(r.steps * lanes / n * fd);
+            let mut rows = Vec::with_capacity(steps * lanes / n * fd);
             let mut slots = Vec::new();
-            for t in 0..r.steps {
+            for t in 0..steps {
                 for lane in (agent..lanes).step_by(n) {
                     let i = t * lanes + lane;
-                    rows.extend_from_slice(&r.features[i * fd..(i + 1) * fd]);
+                    rows.extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
                     slots.push(i);
                 }
             }
@@ -271,7 +475,7 @@ impl Magail {
 
     fn train_discriminators(&mut self) -> Result<f64, LearnError> {
         let device = training_device();
-        let (fd, half) = (self.feature_dim, (self.config.disc_batch / 2).max(1));
+        let (fd, half) = (self.input_dim, (self.config.disc_batch / 2).max(1));
         let mut correct = 0usize;
         let mut total = 0usize;
         for d in 0..self.discriminators.nets.len() {
@@ -319,8 +523,10 @@ impl Magail {
                     self.discriminators.optims[d].step(self.config.disc_lr, net, grads);
             }
         }
+        let keep = self.config.learner_buffer * fd;
         for rows in &mut self.learner {
-            rows.clear();
+            let excess = rows.len().saturating_sub(keep);
+            rows.drain(..excess);
         }
         self.disc_updates += 1;
         Ok(if total == 0 {
@@ -334,6 +540,7 @@ impl Magail {
     /// schedule says so, reward the learners with the logits, update the policy.
     pub fn iterate(&mut self) -> Result<IterationStats, LearnError> {
         let before = self.generator.episodes();
+        let (transitions, kind) = (self.config.transitions, self.config.inputs);
         let rollout = self.generator.collect()?;
         let true_return = rollout
             .episode_returns
@@ -341,11 +548,12 @@ impl Magail {
             .map(|&r| f64::from(r))
             .sum::<f64>()
             / rollout.episode_returns.len().max(1) as f64;
-        let (lanes, fd, n) = (rollout.lanes, self.feature_dim, self.n_agents);
-        for t in 0..rollout.steps {
+        let (steps, lanes, fd, n) = (rollout.steps, rollout.lanes, self.input_dim, self.n_agents);
+        let inputs = rollout_inputs(rollout, transitions, kind);
+        for t in 0..steps {
             for lane in 0..lanes {
                 let i = t * lanes + lane;
-                self.learner[lane % n].extend_from_slice(&rollout.features[i * fd..(i + 1) * fd]);
+                self.learner[lane % n].extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
             }
         }
         let after = self.generator.episodes();
@@ -355,11 +563,25 @@ impl Magail {
         } else {
             f64::NAN
         };
-        let rewards = self.rewards()?;
+        let rewards = self.rewards_on(steps, lanes, &inputs)?;
         let disc_reward =
             rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
         let update = self.generator.update(&rewards)?;
+        let finished = after >= self.config.episodes;
+        let scheduled = self.config.select_every > 0 && after >= self.next_selection;
+        let selection = if finished || scheduled {
+            if scheduled {
+                self.next_selection = after + self.config.select_every;
+            }
+            Some(
+                self.selector
+                    .offer(std::slice::from_ref(&self.generator.policy()), after)?,
+            )
+        } else {
+            None
+        };
         Ok(IterationStats {
+            selection,
             episodes: after,
             true_return,
             disc_reward,
@@ -367,6 +589,33 @@ impl Magail {
             disc_accuracy,
             update,
         })
+    }
+}
+
+/// An adversarial imitation trainer (MA-GAIL, PS-AIRL) as the binaries drive it.
+pub trait Imitator {
+    /// One rollout and update.
+    fn iterate(&mut self) -> Result<IterationStats, LearnError>;
+    /// Whether the budget is spent.
+    fn done(&self) -> bool;
+    /// The generator.
+    fn generator(&self) -> &Mappo;
+    /// The snapshot whose swarm flew closest to the demonstrations.
+    fn best(&self) -> Option<&Snapshot>;
+}
+
+impl Imitator for Magail {
+    fn iterate(&mut self) -> Result<IterationStats, LearnError> {
+        Magail::iterate(self)
+    }
+    fn done(&self) -> bool {
+        Magail::done(self)
+    }
+    fn generator(&self) -> &Mappo {
+        &self.generator
+    }
+    fn best(&self) -> Option<&Snapshot> {
+        self.selector.best()
     }
 }
 
@@ -426,14 +675,44 @@ mod tests {
     }
 
     #[test]
+    fn rollout_inputs_pair_each_step_with_the_one_before() {
+        // Two steps, one lane, one value per step.
+        let r = Rollout {
+            steps: 2,
+            lanes: 1,
+            obs: vec![10.0, 11.0],
+            final_obs: vec![12.0],
+            features: vec![1.0, 2.0],
+            initial_features: vec![0.0],
+            ..Rollout::default()
+        };
+        let f = DiscInputs::Features;
+        let o = DiscInputs::Observations;
+        assert_eq!(rollout_inputs(&r, false, f), [1.0, 2.0]);
+        assert_eq!(rollout_inputs(&r, true, f), [0.0, 1.0, 1.0, 2.0]);
+        // Observations are recorded before each step: after step t is t + 1's.
+        assert_eq!(rollout_inputs(&r, false, o), [11.0, 12.0]);
+        assert_eq!(rollout_inputs(&r, true, o), [10.0, 11.0, 11.0, 12.0]);
+    }
+
+    #[test]
     fn sharing_feeds_every_discriminator_all_experts() {
         let scenario = Scenario::resolve("homing").unwrap();
         let demo: Vec<Vec<Cell>> = (0..=50)
             .map(|t| vec![Cell::new(0, t % 10), Cell::new(5, 5), Cell::new(9, 0)])
             .collect();
         let demos = vec![demo];
-        let per_agent = expert_features(&scenario, &demos).unwrap();
-        assert_eq!(per_agent[0].len(), 50 * scenario.feature_dim());
+        // Pairs (f_t, f_{t+1}) by default: 50 steps of two feature vectors.
+        let per_agent = expert_features(&scenario, &demos, true).unwrap();
+        assert_eq!(per_agent[0].len(), 50 * 2 * scenario.feature_dim());
+        let singles = expert_features(&scenario, &demos, false).unwrap();
+        assert_eq!(singles[0].len(), 50 * scenario.feature_dim());
+        // The second half of a pair is the single row of the same step.
+        let fd = scenario.feature_dim();
+        assert_eq!(per_agent[1][fd..2 * fd], singles[1][..fd]);
+        assert_eq!(per_agent[1][2 * fd + fd..4 * fd], singles[1][fd..2 * fd]);
+        // ...and its first half the row of the step before.
+        assert_eq!(per_agent[1][2 * fd..3 * fd], singles[1][..fd]);
         let mut config = MagailConfig {
             mappo: MappoConfig {
                 n_envs: 2,

@@ -154,6 +154,10 @@ pub struct Rollout {
     /// Cohesion features after each step, `[t][lane][feature_dim]` (what a
     /// state-only discriminator scores for that step's reward).
     pub features: Vec<f32>,
+    /// Cohesion features at the episodes' starts, `[lane][feature_dim]`.
+    pub initial_features: Vec<f32>,
+    /// Observations after the last step, `[lane][obs_dim]`.
+    pub final_obs: Vec<f32>,
     /// Actions taken, `[t][lane]`.
     pub actions: Vec<u8>,
     /// Log-probabilities of the actions under the rollout policy.
@@ -326,6 +330,18 @@ impl Mappo {
         self.feature_dim
     }
 
+    /// Replaces the actor by what `f` makes of it (on the training device), e.g.
+    /// a behaviour-cloning warm start. Call before the first update: the
+    /// optimizer's moments are reset.
+    pub fn reshape_actor(
+        &mut self,
+        f: impl FnOnce(Mlp) -> Result<Mlp, LearnError>,
+    ) -> Result<(), LearnError> {
+        self.actor = f(self.actor.clone())?;
+        self.actor_optim = adam(&self.config);
+        Ok(())
+    }
+
     /// The shared actor for inference (no gradients).
     pub fn policy(&self) -> Mlp {
         self.actor.valid()
@@ -358,6 +374,8 @@ impl Mappo {
         let r = &mut self.rollout;
         r.steps = steps;
         r.lanes = lanes;
+        r.initial_features.clear();
+        r.initial_features.extend_from_slice(self.env.features());
         for v in [
             &mut r.obs,
             &mut r.critic_in,
@@ -397,6 +415,8 @@ impl Mappo {
             r.features.extend_from_slice(self.env.features());
             r.true_rewards.extend_from_slice(self.env.rewards());
         }
+        r.final_obs.clear();
+        r.final_obs.extend_from_slice(self.env.observations());
         r.episode_returns = (0..envs).map(|e| self.env.episode_return(e)).collect();
         self.episodes += envs as u64;
         Ok(&self.rollout)

@@ -2,6 +2,7 @@
 //! model was trained on and how, so that loading it against the wrong scenario is
 //! refused with every mismatch named.
 
+use burn::module::Module;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use swarm_sim::{GridMap, N_ACTIONS, Scenario};
@@ -10,7 +11,6 @@ use crate::LearnError;
 use crate::backend::{BACKEND_NAME, inference_device};
 use crate::mappo::load_record;
 use crate::nets::Mlp;
-use crate::tensors::{matrix, values};
 
 /// The card's format version.
 pub const CARD_VERSION: u32 = 1;
@@ -48,6 +48,10 @@ pub struct NetworkCard {
     pub activation: String,
     /// The burn backend it was trained on.
     pub backend: String,
+    /// One network per agent (agent `k` flies network `k`, as BC trains them)
+    /// instead of one shared by all; the record then holds `n_agents` of them.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub per_agent: bool,
 }
 
 /// How training went.
@@ -61,8 +65,9 @@ pub struct TrainingCard {
     pub updates: u64,
     /// Wall time, seconds.
     pub wall_time_s: f64,
-    /// Mean true return of the last updates' rollouts (sampled actions).
-    pub final_return: f64,
+    /// Mean true return of the last updates' rollouts (sampled actions); none
+    /// for a learner that never flies while it learns (BC).
+    pub final_return: Option<f64>,
 }
 
 /// Everything a model file says about itself.
@@ -185,6 +190,7 @@ impl ModelCard {
                 sizes,
                 activation: "relu".into(),
                 backend: BACKEND_NAME.into(),
+                per_agent: false,
             },
             action_selection: crate::eval::GREEDY.into(),
             config,
@@ -254,7 +260,15 @@ impl ModelCard {
 pub struct PolicyModel {
     /// The card.
     pub card: ModelCard,
-    actor: Mlp,
+    /// One shared actor, or one per agent.
+    actors: Vec<Mlp>,
+}
+
+/// Several networks in one burn record (BC's per-agent actors).
+#[derive(Module, Debug)]
+pub struct AgentNets {
+    /// Agent `k`'s network.
+    pub nets: Vec<Mlp>,
 }
 
 impl PolicyModel {
@@ -281,13 +295,23 @@ impl PolicyModel {
             &mut swarm_sim::Rng::new(0),
             &device,
         );
-        let actor = load_record(template, record, "actor")?;
-        Ok(Self { card, actor })
+        let actors = if card.network.per_agent {
+            let nets = AgentNets {
+                nets: vec![template; card.n_agents],
+            };
+            load_record(nets, record, "actors")?.nets
+        } else {
+            vec![load_record(template, record, "actor")?]
+        };
+        Ok(Self { card, actors })
     }
 
     /// A model straight from a trained actor (no files involved).
     pub fn from_actor(card: ModelCard, actor: Mlp) -> Self {
-        Self { card, actor }
+        Self {
+            card,
+            actors: vec![actor],
+        }
     }
 
     /// Refuses the model for `scenario` unless its card fits, naming every mismatch.
@@ -305,14 +329,11 @@ impl PolicyModel {
 
     /// Action logits for `rows` observations, `[row][action]`.
     pub fn logits(&self, observations: &[f32], rows: usize) -> Result<Vec<f32>, LearnError> {
-        let dim = self.card.observation.dim;
-        if observations.len() != rows * dim {
-            return Err(LearnError::Shape(format!(
-                "{} observation values for {rows} rows of {dim}",
-                observations.len()
-            )));
-        }
-        let x = matrix(observations.to_vec(), rows, dim, &inference_device());
-        values(self.actor.forward(x))
+        crate::eval::policy_logits(&self.actors, observations, rows, self.card.observation.dim)
+    }
+
+    /// The actor networks: one shared, or one per agent.
+    pub fn actors(&self) -> &[Mlp] {
+        &self.actors
     }
 }

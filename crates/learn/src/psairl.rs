@@ -17,8 +17,10 @@ use swarm_sim::{Cell, Rng, Scenario, VecEnv};
 
 use crate::LearnError;
 use crate::backend::{inference_device, training_device};
+use crate::distance::{Snapshot, SnapshotSelector};
 use crate::magail::MagailConfig;
-use crate::mappo::{Mappo, UpdateStats};
+use crate::magail::{Imitator, IterationStats, warm_start};
+use crate::mappo::Mappo;
 use crate::nets::Mlp;
 use crate::tensors::{matrix, values, vector};
 
@@ -84,6 +86,8 @@ pub struct PsAirl {
     expert: (Vec<f32>, Vec<f32>),
     obs_dim: usize,
     rng: Rng,
+    selector: SnapshotSelector,
+    next_selection: u64,
 }
 
 /// The rollout's transitions `(o_t, o_{t+1}, log pi(a_t|o_t))`, step-major; the
@@ -119,8 +123,23 @@ impl PsAirl {
             g: Mlp::new(&[od, h, h, 1], 1.0, &mut rng, &device),
             h: Mlp::new(&[od, h, h, 1], 1.0, &mut rng, &device),
         };
+        let base = &config.base;
+        let selector = SnapshotSelector::new(scenario, demos, base.select_episodes, seed)?;
+        let next_selection = (base.select_from.clamp(0.0, 1.0) * base.episodes as f64) as u64;
+        let mut generator = Mappo::new(scenario, config.base.mappo.clone(), seed)?;
+        if base.warm_start_epochs > 0 {
+            warm_start(
+                &mut generator,
+                scenario,
+                demos,
+                base.warm_start_epochs,
+                seed,
+            )?;
+        }
         Ok(Self {
-            generator: Mappo::new(scenario, config.base.mappo.clone(), seed)?,
+            selector,
+            next_selection,
+            generator,
             net,
             optim: AdamConfig::new().init(),
             expert: expert_transitions(scenario, demos)?,
@@ -163,17 +182,19 @@ impl PsAirl {
     fn train_discriminator(
         &mut self,
         learner: &(Vec<f32>, Vec<f32>, Vec<f32>),
-    ) -> Result<(), LearnError> {
+    ) -> Result<f64, LearnError> {
         let device = training_device();
         let od = self.obs_dim;
         let half = (self.config.base.disc_batch / 2).max(1);
         let (ne, nl) = (self.expert.0.len() / od, learner.2.len());
         if ne == 0 || nl == 0 {
-            return Ok(());
+            return Ok(f64::NAN);
         }
+        let steps = self.config.base.disc_steps;
+        let mut accuracy = f64::NAN;
         let policy = self.generator.policy();
         let inference = inference_device();
-        for _ in 0..self.config.base.disc_steps {
+        for step in 0..steps {
             let (mut es, mut en, mut ls, mut ln, mut llp) =
                 (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for _ in 0..half {
@@ -212,31 +233,77 @@ impl PsAirl {
             // logit(D) = f - log pi: expert labelled 1, learner 0.
             let le = fe - vector(elp, &device);
             let ll = fl - vector(llp, &device);
+            if step + 1 == steps {
+                let (ev, lv) = (values(le.clone())?, values(ll.clone())?);
+                let right = ev.iter().filter(|&&x| x > 0.0).count()
+                    + lv.iter().filter(|&&x| x <= 0.0).count();
+                accuracy = right as f64 / (ev.len() + lv.len()) as f64;
+            }
             let loss = crate::magail::discriminator_loss(le, ll);
             let grads = GradientsParams::from_grads(loss.backward(), &self.net);
             self.net = self
                 .optim
                 .step(self.config.base.disc_lr, self.net.clone(), grads);
         }
-        Ok(())
+        Ok(accuracy)
     }
 
     /// One iteration: roll out, train the discriminator on schedule, update.
-    pub fn iterate(&mut self) -> Result<(f64, UpdateStats), LearnError> {
+    pub fn iterate(&mut self) -> Result<IterationStats, LearnError> {
         let before = self.generator.episodes();
         let r = self.generator.collect()?;
         let true_return = r.episode_returns.iter().map(|&v| f64::from(v)).sum::<f64>()
             / r.episode_returns.len().max(1) as f64;
         let learner = learner_transitions(r, self.obs_dim);
-        if self
-            .config
-            .base
-            .disc_update_due(before, self.generator.episodes())
-        {
-            self.train_discriminator(&learner)?;
-        }
+        let after = self.generator.episodes();
+        let due = self.config.base.disc_update_due(before, after);
+        let disc_accuracy = if due {
+            self.train_discriminator(&learner)?
+        } else {
+            f64::NAN
+        };
         let rewards = self.rewards()?;
-        Ok((true_return, self.generator.update(&rewards)?))
+        let disc_reward =
+            rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
+        let update = self.generator.update(&rewards)?;
+        let base = &self.config.base;
+        let finished = after >= base.episodes;
+        let scheduled = base.select_every > 0 && after >= self.next_selection;
+        let selection = if finished || scheduled {
+            if scheduled {
+                self.next_selection = after + base.select_every;
+            }
+            Some(
+                self.selector
+                    .offer(std::slice::from_ref(&self.generator.policy()), after)?,
+            )
+        } else {
+            None
+        };
+        Ok(IterationStats {
+            episodes: after,
+            true_return,
+            disc_reward,
+            disc_trained: due,
+            disc_accuracy,
+            update,
+            selection,
+        })
+    }
+}
+
+impl Imitator for PsAirl {
+    fn iterate(&mut self) -> Result<IterationStats, LearnError> {
+        PsAirl::iterate(self)
+    }
+    fn done(&self) -> bool {
+        PsAirl::done(self)
+    }
+    fn generator(&self) -> &Mappo {
+        &self.generator
+    }
+    fn best(&self) -> Option<&Snapshot> {
+        self.selector.best()
     }
 }
 

@@ -1,5 +1,6 @@
 //! MA-GAIL on a small budget: learning from scripted homing demonstrations lifts
-//! the true return far above the random swarm's, without ever seeing the reward.
+//! the true return far above the random swarm's, without ever seeing the reward
+//! (and without the behaviour-cloning warm start, so the adversarial part alone).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use swarm_learn::magail::{Magail, MagailConfig};
@@ -22,6 +23,8 @@ fn smoke_run_beats_random_on_homing() {
     .collect();
     let config = MagailConfig {
         episodes: 1_600,
+        // From a random policy: the adversarial part alone must learn.
+        warm_start_epochs: 0,
         ..MagailConfig::default()
     };
     let mut magail = Magail::new(&scenario, &demos, config, 3).unwrap();
@@ -71,13 +74,14 @@ fn psairl_smoke_run_beats_random_on_homing() {
     let config = PsAirlConfig {
         base: MagailConfig {
             episodes: 1_600,
+            warm_start_epochs: 0,
             ..MagailConfig::default()
         },
     };
     let mut airl = PsAirl::new(&scenario, &demos, config, 3).unwrap();
     let mut last = Vec::new();
     while !airl.done() {
-        last.push(airl.iterate().unwrap().0);
+        last.push(airl.iterate().unwrap().true_return);
     }
     let learned = last.iter().rev().take(5).sum::<f64>() / 5.0;
     println!("ps-airl learned {learned:.1}");

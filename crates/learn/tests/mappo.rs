@@ -32,7 +32,7 @@ fn model_of(mappo: &Mappo, scenario: &Scenario) -> PolicyModel {
             episodes: mappo.episodes(),
             updates: mappo.updates(),
             wall_time_s: 0.0,
-            final_return: 0.0,
+            final_return: Some(0.0),
         },
         &record,
     );
