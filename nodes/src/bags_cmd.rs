@@ -266,6 +266,42 @@ pub struct DemosReport {
 }
 
 /// `swarmtwin demos`.
+/// Records `episodes` (with their cells) as a pool bag at `out`, exactly as the
+/// observer records a swarm.
+pub fn write_pool(
+    out: &Path,
+    scenario: &Scenario,
+    episodes: &[swarm_sim::Episode],
+    max_bag_size_bytes: Option<u64>,
+    quiet: bool,
+) -> anyhow::Result<swarm_bags::metadata::Metadata> {
+    let options = WriterOptions {
+        max_bag_size_bytes,
+        // Offline: nothing is lost in a crash, so chunks close by size.
+        flush_every_ns: None,
+        ..WriterOptions::default()
+    };
+    let mut recorder =
+        PoolRecorder::create(out, scenario, options, swarm_bags::pool::POOL_START_NS)?;
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(episodes.len() as u64)
+    };
+    bar.set_prefix(format!("demos {}", scenario.name));
+    for (k, ep) in episodes.iter().enumerate() {
+        let cells = ep
+            .cells
+            .as_ref()
+            .context("episode cells were not recorded")?;
+        recorder.record(k as u32, cells)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(recorder.finish()?)
+}
+
+/// `swarmtwin demos`.
 pub fn demos(args: &DemosArgs) -> anyhow::Result<()> {
     let scenario = Scenario::resolve(&args.scenario)?;
     if args.out.exists() {
@@ -297,30 +333,13 @@ pub fn demos(args: &DemosArgs) -> anyhow::Result<()> {
         true,
     )
     .context("rolling out the policy")?;
-    let options = WriterOptions {
-        max_bag_size_bytes: args.max_bag_size.map(|mb| mb * 1024 * 1024),
-        // Offline: nothing is lost in a crash, so chunks close by size.
-        flush_every_ns: None,
-        ..WriterOptions::default()
-    };
-    let mut recorder = PoolRecorder::create(
+    let meta = write_pool(
         &args.out,
         &scenario,
-        options,
-        swarm_bags::pool::POOL_START_NS,
+        &episodes,
+        args.max_bag_size.map(|mb| mb * 1024 * 1024),
+        false,
     )?;
-    let bar = indicatif::ProgressBar::new(episodes.len() as u64);
-    bar.set_prefix(format!("demos {}", scenario.name));
-    for (k, ep) in episodes.iter().enumerate() {
-        let cells = ep
-            .cells
-            .as_ref()
-            .context("episode cells were not recorded")?;
-        recorder.record(k as u32, cells)?;
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    let meta = recorder.finish()?;
     let info = meta.rosbag2_bagfile_information;
     let report = DemosReport {
         out: args.out.display().to_string(),

@@ -73,10 +73,30 @@ pub enum BagCommand {
 /// `swarmtwin experiment ...`
 #[derive(Debug, Subcommand)]
 pub enum ExperimentCommand {
-    /// The paper's Figures 1-4 as tables and PNG plots [not built yet: issue 5]
-    Paper(Pending),
-    /// Demonstration counts, noise levels and ablations [not built yet: issue 5]
-    Sweep(Pending),
+    /// The paper's Figures 1-4 from scratch: MA-GAIL, BC and PS-AIRL on 400
+    /// demonstrations, PNG plots, results.md and results.json
+    Paper(ExperimentArgs),
+    /// MA-GAIL over 200-500 demonstrations, expert noise 0/0.25/0.5, and
+    /// ablations of each of its ideas
+    Sweep(ExperimentArgs),
+}
+
+/// `swarmtwin experiment paper|sweep`
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// Folder for the plots, results.md, results.json and the trained models.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Scenarios, comma-separated (default: all three).
+    #[arg(long, value_delimiter = ',')]
+    pub scenarios: Option<Vec<String>>,
+    /// Small budgets (100 demonstrations, 1,500 learner episodes, 50 evaluation
+    /// episodes, one seed): a check in minutes, not the paper's setting.
+    #[arg(long)]
+    pub quick: bool,
+    /// Training seeds (default: 3 for paper, 1 for sweep).
+    #[arg(long)]
+    pub seeds: Option<usize>,
 }
 
 /// Which controller flies the swarm in `sim`.
@@ -337,11 +357,11 @@ pub enum Preset {
 #[derive(Debug, Args)]
 pub struct ReconstructArgs {
     /// Bags to learn from (repeat for several).
-    #[arg(long = "bag", required = true)]
+    #[arg(long = "bag", required_unless_present = "resume")]
     pub bags: Vec<PathBuf>,
     /// Scenario the bags were recorded in.
-    #[arg(long)]
-    pub scenario: String,
+    #[arg(long, required_unless_present = "resume")]
+    pub scenario: Option<String>,
     /// Algorithm.
     #[arg(long, value_enum, default_value_t = Algo::MaGail)]
     pub algo: Algo,
@@ -355,8 +375,15 @@ pub struct ReconstructArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The model folder to write.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the MA-GAIL run in this folder from its last checkpoint (every
+    /// other setting comes from the checkpoint; its bags are read again).
+    #[arg(long, conflicts_with_all = ["bags", "out", "config", "preset"])]
+    pub resume: Option<PathBuf>,
+    /// Seconds between checkpoints (MA-GAIL).
+    #[arg(long, default_value_t = 120.0, value_parser = positive_seconds)]
+    pub checkpoint_every_s: f64,
     /// Settings MA-GAIL and PS-AIRL start from.
     #[arg(long, value_enum, default_value_t = Preset::Swarmtwin)]
     pub preset: Preset,

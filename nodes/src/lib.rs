@@ -5,6 +5,8 @@ pub mod bags_cmd;
 pub mod bench;
 pub mod cli;
 pub mod eval;
+pub mod experiment;
+pub mod figures;
 pub mod model_io;
 pub mod plot;
 pub mod reconstruct;
@@ -54,12 +56,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::TrainExpert(args) => train::run(&args),
         Command::Demos(args) => bags_cmd::demos(&args),
         Command::Eval(args) => eval::run(&args),
-        Command::Experiment(ExperimentCommand::Paper(_)) => {
-            not_built("experiment paper", "reconstruction (issue 5)")
-        }
-        Command::Experiment(ExperimentCommand::Sweep(_)) => {
-            not_built("experiment sweep", "reconstruction (issue 5)")
-        }
+        Command::Experiment(ExperimentCommand::Paper(args)) => experiment::paper(&args),
+        Command::Experiment(ExperimentCommand::Sweep(args)) => experiment::sweep(&args),
     }
 }
 

@@ -1,7 +1,7 @@
 //! `swarmtwin reconstruct`: bags in, a reconstructed policy out (MA-GAIL, or the
 //! paper's baselines BC and PS-AIRL).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
@@ -147,6 +147,11 @@ fn bar(len: u64, prefix: String, unit: &str, quiet: bool) -> ProgressBar {
     bar
 }
 
+/// The digest of a set of demonstrations, as the card records it.
+pub fn demos_digest(demos: &[Vec<Vec<Cell>>]) -> anyhow::Result<String> {
+    Ok(content_hash(serde_json::to_string(demos)?.as_bytes()))
+}
+
 /// Trains `recipe` on `demos` (cells `[demo][step][agent]`) in `scenario`;
 /// `data` describes where the demonstrations came from, for the card.
 pub fn train(
@@ -156,16 +161,44 @@ pub fn train(
     data: serde_json::Value,
     quiet: bool,
 ) -> anyhow::Result<Trained> {
-    let data = serde_json::json!({
+    train_checkpointed(scenario, demos, recipe, data, quiet, None)
+}
+
+fn card_data(
+    demos: &[Vec<Vec<Cell>>],
+    data: serde_json::Value,
+) -> anyhow::Result<serde_json::Value> {
+    Ok(serde_json::json!({
         "source": data,
         "demonstrations": demos.len(),
-        "demonstrations_digest": content_hash(serde_json::to_string(demos)?.as_bytes()),
-    });
+        "demonstrations_digest": demos_digest(demos)?,
+    }))
+}
+
+fn train_checkpointed(
+    scenario: &Scenario,
+    demos: &[Vec<Vec<Cell>>],
+    recipe: &Recipe,
+    data: serde_json::Value,
+    quiet: bool,
+    checkpointing: Option<Checkpointing>,
+) -> anyhow::Result<Trained> {
+    let data = card_data(demos, data)?;
     match recipe.algo {
         Algo::MaGail => {
             let trainer = Magail::new(scenario, demos, recipe.imitation.clone(), recipe.seed)?;
             let config = serde_json::to_value(&recipe.imitation)?;
-            imitate(scenario, trainer, "ma-gail", config, data, recipe, quiet)
+            imitate(
+                scenario,
+                trainer,
+                "ma-gail",
+                config,
+                data,
+                recipe,
+                quiet,
+                None,
+                checkpointing,
+            )
         }
         Algo::PsAirl => {
             let config = PsAirlConfig {
@@ -173,7 +206,9 @@ pub fn train(
             };
             let trainer = PsAirl::new(scenario, demos, config.clone(), recipe.seed)?;
             let config = serde_json::to_value(&config)?;
-            imitate(scenario, trainer, "ps-airl", config, data, recipe, quiet)
+            imitate(
+                scenario, trainer, "ps-airl", config, data, recipe, quiet, None, None,
+            )
         }
         Algo::Bc => clone(scenario, demos, recipe, data, quiet),
     }
@@ -201,6 +236,47 @@ fn finish_card(
     card
 }
 
+/// Where and how often a run checkpoints, and what it was asked to do.
+pub struct Checkpointing<'a> {
+    /// The run folder.
+    pub run: &'a Path,
+    /// Seconds between checkpoints.
+    pub every_s: f64,
+    /// The job, saved beside the checkpoint for `--resume`.
+    pub job: serde_json::Value,
+}
+
+const CURVE_HEADER: &str = "episodes,wall_s,true_return,disc_reward,disc_accuracy,policy_loss,value_loss,entropy,distance_greedy,distance_sampled\n";
+
+/// The plotted series of a curve restored from its CSV.
+type CurveSeries = [Vec<(f64, f64)>; 4];
+
+fn parse_curve(csv: &str) -> (CurveSeries, Vec<f64>, f64) {
+    let mut series: CurveSeries = Default::default();
+    let (mut last, mut wall) = (Vec::new(), 0.0);
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        let Some(ep) = num(0) else { continue };
+        wall = num(1).unwrap_or(wall);
+        if let Some(t) = num(2) {
+            series[0].push((ep, t));
+            last.push(t);
+        }
+        if let Some(d) = num(3) {
+            series[1].push((ep, d));
+        }
+        if let Some(a) = num(4) {
+            series[2].push((ep, a));
+        }
+        if let (Some(g), Some(d)) = (num(8), num(9)) {
+            series[3].push((ep, g.min(d)));
+        }
+    }
+    (series, last, wall)
+}
+
+#[allow(clippy::too_many_arguments)]
 fn imitate(
     scenario: &Scenario,
     mut trainer: impl Imitator,
@@ -209,6 +285,8 @@ fn imitate(
     data: serde_json::Value,
     recipe: &Recipe,
     quiet: bool,
+    resumed_curve: Option<String>,
+    checkpointing: Option<Checkpointing>,
 ) -> anyhow::Result<Trained> {
     let budget = recipe.imitation.episodes;
     let bar = bar(
@@ -217,15 +295,14 @@ fn imitate(
         "episodes",
         quiet,
     );
+    let mut csv = resumed_curve.unwrap_or_else(|| CURVE_HEADER.to_string());
+    let ([mut truth, mut disc, mut acc, mut dist], mut last, wall_before) = parse_curve(&csv);
     let start = Instant::now();
-    let mut csv = String::from(
-        "episodes,wall_s,true_return,disc_reward,disc_accuracy,policy_loss,value_loss,entropy,distance_greedy,distance_sampled\n",
-    );
-    let (mut truth, mut disc, mut last) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut acc, mut dist) = (Vec::new(), Vec::new());
+    let mut last_checkpoint = Instant::now();
+    bar.set_position(trainer.generator().episodes());
     while !trainer.done() {
         let s = trainer.iterate()?;
-        let wall = start.elapsed().as_secs_f64();
+        let wall = wall_before + start.elapsed().as_secs_f64();
         let (dg, ds) = s
             .selection
             .map_or((String::new(), String::new()), |(g, d)| {
@@ -252,9 +329,18 @@ fn imitate(
         last.push(s.true_return);
         bar.set_position(s.episodes);
         bar.set_message(format!("true return {:.2}", s.true_return));
+        if let Some(c) = &checkpointing
+            && (last_checkpoint.elapsed().as_secs_f64() >= c.every_s || trainer.done())
+            && let Some(ckpt) = trainer.checkpoint()?
+        {
+            let mut job = c.job.clone();
+            job["wall_s"] = serde_json::json!(wall);
+            crate::model_io::save_magail_checkpoint(c.run, &ckpt, &csv, &job)?;
+            last_checkpoint = Instant::now();
+        }
     }
     bar.finish_and_clear();
-    let wall_time_s = start.elapsed().as_secs_f64();
+    let wall_time_s = wall_before + start.elapsed().as_secs_f64();
     let tail: Vec<f64> = last.iter().rev().take(10).copied().collect();
     let final_true_return = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
     let best = trainer
@@ -420,11 +506,24 @@ pub fn save_trained(out: &Path, scenario: &Scenario, trained: &Trained) -> anyho
 
 /// Runs a reconstruction.
 pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> {
-    let scenario = Scenario::resolve(&args.scenario)?;
-    if args.out.join(CARD).exists() {
+    if let Some(run) = &args.resume {
+        return resume(run, args);
+    }
+    let (Some(name), Some(out)) = (&args.scenario, &args.out) else {
+        bail!("reconstruct needs --scenario and --out (or --resume DIR)");
+    };
+    let scenario = Scenario::resolve(name)?;
+    if out.join(CARD).exists() {
         bail!(
             "{} already holds a model; choose another --out (nothing was overwritten)",
-            args.out.display()
+            out.display()
+        );
+    }
+    if out.join(crate::model_io::CHECKPOINT).exists() {
+        bail!(
+            "{} holds an unfinished run; continue it with `reconstruct --resume {}` or choose another --out",
+            out.display(),
+            out.display()
         );
     }
     let recipe = Recipe::from_args(
@@ -434,36 +533,136 @@ pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> 
         args.episodes,
         args.seed,
     )?;
-    let mut demos = load_demonstrations(&args.bags, &scenario, &args.source)?;
-    if demos.len() < args.demos {
-        eprintln!(
-            "reconstruct: the bags hold {} complete demonstrations; using all of them (--demos {} asked for more)",
-            demos.len(),
-            args.demos
-        );
-    }
-    demos.truncate(args.demos.max(1));
+    let demos = ingest_demos(&args.bags, &scenario, &args.source, args.demos)?;
     let bags: Vec<String> = args.bags.iter().map(|b| b.display().to_string()).collect();
-    let trained = train(
+    let job = serde_json::json!({
+        "scenario": name,
+        "bags": bags,
+        "demos": args.demos,
+        "topics": args.source.topics,
+        "tf": args.source.tf,
+        "odom": args.source.odom,
+        "demonstrations_digest": demos_digest(&demos)?,
+    });
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let trained = train_checkpointed(
         &scenario,
         &demos,
         &recipe,
         serde_json::json!({ "bags": bags }),
         false,
+        Some(Checkpointing {
+            run: out,
+            every_s: args.checkpoint_every_s,
+            job,
+        }),
     )?;
-    save_trained(&args.out, &scenario, &trained)?;
-    Ok(ReconstructReport {
+    save_trained(out, &scenario, &trained)?;
+    Ok(report(&scenario, args.algo, demos.len(), &trained, out))
+}
+
+fn ingest_demos(
+    bags: &[PathBuf],
+    scenario: &Scenario,
+    source: &crate::cli::PoseSourceArgs,
+    count: usize,
+) -> anyhow::Result<Vec<Vec<Vec<Cell>>>> {
+    let mut demos = load_demonstrations(bags, scenario, source)?;
+    if demos.len() < count {
+        eprintln!(
+            "reconstruct: the bags hold {} complete demonstrations; using all of them (--demos {count} asked for more)",
+            demos.len(),
+        );
+    }
+    demos.truncate(count.max(1));
+    Ok(demos)
+}
+
+fn report(
+    scenario: &Scenario,
+    algo: Algo,
+    demos: usize,
+    trained: &Trained,
+    out: &Path,
+) -> ReconstructReport {
+    ReconstructReport {
         scenario: scenario.name.clone(),
-        algo: algo_name(args.algo),
-        demos: demos.len(),
+        algo: algo_name(algo),
+        demos,
         episodes: trained.episodes,
         wall_time_s: trained.wall_time_s,
         final_true_return: trained.final_true_return,
         selected_episode: trained.selected_episode,
         selected_distance: trained.selected_distance,
         action_selection: trained.card.action_selection.clone(),
-        out: args.out.display().to_string(),
-    })
+        out: out.display().to_string(),
+    }
+}
+
+/// `reconstruct --resume RUN`: the job, the checkpoint and the curve come from
+/// the run folder; the bags are read again and must hold the same
+/// demonstrations.
+fn resume(run: &Path, args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> {
+    if run.join(CARD).exists() {
+        bail!(
+            "{} already holds a finished model; nothing to resume",
+            run.display()
+        );
+    }
+    let (checkpoint, curve, job) = crate::model_io::load_magail_checkpoint(run)?;
+    let field = |k: &str| {
+        job.get(k)
+            .with_context(|| format!("{}: job.json lacks `{k}`", run.display()))
+    };
+    let text = |k: &str| -> anyhow::Result<String> {
+        Ok(field(k)?.as_str().unwrap_or_default().to_string())
+    };
+    let scenario = Scenario::resolve(&text("scenario")?)?;
+    let bags: Vec<PathBuf> = serde_json::from_value(field("bags")?.clone())
+        .with_context(|| format!("{}: job.json `bags`", run.display()))?;
+    let source = crate::cli::PoseSourceArgs {
+        topics: text("topics")?,
+        tf: field("tf")?.as_str().map(str::to_string),
+        odom: field("odom")?.as_str().map(str::to_string),
+    };
+    let count = field("demos")?.as_u64().unwrap_or(400) as usize;
+    let demos = ingest_demos(&bags, &scenario, &source, count)?;
+    if demos_digest(&demos)? != text("demonstrations_digest")? {
+        bail!(
+            "the bags {} no longer hold the demonstrations this run started from; resume needs the same bags",
+            bags.iter()
+                .map(|b| b.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let trainer = Magail::resume(&scenario, &demos, &checkpoint)?;
+    let recipe = Recipe {
+        algo: Algo::MaGail,
+        imitation: checkpoint.state.config.clone(),
+        bc: BcConfig::default(),
+        seed: checkpoint.state.seed,
+    };
+    let names: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
+    let data = card_data(&demos, serde_json::json!({ "bags": names }))?;
+    let config = serde_json::to_value(&recipe.imitation)?;
+    let trained = imitate(
+        &scenario,
+        trainer,
+        "ma-gail",
+        config,
+        data,
+        &recipe,
+        false,
+        Some(curve),
+        Some(Checkpointing {
+            run,
+            every_s: args.checkpoint_every_s,
+            job,
+        }),
+    )?;
+    save_trained(run, &scenario, &trained)?;
+    Ok(report(&scenario, Algo::MaGail, demos.len(), &trained, run))
 }
 
 /// The card's name of an algorithm.

@@ -16,14 +16,16 @@
 
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::Tensor;
+use burn::tensor::{Bytes, Tensor};
 use serde::{Deserialize, Serialize};
 use swarm_sim::{Cell, Rng, Scenario, VecEnv};
 
 use crate::LearnError;
 use crate::backend::{inference_device, training_device};
 use crate::distance::{Snapshot, SnapshotSelector};
-use crate::mappo::{Mappo, MappoConfig, Rollout, UpdateStats};
+use crate::mappo::{
+    Checkpoint, Mappo, MappoConfig, Rollout, UpdateStats, load_record, optim_bytes, record_bytes,
+};
 use crate::nets::Mlp;
 use crate::tensors::{matrix, values};
 
@@ -300,6 +302,40 @@ pub fn discriminator_loss(expert_logits: Tensor<1>, learner_logits: Tensor<1>) -
     softplus(expert_logits.neg()).mean() + softplus(learner_logits).mean()
 }
 
+/// Everything needed to continue an MA-GAIL run exactly where it stopped.
+#[derive(Debug, Clone)]
+pub struct MagailCheckpoint {
+    /// The generator's checkpoint.
+    pub generator: Checkpoint,
+    /// Each discriminator's burn record.
+    pub discriminators: Vec<Vec<u8>>,
+    /// Each discriminator optimizer's state.
+    pub disc_optims: Vec<Vec<u8>>,
+    /// The learner rows each discriminator remembers.
+    pub learner: Vec<Vec<f32>>,
+    /// The closest snapshot so far, its record (the rest is in `state`).
+    pub best_record: Option<Vec<u8>>,
+    /// Counters, random state and settings.
+    pub state: MagailState,
+}
+
+/// The small part of an MA-GAIL checkpoint, kept as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MagailState {
+    /// The run's seed.
+    pub seed: u64,
+    /// The settings.
+    pub config: MagailConfig,
+    /// Discriminator trainings so far.
+    pub disc_updates: u64,
+    /// The discriminators' mini-batch sampler.
+    pub rng: [u64; 4],
+    /// Learner episodes at which the next snapshot is scored.
+    pub next_selection: u64,
+    /// The closest snapshot so far: sampled actions, distance, episodes.
+    pub best: Option<(bool, f64, u64)>,
+}
+
 /// The MA-GAIL trainer.
 pub struct Magail {
     config: MagailConfig,
@@ -314,6 +350,7 @@ pub struct Magail {
     input_dim: usize,
     disc_updates: u64,
     rng: Rng,
+    seed: u64,
     selector: SnapshotSelector,
     next_selection: u64,
 }
@@ -381,6 +418,7 @@ impl Magail {
         }
         let next_selection = (config.select_from.clamp(0.0, 1.0) * config.episodes as f64) as u64;
         Ok(Self {
+            seed,
             selector,
             next_selection,
             generator,
@@ -393,6 +431,98 @@ impl Magail {
             rng,
             config,
         })
+    }
+
+    /// A checkpoint of the run as it stands (between iterations).
+    pub fn checkpoint(&self) -> Result<MagailCheckpoint, LearnError> {
+        let best = self.selector.best();
+        Ok(MagailCheckpoint {
+            generator: self.generator.checkpoint()?,
+            discriminators: self
+                .discriminators
+                .nets
+                .iter()
+                .map(record_bytes)
+                .collect::<Result<_, _>>()?,
+            disc_optims: self
+                .discriminators
+                .optims
+                .iter()
+                .map(optim_bytes)
+                .collect::<Result<_, _>>()?,
+            learner: self.learner.clone(),
+            best_record: best.map(|b| b.record.clone()),
+            state: MagailState {
+                seed: self.seed,
+                config: self.config.clone(),
+                disc_updates: self.disc_updates,
+                rng: self.rng.state(),
+                next_selection: self.next_selection,
+                best: best.map(|b| (b.stochastic, b.distance, b.episodes)),
+            },
+        })
+    }
+
+    /// Continues a run from `checkpoint`, with the same demonstrations.
+    pub fn resume(
+        scenario: &Scenario,
+        demos: &[Vec<Vec<Cell>>],
+        checkpoint: &MagailCheckpoint,
+    ) -> Result<Self, LearnError> {
+        let state = &checkpoint.state;
+        let fresh = MagailConfig {
+            // The generator is restored below: no need to clone it again.
+            warm_start_epochs: 0,
+            ..state.config.clone()
+        };
+        let mut me = Self::new(scenario, demos, fresh, state.seed)?;
+        me.config = state.config.clone();
+        me.generator = Mappo::resume(scenario, &checkpoint.generator)?;
+        let count = me.discriminators.nets.len();
+        if checkpoint.discriminators.len() != count || checkpoint.disc_optims.len() != count {
+            return Err(LearnError::Checkpoint(format!(
+                "the checkpoint holds {} discriminators and {} optimizer states; this run has {count}",
+                checkpoint.discriminators.len(),
+                checkpoint.disc_optims.len()
+            )));
+        }
+        for (k, (record, optim)) in checkpoint
+            .discriminators
+            .iter()
+            .zip(&checkpoint.disc_optims)
+            .enumerate()
+        {
+            let net = me.discriminators.nets[k].clone();
+            me.discriminators.nets[k] = load_record(net, record, &format!("discriminator {k}"))?;
+            me.discriminators.optims[k] = AdamConfig::new()
+                .init()
+                .from_bytes(Bytes::from_bytes_vec(optim.clone()))
+                .map_err(|e| {
+                    LearnError::Checkpoint(format!("discriminator {k} optimizer state: {e:?}"))
+                })?;
+        }
+        if checkpoint.learner.len() != me.n_agents {
+            return Err(LearnError::Checkpoint(format!(
+                "the checkpoint remembers learner rows of {} agents; the scenario has {}",
+                checkpoint.learner.len(),
+                me.n_agents
+            )));
+        }
+        me.learner = checkpoint.learner.clone();
+        me.disc_updates = state.disc_updates;
+        me.rng = Rng::from_state(state.rng);
+        me.next_selection = state.next_selection;
+        me.selector
+            .restore(match (&state.best, &checkpoint.best_record) {
+                (Some((stochastic, distance, episodes)), Some(record)) => Some(Snapshot {
+                    record: record.clone(),
+                    stochastic: *stochastic,
+                    distance: *distance,
+                    episodes: *episodes,
+                }),
+                _ => None,
+            });
+        Ok(me)
     }
 
     /// The generator (its policy is the reconstructed behaviour).
@@ -602,6 +732,10 @@ pub trait Imitator {
     fn generator(&self) -> &Mappo;
     /// The snapshot whose swarm flew closest to the demonstrations.
     fn best(&self) -> Option<&Snapshot>;
+    /// A checkpoint to resume from, where the trainer supports it (MA-GAIL).
+    fn checkpoint(&self) -> Result<Option<MagailCheckpoint>, LearnError> {
+        Ok(None)
+    }
 }
 
 impl Imitator for Magail {
@@ -616,6 +750,9 @@ impl Imitator for Magail {
     }
     fn best(&self) -> Option<&Snapshot> {
         self.selector.best()
+    }
+    fn checkpoint(&self) -> Result<Option<MagailCheckpoint>, LearnError> {
+        Magail::checkpoint(self).map(Some)
     }
 }
 

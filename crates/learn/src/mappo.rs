@@ -778,7 +778,7 @@ pub fn load_record<M: Module>(template: M, bytes: &[u8], what: &str) -> Result<M
     })
 }
 
-fn optim_bytes(optim: &ModuleOptimizer) -> Result<Vec<u8>, LearnError> {
+pub(crate) fn optim_bytes(optim: &ModuleOptimizer) -> Result<Vec<u8>, LearnError> {
     optim
         .clone()
         .into_bytes()

@@ -41,6 +41,16 @@ impl Rng {
         Self::new(splitmix64(&mut sm) ^ stream)
     }
 
+    /// The generator's state, to save it.
+    pub fn state(&self) -> [u64; 4] {
+        self.s
+    }
+
+    /// A generator continuing from a saved [`Rng::state`].
+    pub fn from_state(s: [u64; 4]) -> Self {
+        Self { s }
+    }
+
     /// The next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
