@@ -137,6 +137,10 @@ pub struct SnapshotSelector {
     episodes: usize,
     seed: u64,
     best: Option<Snapshot>,
+    /// Learner episodes at which the next snapshot is due (`u64::MAX`: never).
+    next: u64,
+    /// Episodes between snapshots.
+    every: u64,
 }
 
 impl SnapshotSelector {
@@ -158,7 +162,46 @@ impl SnapshotSelector {
             episodes: episodes.max(1),
             seed,
             best: None,
+            next: u64::MAX,
+            every: 0,
         })
+    }
+
+    /// Scores snapshots on `config`'s schedule: from `select_from` of the
+    /// budget on, every `select_every` learner episodes (never when 0).
+    pub fn scheduled(mut self, config: &crate::magail::MagailConfig) -> Self {
+        self.every = config.select_every;
+        self.next = if config.select_every == 0 {
+            u64::MAX
+        } else {
+            (config.select_from.clamp(0.0, 1.0) * config.episodes as f64) as u64
+        };
+        self
+    }
+
+    /// Offers `actors` when a snapshot is due at `episodes` learner episodes,
+    /// or when training is `finished` (the final policy is always offered).
+    /// Returns the greedy and sampled distances when it scored.
+    pub fn tick(
+        &mut self,
+        actors: &[Mlp],
+        episodes: u64,
+        finished: bool,
+    ) -> Result<Option<(f64, f64)>, LearnError> {
+        let due = episodes >= self.next;
+        if due {
+            self.next = episodes.saturating_add(self.every);
+        }
+        if due || finished {
+            self.offer(actors, episodes).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// Learner episodes at which the next snapshot is due.
+    pub fn next_due(&self) -> u64 {
+        self.next
     }
 
     /// The distance of the swarm of `actors` (one shared, or one per agent),
@@ -212,8 +255,9 @@ impl SnapshotSelector {
         self.best.as_ref()
     }
 
-    /// Forgets the snapshots (a resumed run restores its own).
-    pub fn restore(&mut self, best: Option<Snapshot>) {
+    /// Restores a resumed run's schedule and closest snapshot.
+    pub fn restore(&mut self, next_due: u64, best: Option<Snapshot>) {
+        self.next = next_due;
         self.best = best;
     }
 }

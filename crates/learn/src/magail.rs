@@ -352,7 +352,6 @@ pub struct Magail {
     rng: Rng,
     seed: u64,
     selector: SnapshotSelector,
-    next_selection: u64,
 }
 
 /// What one iteration (a rollout and an update) did.
@@ -405,7 +404,8 @@ impl Magail {
             .map(|_| Mlp::new(&[fd, h, h, 1], 1.0, &mut rng, &device))
             .collect();
         let optims = (0..count).map(|_| AdamConfig::new().init()).collect();
-        let selector = SnapshotSelector::new(scenario, demos, config.select_episodes, seed)?;
+        let selector = SnapshotSelector::new(scenario, demos, config.select_episodes, seed)?
+            .scheduled(&config);
         let mut generator = Mappo::new(scenario, config.mappo.clone(), seed)?;
         if config.warm_start_epochs > 0 {
             warm_start(
@@ -416,11 +416,9 @@ impl Magail {
                 seed,
             )?;
         }
-        let next_selection = (config.select_from.clamp(0.0, 1.0) * config.episodes as f64) as u64;
         Ok(Self {
             seed,
             selector,
-            next_selection,
             generator,
             discriminators: Discriminators { nets, optims },
             expert,
@@ -457,7 +455,7 @@ impl Magail {
                 config: self.config.clone(),
                 disc_updates: self.disc_updates,
                 rng: self.rng.state(),
-                next_selection: self.next_selection,
+                next_selection: self.selector.next_due(),
                 best: best.map(|b| (b.stochastic, b.distance, b.episodes)),
             },
         })
@@ -511,9 +509,9 @@ impl Magail {
         me.learner = checkpoint.learner.clone();
         me.disc_updates = state.disc_updates;
         me.rng = Rng::from_state(state.rng);
-        me.next_selection = state.next_selection;
-        me.selector
-            .restore(match (&state.best, &checkpoint.best_record) {
+        me.selector.restore(
+            state.next_selection,
+            match (&state.best, &checkpoint.best_record) {
                 (Some((stochastic, distance, episodes)), Some(record)) => Some(Snapshot {
                     record: record.clone(),
                     stochastic: *stochastic,
@@ -521,7 +519,8 @@ impl Magail {
                     episodes: *episodes,
                 }),
                 _ => None,
-            });
+            },
+        );
         Ok(me)
     }
 
@@ -697,19 +696,12 @@ impl Magail {
         let disc_reward =
             rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
         let update = self.generator.update(&rewards)?;
-        let finished = after >= self.config.episodes;
-        let scheduled = self.config.select_every > 0 && after >= self.next_selection;
-        let selection = if finished || scheduled {
-            if scheduled {
-                self.next_selection = after + self.config.select_every;
-            }
-            Some(
-                self.selector
-                    .offer(std::slice::from_ref(&self.generator.policy()), after)?,
-            )
-        } else {
-            None
-        };
+        let policy = self.generator.policy();
+        let selection = self.selector.tick(
+            std::slice::from_ref(&policy),
+            after,
+            after >= self.config.episodes,
+        )?;
         Ok(IterationStats {
             selection,
             episodes: after,

@@ -87,7 +87,6 @@ pub struct PsAirl {
     obs_dim: usize,
     rng: Rng,
     selector: SnapshotSelector,
-    next_selection: u64,
 }
 
 /// The rollout's transitions `(o_t, o_{t+1}, log pi(a_t|o_t))`, step-major; the
@@ -124,8 +123,8 @@ impl PsAirl {
             h: Mlp::new(&[od, h, h, 1], 1.0, &mut rng, &device),
         };
         let base = &config.base;
-        let selector = SnapshotSelector::new(scenario, demos, base.select_episodes, seed)?;
-        let next_selection = (base.select_from.clamp(0.0, 1.0) * base.episodes as f64) as u64;
+        let selector =
+            SnapshotSelector::new(scenario, demos, base.select_episodes, seed)?.scheduled(base);
         let mut generator = Mappo::new(scenario, config.base.mappo.clone(), seed)?;
         if base.warm_start_epochs > 0 {
             warm_start(
@@ -138,7 +137,6 @@ impl PsAirl {
         }
         Ok(Self {
             selector,
-            next_selection,
             generator,
             net,
             optim: AdamConfig::new().init(),
@@ -266,20 +264,12 @@ impl PsAirl {
         let disc_reward =
             rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
         let update = self.generator.update(&rewards)?;
-        let base = &self.config.base;
-        let finished = after >= base.episodes;
-        let scheduled = base.select_every > 0 && after >= self.next_selection;
-        let selection = if finished || scheduled {
-            if scheduled {
-                self.next_selection = after + base.select_every;
-            }
-            Some(
-                self.selector
-                    .offer(std::slice::from_ref(&self.generator.policy()), after)?,
-            )
-        } else {
-            None
-        };
+        let policy = self.generator.policy();
+        let selection = self.selector.tick(
+            std::slice::from_ref(&policy),
+            after,
+            after >= self.config.base.episodes,
+        )?;
         Ok(IterationStats {
             episodes: after,
             true_return,
