@@ -94,9 +94,9 @@ pub struct ExperimentArgs {
     /// episodes, one seed): a check in minutes, not the paper's setting.
     #[arg(long)]
     pub quick: bool,
-    /// Training seeds (default: 3 for paper, 1 for sweep).
-    #[arg(long)]
-    pub seeds: Option<usize>,
+    /// Training seeds, 1 to N (default: 3 for paper, 1 for sweep).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub seeds: Option<u64>,
 }
 
 /// Which controller flies the swarm in `sim`.
@@ -359,17 +359,18 @@ pub struct ReconstructArgs {
     /// Bags to learn from (repeat for several).
     #[arg(long = "bag", required_unless_present = "resume")]
     pub bags: Vec<PathBuf>,
-    /// Scenario the bags were recorded in.
+    /// Scenario the bags were recorded in: aggregation, homing,
+    /// obstacle_avoidance, or a scenario .toml file.
     #[arg(long, required_unless_present = "resume")]
     pub scenario: Option<String>,
     /// Algorithm.
     #[arg(long, value_enum, default_value_t = Algo::MaGail)]
     pub algo: Algo,
     /// Demonstrations to use (the first N complete episodes).
-    #[arg(long, default_value_t = 400)]
-    pub demos: usize,
-    /// Learner episodes.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 400, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub demos: u64,
+    /// Learner episodes (MA-GAIL, PS-AIRL; rounded up to whole rollouts of 32).
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
     pub episodes: u64,
     /// Seed.
     #[arg(long, default_value_t = 0)]
@@ -379,7 +380,7 @@ pub struct ReconstructArgs {
     pub out: Option<PathBuf>,
     /// Continue the MA-GAIL run in this folder from its last checkpoint (every
     /// other setting comes from the checkpoint; its bags are read again).
-    #[arg(long, conflicts_with_all = ["bags", "out", "config", "preset"])]
+    #[arg(long, conflicts_with_all = ["bags", "scenario", "algo", "demos", "episodes", "seed", "out", "config", "preset"])]
     pub resume: Option<PathBuf>,
     /// Seconds between checkpoints (MA-GAIL).
     #[arg(long, default_value_t = 120.0, value_parser = positive_seconds)]

@@ -51,7 +51,7 @@ pub struct Budget {
 
 impl Budget {
     fn of(args: &ExperimentArgs, seeds: usize) -> Self {
-        let seeds = args.seeds.unwrap_or(seeds).max(1) as u64;
+        let seeds = args.seeds.unwrap_or(seeds as u64).max(1);
         if args.quick {
             Self {
                 demos: 100,
@@ -589,10 +589,32 @@ fn scenarios_of(args: &ExperimentArgs) -> anyhow::Result<Vec<Scenario>> {
             .map(|(n, _)| (*n).to_string())
             .collect(),
     };
-    names.iter().map(|n| Ok(Scenario::resolve(n)?)).collect()
+    let mut seen = std::collections::BTreeSet::new();
+    let mut out = Vec::new();
+    for name in &names {
+        if name.trim().is_empty() {
+            anyhow::bail!(
+                "--scenarios has an empty name; give a comma-separated list such as `aggregation,homing`"
+            );
+        }
+        if !seen.insert(name.clone()) {
+            anyhow::bail!("--scenarios names `{name}` twice");
+        }
+        out.push(Scenario::resolve(name)?);
+    }
+    Ok(out)
 }
 
 fn prepare(out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
+    if out.join("results.json").exists() || out.join("models").exists() {
+        anyhow::bail!(
+            "{} already holds an experiment; choose another --out (nothing was overwritten)",
+            out.display()
+        );
+    }
+    if out.exists() && !out.is_dir() {
+        anyhow::bail!("--out {} is a file, not a folder", out.display());
+    }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let scratch = out.join("scratch");
     let models = out.join("models");
@@ -681,6 +703,7 @@ fn header(md: &mut String, title: &str, results: &Results) {
 pub fn paper(args: &ExperimentArgs) -> anyhow::Result<()> {
     let start = Instant::now();
     let budget = Budget::of(args, 3);
+    let chosen = scenarios_of(args)?;
     let (scratch, models_root) = prepare(&args.out)?;
     let arms = vec![
         Arm::new(
@@ -709,7 +732,7 @@ pub fn paper(args: &ExperimentArgs) -> anyhow::Result<()> {
     let mut scenarios = BTreeMap::new();
     let mut box_panels = Vec::new();
     let (mut bars_dataset, mut bars_random) = (Vec::new(), Vec::new());
-    for scenario in scenarios_of(args)? {
+    for scenario in chosen {
         let t0 = Instant::now();
         println!("experiment paper: {} ...", scenario.name);
         let bench = Bench::new(scenario, &scratch, budget.demos, &[0.0], &budget)?;
@@ -834,6 +857,7 @@ fn short(label: &str) -> String {
 pub fn sweep(args: &ExperimentArgs) -> anyhow::Result<()> {
     let start = Instant::now();
     let budget = Budget::of(args, 1);
+    let chosen = scenarios_of(args)?;
     let (scratch, models_root) = prepare(&args.out)?;
     let counts: Vec<usize> = if budget.quick {
         vec![50, 100]
@@ -879,7 +903,7 @@ pub fn sweep(args: &ExperimentArgs) -> anyhow::Result<()> {
     let mut demo_series = Vec::new();
     let (mut noise_bars, mut ablation_bars) = (Vec::new(), Vec::new());
     let reference_key = format!("demos-{}", budget.demos);
-    for scenario in scenarios_of(args)? {
+    for scenario in chosen {
         let t0 = Instant::now();
         println!("experiment sweep: {} ...", scenario.name);
         let bench = Bench::new(scenario, &scratch, pool, &epsilons, &budget)?;

@@ -52,7 +52,7 @@ pub fn box_plots(
     let root = BitMapBackend::new(path, (width, 520)).into_drawing_area();
     let draw = || -> DrawResult<()> {
         root.fill(&WHITE)?;
-        let root = root.titled(title, ("sans-serif", 24))?;
+        let root = root.titled(title, ("sans-serif", 18))?;
         let areas = root.split_evenly((1, panels.len().max(1)));
         for (panel, area) in panels.iter().zip(areas) {
             let stats: Vec<[f64; 5]> = panel.boxes.iter().map(|(_, v)| five_numbers(v)).collect();
@@ -144,9 +144,10 @@ pub fn grouped_bars(
     groups: &[BarGroup],
 ) -> anyhow::Result<()> {
     register_font();
-    let root = BitMapBackend::new(path, (1100, 520)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1350, 520)).into_drawing_area();
     let draw = || -> DrawResult<()> {
         root.fill(&WHITE)?;
+        let (root, legend) = root.split_horizontally(1080);
         let per = groups.first().map_or(1, |g| g.bars.len()).max(1);
         let (lo, hi) = bounds(
             groups
@@ -182,18 +183,21 @@ pub fn grouped_bars(
                 .first()
                 .and_then(|g| g.bars.get(b))
                 .map_or(String::new(), |x| x.0.clone());
-            chart
-                .draw_series(groups.iter().enumerate().filter_map(|(g, group)| {
-                    let v = group.bars.get(b)?.1;
-                    v.is_finite().then(|| {
-                        let x0 = g as f64 - 0.4 + b as f64 * w;
-                        Rectangle::new([(x0, 0.0), (x0 + w * 0.9, v)], color.filled())
-                    })
-                }))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
-                });
+            chart.draw_series(groups.iter().enumerate().filter_map(|(g, group)| {
+                let v = group.bars.get(b)?.1;
+                v.is_finite().then(|| {
+                    let x0 = g as f64 - 0.4 + b as f64 * w;
+                    Rectangle::new([(x0, 0.0), (x0 + w * 0.9, v)], color.filled())
+                })
+            }))?;
+            // The legend sits beside the chart, never over a bar.
+            let y = 60 + 26 * b as i32;
+            legend.draw(&Rectangle::new([(10, y - 7), (26, y + 7)], color.filled()))?;
+            legend.draw(&Text::new(
+                label,
+                (34, y - 8),
+                ("sans-serif", 15).into_font().color(&BLACK),
+            ))?;
         }
         for level in [0.0, 1.0] {
             chart.draw_series(DashedLineSeries::new(
@@ -203,12 +207,6 @@ pub fn grouped_bars(
                 BLACK.mix(0.6).stroke_width(1),
             ))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()?;
         root.present()?;
         Ok(())
     };
@@ -251,6 +249,7 @@ fn heat_map(area: &DrawingArea<BitMapBackend, Shift>, map: &HeatMap) -> DrawResu
     let mut chart = ChartBuilder::on(area)
         .caption(&map.title, ("sans-serif", 16))
         .margin(8)
+        .margin_right(20)
         .x_label_area_size(24)
         .y_label_area_size(30)
         .build_cartesian_2d(0f64..w, 0f64..h)?;

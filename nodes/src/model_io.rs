@@ -135,6 +135,8 @@ pub fn load_toml_over<T: serde::Serialize + serde::de::DeserializeOwned>(
     };
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    // Parsed alone first, for errors that name the field and line.
+    toml::from_str::<T>(&text).map_err(|e| toml_error(path, &e))?;
     let over: toml::Table = toml::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))?;
     let mut merged = toml::Table::try_from(base).context("settings as TOML")?;
@@ -142,6 +144,20 @@ pub fn load_toml_over<T: serde::Serialize + serde::de::DeserializeOwned>(
     merged
         .try_into()
         .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))
+}
+
+fn toml_error(path: &Path, e: &toml::de::Error) -> anyhow::Error {
+    let line = e.span().map(|span| {
+        std::fs::read_to_string(path)
+            .map(|t| t[..span.start.min(t.len())].matches('\n').count() + 1)
+            .unwrap_or(0)
+    });
+    match line {
+        Some(line) if line > 0 => {
+            anyhow::anyhow!("{}, line {line}: {}", path.display(), e.message().trim())
+        }
+        _ => anyhow::anyhow!("{}: {}", path.display(), e.message().trim()),
+    }
 }
 
 fn merge(into: &mut toml::Table, over: toml::Table) {

@@ -18,7 +18,7 @@ use swarm_sim::{Cell, N_ACTIONS, Scenario};
 use crate::bags_cmd::load_demonstrations;
 use crate::cli::{Algo, Preset, ReconstructArgs};
 use crate::model_io::{CARD, save_model};
-use crate::plot::{Series, line_chart};
+use crate::plot::Series;
 
 /// What `reconstruct --json` prints.
 #[derive(Debug, Serialize)]
@@ -84,11 +84,15 @@ impl Recipe {
             ),
         };
         imitation.episodes = episodes;
-        if let Some(path) = config {
-            imitation
-                .mappo
-                .validate()
-                .with_context(|| format!("{} [mappo]", path.display()))?;
+        let checked = match algo {
+            Algo::Bc => bc.validate(),
+            _ => imitation.validate(),
+        };
+        if let Err(e) = checked {
+            match config {
+                Some(path) => bail!("{}: {e}", path.display()),
+                None => bail!("{e}"),
+            }
         }
         Ok(Self {
             algo,
@@ -369,7 +373,7 @@ fn imitate(
         csv,
         plot: CurvePlot {
             x: "learner episodes",
-            y: "per episode / per agent-step / accuracy",
+            y: "return per episode / reward per agent-step",
             series: vec![
                 ("true return (never trained on)", truth),
                 ("discriminator reward per agent-step", disc),
@@ -487,20 +491,29 @@ pub fn save_trained(out: &Path, scenario: &Scenario, trained: &Trained) -> anyho
     let csv = out.join("training_curve.csv");
     std::fs::write(&csv, &trained.csv).with_context(|| format!("writing {}", csv.display()))?;
     let CurvePlot { x, y, series } = &trained.plot;
-    let series: Vec<Series> = series
-        .iter()
-        .filter(|(_, points)| !points.is_empty())
-        .map(|(label, points)| Series {
-            label,
-            points: points.clone(),
-        })
-        .collect();
-    line_chart(
+    let as_series = |keep: &dyn Fn(&str) -> bool| -> Vec<Series> {
+        series
+            .iter()
+            .filter(|(label, points)| !points.is_empty() && keep(label))
+            .map(|(label, points)| Series {
+                label,
+                points: points.clone(),
+            })
+            .collect()
+    };
+    // Fractions (accuracy, distance) get a panel of their own, below the returns.
+    let fraction = |l: &str| l.contains("accuracy") || l.contains("distance");
+    let upper = as_series(&|l| !fraction(l));
+    let lower = as_series(&|l| fraction(l));
+    let mut panels: Vec<(&str, &[Series])> = vec![(*y, &upper)];
+    if !lower.is_empty() {
+        panels.push(("accuracy / distance", &lower));
+    }
+    crate::plot::line_charts(
         &out.join("training_curve.png"),
         &format!("{}, {}", trained.card.algorithm, scenario.name),
         x,
-        y,
-        &series,
+        &panels,
     )
 }
 
@@ -533,8 +546,17 @@ pub fn reconstruct(args: &ReconstructArgs) -> anyhow::Result<ReconstructReport> 
         args.episodes,
         args.seed,
     )?;
-    let demos = ingest_demos(&args.bags, &scenario, &args.source, args.demos)?;
-    let bags: Vec<String> = args.bags.iter().map(|b| b.display().to_string()).collect();
+    let mut bags = Vec::new();
+    for bag in &args.bags {
+        let full = std::fs::canonicalize(bag)
+            .with_context(|| format!("{}: no such bag", bag.display()))?;
+        if bags.contains(&full) {
+            bail!("--bag {} is given twice", bag.display());
+        }
+        bags.push(full);
+    }
+    let demos = ingest_demos(&bags, &scenario, &args.source, args.demos as usize)?;
+    let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
     let job = serde_json::json!({
         "scenario": name,
         "bags": bags,
@@ -570,7 +592,7 @@ fn ingest_demos(
     let mut demos = load_demonstrations(bags, scenario, source)?;
     if demos.len() < count {
         eprintln!(
-            "reconstruct: the bags hold {} complete demonstrations; using all of them (--demos {count} asked for more)",
+            "reconstruct: the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos); using all of them",
             demos.len(),
         );
     }
@@ -626,7 +648,8 @@ fn resume(run: &Path, args: &ReconstructArgs) -> anyhow::Result<ReconstructRepor
         odom: field("odom")?.as_str().map(str::to_string),
     };
     let count = field("demos")?.as_u64().unwrap_or(400) as usize;
-    let demos = ingest_demos(&bags, &scenario, &source, count)?;
+    let demos = ingest_demos(&bags, &scenario, &source, count)
+        .with_context(|| format!("resuming {} needs the bags it started from", run.display()))?;
     if demos_digest(&demos)? != text("demonstrations_digest")? {
         bail!(
             "the bags {} no longer hold the demonstrations this run started from; resume needs the same bags",
@@ -692,7 +715,7 @@ pub fn run(args: &ReconstructArgs) -> anyhow::Result<()> {
         );
     } else {
         println!(
-            "reconstructed {} with {} from {} demonstrations: {} learner episodes in {:.1} s, true return {:.3}; kept the snapshot of episode {} ({}, behaviour distance {:.4}); model in {}",
+            "reconstructed {} with {} from {} demonstrations: {} learner episodes in {:.1} s (true return of the last rollouts {:.3}); kept the snapshot of episode {} ({}, behaviour distance {:.4}; `swarmtwin eval` measures its return); model in {}",
             r.scenario,
             r.algo,
             r.demos,

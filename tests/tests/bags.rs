@@ -370,5 +370,52 @@ fn reconstruct_baselines_and_configs() {
         dir.join("m").to_str().unwrap(),
     ]);
     assert!(err.contains("warm_up") && err.contains("bad.toml"), "{err}");
+    let m = dir.join("m");
+    let with = |extra: &[&str]| {
+        let mut args = vec![
+            "reconstruct",
+            "--bag",
+            bag.to_str().unwrap(),
+            "--scenario",
+            "homing",
+            "--out",
+            m.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        one_line_error(&args)
+    };
+    std::fs::write(&config, "disc_lr = -1.0\n").unwrap();
+    let err = with(&["--config", config.to_str().unwrap()]);
+    assert!(err.contains("disc_lr") && err.contains("positive"), "{err}");
+    std::fs::write(&config, "disc_steps = \"many\"\n").unwrap();
+    let err = with(&["--config", config.to_str().unwrap()]);
+    assert!(err.contains("line 1"), "{err}");
+    let err = with(&["--demos", "0"]);
+    assert!(err.contains("--demos"), "{err}");
+    let err = with(&["--bag", bag.to_str().unwrap()]);
+    assert!(err.contains("given twice"), "{err}");
+    assert!(!m.exists(), "a refused run left {}", m.display());
+    // An experiment never writes over another's results.
+    let results = dir.join("results");
+    std::fs::create_dir_all(&results).unwrap();
+    std::fs::write(results.join("results.json"), "{}").unwrap();
+    let err = one_line_error(&[
+        "experiment",
+        "paper",
+        "--quick",
+        "--out",
+        results.to_str().unwrap(),
+    ]);
+    assert!(err.contains("already holds an experiment"), "{err}");
+    let err = one_line_error(&[
+        "experiment",
+        "sweep",
+        "--scenarios",
+        "homing,homing",
+        "--out",
+        dir.join("r2").to_str().unwrap(),
+    ]);
+    assert!(err.contains("twice"), "{err}");
+    assert!(!dir.join("r2").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

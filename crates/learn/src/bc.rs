@@ -43,6 +43,32 @@ impl Default for BcConfig {
     }
 }
 
+impl BcConfig {
+    /// Checks the settings; the error names the field.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |field: &str, problem: &str| {
+            Err(LearnError::Config {
+                field: field.into(),
+                problem: problem.into(),
+            })
+        };
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad("lr", "must be a positive number");
+        }
+        for (field, value) in [
+            ("hidden", self.hidden),
+            ("layers", self.layers),
+            ("epochs", self.epochs),
+            ("batch", self.batch),
+        ] {
+            if value == 0 {
+                return bad(field, "must be at least 1");
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Observation rows and their inferred actions for agent `agent`.
 pub fn pairs(
     scenario: &Scenario,

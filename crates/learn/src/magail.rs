@@ -130,6 +130,41 @@ impl Default for MagailConfig {
 }
 
 impl MagailConfig {
+    /// Checks the settings (the generator's too); the error names the field.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |field: &str, problem: &str| {
+            Err(LearnError::Config {
+                field: field.into(),
+                problem: problem.into(),
+            })
+        };
+        if !(self.disc_lr.is_finite() && self.disc_lr > 0.0) {
+            return bad("disc_lr", "must be a positive number");
+        }
+        if !(0.0..=1.0).contains(&self.select_from) {
+            return bad("select_from", "must be a fraction of the budget, 0 to 1");
+        }
+        for (field, value) in [
+            ("episodes", self.episodes as usize),
+            ("disc_hidden", self.disc_hidden),
+            ("disc_steps", self.disc_steps),
+            ("early_every", self.early_every as usize),
+            ("late_every", self.late_every as usize),
+            ("select_episodes", self.select_episodes),
+        ] {
+            if value == 0 {
+                return bad(field, "must be at least 1");
+            }
+        }
+        if self.disc_batch < 2 {
+            return bad(
+                "disc_batch",
+                "must be at least 2 (half expert, half learner)",
+            );
+        }
+        self.mappo.validate()
+    }
+
     /// The paper's settings where it gives them: discriminators at lr 1e-5 on
     /// single cohesion-feature vectors, trained on the learner's newest rows only,
     /// and the final policy kept. [`Default`] is swarmtwin's: pairs of feature
