@@ -22,8 +22,8 @@ pub enum Command {
     /// replay on the twin -> report [not built yet: issue 6]
     Demo(Pending),
     /// The black-box swarm node: a hidden controller flying the motion layer and
-    /// publishing poses [not built yet: issue 6]
-    Swarm(Pending),
+    /// publishing /cf{i}/pose, /arena/entities and /arena/episode
+    Swarm(SwarmArgs),
     /// The observer node: records pose topics to a rosbag2 MCAP bag [not built yet:
     /// issue 6]
     Observe(Pending),
@@ -79,6 +79,70 @@ pub enum ExperimentCommand {
     /// MA-GAIL over 200-500 demonstrations, expert noise 0/0.25/0.5, and
     /// ablations of each of its ideas
     Sweep(ExperimentArgs),
+}
+
+/// `swarmtwin swarm`
+#[derive(Debug, Args)]
+pub struct SwarmArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    #[arg(long, default_value = "aggregation")]
+    pub scenario: String,
+    /// The hidden controller: `expert` (the shipped one), `scripted`, `random` or
+    /// a model folder.
+    #[arg(long, default_value = "expert")]
+    pub controller: String,
+    /// Episodes to fly (about 300 s of simulated time each).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub episodes: u64,
+    /// Simulated seconds per wall second (the 6 s control steps run this much
+    /// faster; header stamps carry simulated time).
+    #[arg(long, default_value_t = 1.0, value_parser = time_scale)]
+    pub time_scale: f64,
+    /// Probability of replacing each action by a random one.
+    #[arg(long, default_value_t = 0.0, value_parser = probability)]
+    pub epsilon: f64,
+    /// Seed of the initial states and of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop after this many wall seconds.
+    #[arg(long = "duration", value_parser = positive_seconds_any)]
+    pub duration_s: Option<f64>,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn time_scale(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if v.is_finite() && (0.01..=10_000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not in [0.01, 10000]"))
+    }
+}
+
+fn probability(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not a probability in [0, 1]"))
+    }
+}
+
+fn positive_seconds_any(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not a positive number of seconds"))
+    }
 }
 
 /// `swarmtwin experiment paper|sweep`

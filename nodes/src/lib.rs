@@ -10,8 +10,10 @@ pub mod figures;
 pub mod model_io;
 pub mod plot;
 pub mod reconstruct;
+pub mod ros;
 pub mod shipped;
 pub mod sim;
+pub mod swarm;
 pub mod train;
 
 use std::process::ExitCode;
@@ -46,7 +48,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Demo(_) => not_built("demo", "the ROS 2 node stack (issue 6)"),
-        Command::Swarm(_) => not_built("swarm", "the ROS 2 node stack (issue 6)"),
+        Command::Swarm(args) => swarm::run(&args),
         Command::Observe(_) => not_built("observe", "the ROS 2 node stack (issue 6)"),
         Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args),
         Command::Bag(BagCommand::Check(args)) => bags_cmd::check(&args),

@@ -331,3 +331,25 @@ fn a_model_for_another_scenario_is_refused() {
     ]);
     assert!(err.contains("/nonexistent/model"), "{err}");
 }
+
+/// The swarm node refuses bad settings before it opens any DDS socket.
+#[test]
+fn swarm_refuses_bad_settings() {
+    let err = one_line_error(&["swarm", "--controller", "no/such/model"]);
+    assert!(err.contains("no/such/model"), "{err}");
+    let err = one_line_error(&["swarm", "--time-scale", "0"]);
+    assert!(err.contains("time-scale") || err.contains("0.01"), "{err}");
+    let err = one_line_error(&["swarm", "--epsilon", "2"]);
+    assert!(err.contains("probability"), "{err}");
+    let out = std::process::Command::new(swarm_e2e::swarmtwin_bin())
+        .args(["swarm", "--episodes", "1"])
+        .env("ROS_DOMAIN_ID", "seven")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("ROS_DOMAIN_ID") && err.contains("0 to 232"),
+        "{err}"
+    );
+}

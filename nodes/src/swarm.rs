@@ -1,0 +1,129 @@
+//! `swarmtwin swarm`: the black-box swarm. A hidden controller (a shipped expert,
+//! a model folder or a scripted controller) flies the motion layer; the node
+//! publishes what a motion-capture system would see of it, and nothing else:
+//! `/cf{i}/pose` at 20 Hz of simulated time, `/arena/entities` and, at each
+//! episode's start, `/arena/episode`.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use swarm_bags::pool::{ENTITIES_TOPIC, EPISODE_TOPIC, entities_message, pose_message, pose_topic};
+use swarm_learn::eval::NeuralPolicy;
+use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
+use swarm_msgs::std_msgs::UInt32;
+use swarm_sim::motion::fly_cells;
+use swarm_sim::{MotionWorld, Policy, RandomPolicy, Scenario, scripted_for};
+
+use crate::cli::SwarmArgs;
+use crate::model_io::load_model;
+use crate::ros;
+use crate::shipped;
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// Runs the swarm node until its episodes are flown, `--duration` passes, or
+/// SIGINT/SIGTERM.
+pub fn run(args: &SwarmArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let model = match args.controller.as_str() {
+        "scripted" | "random" => None,
+        "expert" => Some(shipped::expert(&scenario.name)?.0),
+        dir => Some(load_model(Path::new(dir))?),
+    };
+    if let Some(m) = &model {
+        m.check(&scenario)?;
+    }
+    let inner: Box<dyn Policy + '_> = match (args.controller.as_str(), &model) {
+        ("scripted", _) => Box::new(scripted_for(&scenario)),
+        ("random", _) => Box::new(RandomPolicy),
+        (_, Some(m)) => Box::new(NeuralPolicy::as_carded(m)),
+        (other, None) => anyhow::bail!("unknown controller `{other}`"),
+    };
+    let episodes = crate::sim::noisy_episodes(
+        &scenario,
+        inner,
+        args.epsilon as f32,
+        args.episodes as usize,
+        args.seed,
+        true,
+    )?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(fly(&scenario, &episodes, args))
+}
+
+async fn fly(
+    scenario: &Scenario,
+    episodes: &[swarm_sim::Episode],
+    args: &SwarmArgs,
+) -> anyhow::Result<()> {
+    let context = ros::context()?;
+    let mut node = ros::node(&context, "swarmtwin_swarm")?;
+    let n = scenario.n_agents();
+    let poses: Vec<_> = (0..n)
+        .map(|i| ros::publisher::<PoseStamped>(&mut node, &pose_topic(i), &ros::reliable(10)))
+        .collect::<anyhow::Result<_>>()?;
+    let entities = ros::publisher::<PoseArray>(&mut node, ENTITIES_TOPIC, &ros::latched())?;
+    let marker = ros::publisher::<UInt32>(&mut node, EPISODE_TOPIC, &ros::latched())?;
+    let scale = args.time_scale;
+    let stop = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    tokio::pin!(stop);
+    let wall0 = Instant::now();
+    let stamp0 = now_ns();
+    let deadline = args.duration_s.map(Duration::from_secs_f64);
+    let mut world = MotionWorld::new(scenario);
+    let mut sim_offset_s = 0.0;
+    let mut published = 0u64;
+    'episodes: for (k, ep) in episodes.iter().enumerate() {
+        let cells = ep
+            .cells
+            .as_ref()
+            .context("episode cells were not recorded")?;
+        let trace = fly_cells(&mut world, cells)?;
+        let stamp = |sim_s: f64| stamp0 + ((sim_offset_s + sim_s) * 1e9) as u64;
+        let _ = marker.publish(UInt32 { data: k as u32 });
+        let _ = entities.publish(entities_message(scenario, stamp(0.0)));
+        for (sample, &t) in trace.times_s.iter().enumerate() {
+            let due = Duration::from_secs_f64((sim_offset_s + t) / scale);
+            tokio::select! {
+                () = tokio::time::sleep_until(tokio::time::Instant::from_std(wall0 + due)) => {}
+                () = &mut stop => break 'episodes,
+            }
+            if deadline.is_some_and(|d| wall0.elapsed() >= d) {
+                break 'episodes;
+            }
+            for (drone, publisher) in poses.iter().enumerate() {
+                let p = trace.positions[sample * n + drone];
+                // A full send window (no reader keeping up) drops this sample
+                // rather than stalling the swarm: real robots do not wait either.
+                if publisher
+                    .publish(pose_message(stamp(t), p.x, p.y, p.z))
+                    .is_ok()
+                {
+                    published += 1;
+                }
+            }
+        }
+        sim_offset_s += trace.times_s.last().copied().unwrap_or(0.0) + 1.0 / 20.0;
+        if !args.quiet {
+            eprintln!(
+                "swarm {}: episode {} of {} flown ({published} poses published, {:.0} s of simulated time)",
+                scenario.name,
+                k + 1,
+                episodes.len(),
+                sim_offset_s
+            );
+        }
+    }
+    Ok(())
+}
