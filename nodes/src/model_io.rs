@@ -64,25 +64,25 @@ fn checkpoint_dir(run: &Path) -> PathBuf {
     run.join(CHECKPOINT)
 }
 
-/// Writes a training checkpoint under `run/checkpoint/` (each file atomically; the
-/// state file last, so a checkpoint is complete once its state names it).
+/// Writes a training checkpoint under `run/checkpoint/`, as a whole new folder
+/// that replaces the old one, so a crash never leaves a mix of two checkpoints.
 pub fn save_checkpoint(run: &Path, checkpoint: &Checkpoint, curve_csv: &str) -> anyhow::Result<()> {
-    let dir = checkpoint_dir(run);
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(&dir.join("actor.bpk"), &checkpoint.actor)?;
-    write_atomic(&dir.join("critic.bpk"), &checkpoint.critic)?;
-    write_atomic(&dir.join("actor_optim.bin"), &checkpoint.actor_optim)?;
-    write_atomic(&dir.join("critic_optim.bin"), &checkpoint.critic_optim)?;
-    write_atomic(&dir.join("curve.csv"), curve_csv.as_bytes())?;
-    write_atomic(
-        &dir.join("state.json"),
-        serde_json::to_string_pretty(&checkpoint.state)?.as_bytes(),
-    )
+    swap_in_checkpoint(run, |dir| {
+        write_atomic(&dir.join("actor.bpk"), &checkpoint.actor)?;
+        write_atomic(&dir.join("critic.bpk"), &checkpoint.critic)?;
+        write_atomic(&dir.join("actor_optim.bin"), &checkpoint.actor_optim)?;
+        write_atomic(&dir.join("critic_optim.bin"), &checkpoint.critic_optim)?;
+        write_atomic(&dir.join("curve.csv"), curve_csv.as_bytes())?;
+        write_atomic(
+            &dir.join("state.json"),
+            serde_json::to_string_pretty(&checkpoint.state)?.as_bytes(),
+        )
+    })
 }
 
 /// Reads a training checkpoint and the curve recorded up to it.
 pub fn load_checkpoint(run: &Path) -> anyhow::Result<(Checkpoint, String)> {
-    let dir = checkpoint_dir(run);
+    let dir = checkpoint_folder(run);
     let read = |name: &str| {
         let path = dir.join(name);
         std::fs::read(&path).with_context(|| {
