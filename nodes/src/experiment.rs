@@ -12,8 +12,8 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use swarm_learn::distance::{FeatureReference, behaviour_rows, demonstration_rows};
-use swarm_learn::eval::{NeuralPolicy, evaluate_model, normalized};
+use swarm_learn::distance::{FeatureReference, demonstration_rows};
+use swarm_learn::eval::{NeuralPolicy, normalized};
 use swarm_learn::magail::{DiscInputs, MagailConfig};
 use swarm_learn::model::PolicyModel;
 use swarm_sim::{
@@ -256,55 +256,19 @@ impl Bench {
             baseline_rows: Vec::new(),
         };
         let n = budget.eval_episodes;
-        let expert_runs = (
-            returns(&evaluate_model(
-                &me.expert,
-                &me.scenario,
-                n,
-                EVAL_SEED,
-                &me.dataset,
-            )?),
-            returns(&evaluate_model(
-                &me.expert,
-                &me.scenario,
-                n,
-                EVAL_SEED,
-                &Init::Random,
-            )?),
+        let expert_model = me.expert.clone();
+        let (ed, er) = (
+            me.fly_model(&expert_model, &me.dataset, n)?,
+            me.fly_model(&expert_model, &Init::Random, n)?,
         );
-        let random_runs = (
-            returns(&run_episodes(
-                &me.scenario,
-                &mut RandomPolicy,
-                n,
-                EVAL_SEED,
-                &me.dataset,
-                false,
-            )?),
-            returns(&run_episodes(
-                &me.scenario,
-                &mut RandomPolicy,
-                n,
-                EVAL_SEED,
-                &Init::Random,
-                false,
-            )?),
+        let (rd, rr) = (
+            me.fly(&mut RandomPolicy, &me.dataset, n)?,
+            me.fly(&mut RandomPolicy, &Init::Random, n)?,
         );
+        let (expert_runs, expert_d) = ((ed.0, er.0), (ed.1, er.1));
+        let (random_runs, random_d) = ((rd.0, rr.0), (rd.1, rr.1));
         me.expert_means = (mean(&expert_runs.0), mean(&expert_runs.1));
         me.random_means = (mean(&random_runs.0), mean(&random_runs.1));
-        let expert_model = me.expert.clone();
-        let expert_d = (
-            me.distance(&mut NeuralPolicy::as_carded(&expert_model), &me.dataset, n)?,
-            me.distance(
-                &mut NeuralPolicy::as_carded(&expert_model),
-                &Init::Random,
-                n,
-            )?,
-        );
-        let random_d = (
-            me.distance(&mut RandomPolicy, &me.dataset, n)?,
-            me.distance(&mut RandomPolicy, &Init::Random, n)?,
-        );
         let expert_row = me.arm_result(
             "Expert",
             n_used,
@@ -325,9 +289,34 @@ impl Bench {
         Ok(me)
     }
 
-    fn distance(&self, policy: &mut dyn Policy, init: &Init, n: usize) -> anyhow::Result<f64> {
-        let rows = behaviour_rows(&self.scenario, policy, init, n, EVAL_SEED)?;
-        Ok(self.reference.distance(&rows)?)
+    /// Flies `policy` for `n` episodes from `init`, once: every episode's true
+    /// return, and the behaviour distance of those same episodes.
+    fn fly(
+        &self,
+        policy: &mut dyn Policy,
+        init: &Init,
+        n: usize,
+    ) -> anyhow::Result<(Vec<f64>, f64)> {
+        let eps = run_episodes(&self.scenario, policy, n, EVAL_SEED, init, true)?;
+        let tracks: Vec<Vec<Vec<Cell>>> = eps.iter().filter_map(|e| e.cells.clone()).collect();
+        let rows = demonstration_rows(&self.scenario, &tracks)?;
+        Ok((returns(&eps), self.reference.distance(&rows)?))
+    }
+
+    /// [`Bench::fly`] for a model, as its card says it flies.
+    fn fly_model(
+        &self,
+        model: &PolicyModel,
+        init: &Init,
+        n: usize,
+    ) -> anyhow::Result<(Vec<f64>, f64)> {
+        model.check(&self.scenario)?;
+        let mut policy = NeuralPolicy::as_carded(model);
+        let out = self.fly(&mut policy, init, n)?;
+        match policy.error {
+            Some(e) => Err(e.into()),
+            None => Ok(out),
+        }
     }
 
     fn init_result(&self, runs: &[Vec<f64>], distances: &[f64], dataset: bool) -> InitResult {
@@ -405,24 +394,9 @@ impl Bench {
             let _ = std::fs::remove_dir_all(&dir);
             save_trained(&dir, &self.scenario, &trained)?;
             let model = PolicyModel::from_parts(trained.card.clone(), &trained.record)?;
-            let d = returns(&evaluate_model(
-                &model,
-                &self.scenario,
-                n,
-                EVAL_SEED,
-                &self.dataset,
-            )?);
-            let r = returns(&evaluate_model(
-                &model,
-                &self.scenario,
-                n,
-                EVAL_SEED,
-                &Init::Random,
-            )?);
-            let dist = (
-                self.distance(&mut NeuralPolicy::as_carded(&model), &self.dataset, n)?,
-                self.distance(&mut NeuralPolicy::as_carded(&model), &Init::Random, n)?,
-            );
+            let (d, dd) = self.fly_model(&model, &self.dataset, n)?;
+            let (r, dr) = self.fly_model(&model, &Init::Random, n)?;
+            let dist = (dd, dr);
             let nd = normalized(mean(&d), self.random_means.0, self.expert_means.0);
             let nr = normalized(mean(&r), self.random_means.1, self.expert_means.1);
             println!(
