@@ -8,8 +8,13 @@
 //! [`QualityReport`]: gaps, jumps of more than one cell per step, robots missing
 //! from an episode, NaN or infinite poses, stamps out of order, ambiguous actions.
 //!
-//! Times are the bag's log times (the observer's receive clock), so markers and
-//! poses share one clock whatever the robots' own clocks say.
+//! Times are the bag's publish times by default ([`Clock::Publish`]): the header
+//! stamp the observer stores there, the clock of whoever measured the pose, so a
+//! swarm flown faster than real time (`swarm --time-scale`) resamples at its own
+//! control period. An `/arena/episode` marker has no stamp of its own: its
+//! episode starts at the next stamped message (the swarm's `/arena/entities`,
+//! stamped with the episode's start). [`Clock::Log`] uses the receive times
+//! instead, for robots whose clocks disagree.
 
 use std::collections::BTreeMap;
 
@@ -45,6 +50,19 @@ pub struct IngestOptions {
     pub source: PoseSource,
     /// Seconds between a sample time and the nearest pose that may stand for it.
     pub tolerance_s: f64,
+    /// Which of a message's times to resample on.
+    pub clock: Clock,
+}
+
+/// Which clock ingestion reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Clock {
+    /// Each message's publish time (the header stamp, as `swarmtwin observe`
+    /// records it); its log time where the publish time is 0.
+    #[default]
+    Publish,
+    /// Each message's log time (when the recorder received it).
+    Log,
 }
 
 impl Default for IngestOptions {
@@ -52,6 +70,7 @@ impl Default for IngestOptions {
         Self {
             source: PoseSource::PoseTopics("/cf*/pose".into()),
             tolerance_s: 0.5,
+            clock: Clock::Publish,
         }
     }
 }
@@ -148,6 +167,8 @@ struct Ingest<'a> {
     current: Option<EpisodeBuffer>,
     demos: Vec<Demonstration>,
     last_seen: Vec<u64>,
+    /// A marker whose episode opens at the next stamped message (publish clock).
+    pending: Option<u32>,
 }
 
 impl Ingest<'_> {
@@ -160,7 +181,19 @@ impl Ingest<'_> {
         self.robots.len() - 1
     }
 
+    /// Opens the episode a marker announced, at `t` (publish clock).
+    fn open_pending(&mut self, t: u64) {
+        if let Some(episode) = self.pending.take() {
+            self.current = Some(EpisodeBuffer {
+                episode,
+                start_ns: t,
+                poses: Vec::new(),
+            });
+        }
+    }
+
     fn pose(&mut self, robot: &str, t: u64, x: f64, y: f64) {
+        self.open_pending(t);
         let i = self.robot_index(robot);
         *self
             .report
@@ -217,6 +250,17 @@ impl Ingest<'_> {
         if let Some(done) = self.current.take() {
             self.finish(done);
         }
+        if let Some(skipped) = self.pending.replace(episode) {
+            // Two markers with nothing between them: the first episode is empty.
+            self.report.episodes_found += 1;
+            self.report
+                .missing_robots
+                .push((skipped, "every robot (no message)".into()));
+        }
+        if self.options.clock == Clock::Publish {
+            return;
+        }
+        self.pending = None;
         self.current = Some(EpisodeBuffer {
             episode,
             start_ns: t,
@@ -365,6 +409,7 @@ pub fn ingest(
         current: None,
         demos: Vec::new(),
         last_seen: Vec::new(),
+        pending: None,
     };
     let expected: Vec<Cell> = scenario
         .entities
@@ -380,7 +425,10 @@ pub fn ingest(
     };
     bag.read(Damage::Refuse, |m: &MessageRef| {
         let topic = m.channel.topic.as_str();
-        let t = m.log_time_ns;
+        let t = match options.clock {
+            Clock::Publish if m.publish_time_ns != 0 => m.publish_time_ns,
+            _ => m.log_time_ns,
+        };
         let expect = |type_name: &str| {
             if m.channel.type_name == type_name {
                 Ok(())
@@ -398,6 +446,7 @@ pub fn ingest(
         }
         if topic == ENTITIES_TOPIC {
             expect(<PoseArray as RosMessage>::TYPE_NAME)?;
+            state.open_pending(t);
             match decode::<PoseArray>(m.data) {
                 Ok(array) => {
                     let found: Vec<Option<Cell>> = array
@@ -457,6 +506,13 @@ pub fn ingest(
     })?;
     if let Some(done) = state.current.take() {
         state.finish(done);
+    }
+    if let Some(skipped) = state.pending.take() {
+        state.report.episodes_found += 1;
+        state
+            .report
+            .missing_robots
+            .push((skipped, "every robot (no message)".into()));
     }
     let mut robots = state.robots.clone();
     robots.sort_by_key(|r| robot_key(r));

@@ -31,7 +31,7 @@ pub mod reader;
 pub mod writer;
 
 pub use error::BagError;
-pub use ingest::{Demonstration, IngestOptions, PoseSource, QualityReport, ingest};
+pub use ingest::{Clock, Demonstration, IngestOptions, PoseSource, QualityReport, ingest};
 pub use pool::PoolRecorder;
 pub use qos::QosProfile;
 pub use reader::{Bag, BagSummary, ChannelInfo, Damage, MessageRef, ReadReport};

@@ -19,24 +19,22 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// The whole pipeline on loopback: swarm -> observer -> bag -> reconstruct ->
-    /// replay on the twin -> report [not built yet: issue 6]
-    Demo(Pending),
+    /// replay on the twin -> report
+    Demo(DemoArgs),
     /// The black-box swarm node: a hidden controller flying the motion layer and
     /// publishing /cf{i}/pose, /arena/entities and /arena/episode
     Swarm(SwarmArgs),
-    /// The observer node: records pose topics to a rosbag2 MCAP bag [not built yet:
-    /// issue 6]
-    Observe(Pending),
+    /// The observer node: records pose topics to a rosbag2 MCAP bag
+    Observe(ObserveArgs),
     /// What a bag holds, and whether it is sound
     #[command(subcommand)]
     Bag(BagCommand),
     /// Reconstruct a swarm's behaviour from bags with MA-GAIL, BC or PS-AIRL
     Reconstruct(ReconstructArgs),
-    /// Fly a model on the twin, side by side with a bag or the live swarm [not built
-    /// yet: issue 6]
-    Replay(Pending),
-    /// The twin simulator node [not built yet: issue 6]
-    Twin(Pending),
+    /// Fly a model on the twin, side by side with a bag or the live swarm
+    Replay(ReplayArgs),
+    /// The twin simulator node: /twin/cf{i}/goal_pose in, /twin/cf{i}/pose out
+    Twin(TwinArgs),
     /// Run a scripted or random swarm in the control layer and print its true return
     Sim(SimArgs),
     /// Train a PS-MAPPO expert for a scenario until its return plateaus
@@ -52,13 +50,133 @@ pub enum Command {
     Bench(BenchArgs),
 }
 
-/// Arguments of a command that a later issue builds; accepted so that the command
-/// can say plainly that it is not built yet.
+/// `swarmtwin observe`.
 #[derive(Debug, Args)]
-pub struct Pending {
-    /// Arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
-    pub args: Vec<String>,
+pub struct ObserveArgs {
+    /// The bag folder to write (it must not exist yet, or be empty).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Topics to record: ROS names where `*` stands for any part of a name
+    /// between slashes; repeat the flag or separate with commas.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "/cf*/pose,/cf*/odom,/tf,/arena/*"
+    )]
+    pub topics: Vec<String>,
+    /// Stop after this many seconds (else at SIGINT or SIGTERM).
+    #[arg(long = "duration", value_parser = positive_seconds_any)]
+    pub duration_s: Option<f64>,
+    /// Start a new .mcap file once the current one reaches this many MB.
+    #[arg(long = "max-bag-size", value_parser = positive_seconds_any)]
+    pub max_bag_size_mb: Option<f64>,
+    /// Start a new .mcap file once the current one spans this many seconds.
+    #[arg(long = "max-bag-duration", value_parser = positive_seconds_any)]
+    pub max_bag_duration_s: Option<f64>,
+    /// Seconds between live status lines on stderr.
+    #[arg(long = "status-every", default_value_t = 2.0, value_parser = positive_seconds_any)]
+    pub status_every_s: f64,
+    /// No live lines (errors and warnings still go to stderr).
+    #[arg(long)]
+    pub quiet: bool,
+    /// Print the final summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `swarmtwin twin`.
+#[derive(Debug, Args)]
+pub struct TwinArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    #[arg(long, default_value = "aggregation")]
+    pub scenario: String,
+    /// Namespace of the twin's topics.
+    #[arg(long, default_value = "/twin")]
+    pub namespace: String,
+    /// Simulated seconds per wall second.
+    #[arg(long, default_value_t = 1.0, value_parser = time_scale)]
+    pub time_scale: f64,
+    /// Wall seconds without a goal after which a drone holds where it is.
+    #[arg(long = "watchdog", default_value_t = 0.5, value_parser = positive_seconds_any)]
+    pub watchdog_s: f64,
+    /// Seed of the cells the drones start from.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop after this many wall seconds (else at SIGINT or SIGTERM).
+    #[arg(long = "duration", value_parser = positive_seconds_any)]
+    pub duration_s: Option<f64>,
+    /// No progress lines on stderr (rejections are still logged).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `swarmtwin replay`.
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("against").required(true).args(["bag", "live"])))]
+pub struct ReplayArgs {
+    /// The model folder to fly (`reconstruct --out`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Fly side by side with the episodes of this bag, from their initial states.
+    #[arg(long)]
+    pub bag: Option<PathBuf>,
+    /// Fly side by side with the live swarm on /cf*/pose, from its current state.
+    #[arg(long)]
+    pub live: bool,
+    /// The scenario (default: the one the model's card names).
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Namespace of the twin's topics.
+    #[arg(long, default_value = "/twin")]
+    pub namespace: String,
+    /// Episodes to fly.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub episodes: u64,
+    /// Simulated seconds per wall second (the twin's and the live swarm's).
+    #[arg(long, default_value_t = 1.0, value_parser = time_scale)]
+    pub time_scale: f64,
+    /// Report folder (report.json and PNG plots).
+    #[arg(long, default_value = "replay-report")]
+    pub out: PathBuf,
+    /// Seed of the policy's random choices.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `swarmtwin demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, or `all`.
+    #[arg(long, default_value = "aggregation")]
+    pub scenario: String,
+    /// Where the bag, the model, the report and the logs go (default
+    /// swarmtwin-demo, or swarmtwin-demo-2, ... when that exists).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Episodes the black-box swarm flies for the observer.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(2..=100_000))]
+    pub episodes: u64,
+    /// MA-GAIL's episode budget.
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub train_episodes: u64,
+    /// Episodes replayed on the twin.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub replay_episodes: u64,
+    /// Simulated seconds per wall second for the swarm, the twin and the replay.
+    #[arg(long, default_value_t = 200.0, value_parser = time_scale)]
+    pub time_scale: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `swarmtwin bag ...`
@@ -107,9 +225,24 @@ pub struct SwarmArgs {
     /// Stop after this many wall seconds.
     #[arg(long = "duration", value_parser = positive_seconds_any)]
     pub duration_s: Option<f64>,
+    /// Wall seconds to wait before the first episode (for recorders to discover
+    /// the topics; the latched arena topics are published at once).
+    #[arg(long = "delay", default_value_t = 0.0, value_parser = non_negative_seconds)]
+    pub delay_s: f64,
     /// No progress lines on stderr.
     #[arg(long)]
     pub quiet: bool,
+}
+
+fn non_negative_seconds(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if v.is_finite() && (0.0..=86_400.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not in [0, 86400] seconds"))
+    }
 }
 
 fn time_scale(text: &str) -> Result<f64, String> {

@@ -424,7 +424,7 @@ fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |v| format!("{v:.3}"))
 }
 
-fn marks(scenario: &Scenario) -> Vec<(u16, u16, &'static str)> {
+pub(crate) fn marks(scenario: &Scenario) -> Vec<(u16, u16, &'static str)> {
     let mark = match scenario.entities.kind {
         EntityKind::ActiveUav => "X",
         EntityKind::InactiveUav => "O",

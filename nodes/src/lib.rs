@@ -4,57 +4,42 @@
 pub mod bags_cmd;
 pub mod bench;
 pub mod cli;
+pub mod demo;
 pub mod eval;
 pub mod experiment;
 pub mod figures;
 pub mod model_io;
+pub mod observe;
 pub mod plot;
 pub mod reconstruct;
+pub mod replay;
 pub mod ros;
 pub mod shipped;
 pub mod sim;
 pub mod swarm;
 pub mod train;
+pub mod twin;
 
 use std::process::ExitCode;
 
 use cli::{BagCommand, Cli, Command, ExperimentCommand};
 
-/// How a command ended, beyond success.
-#[derive(Debug, thiserror::Error)]
-pub enum Outcome {
-    /// The command exists in the CLI but a later issue builds it.
-    #[error("`swarmtwin {command}` is not built yet: it arrives with {issue}. Nothing was done.")]
-    NotBuilt {
-        /// The command line name.
-        command: &'static str,
-        /// Which piece of work brings it.
-        issue: &'static str,
-    },
-}
-
 /// Exit code for errors in the user's input or environment.
 pub const EXIT_ERROR: u8 = 1;
-/// Exit code for a command that is listed but not built yet.
-pub const EXIT_NOT_BUILT: u8 = 2;
-
-fn not_built(command: &'static str, issue: &'static str) -> anyhow::Result<()> {
-    Err(Outcome::NotBuilt { command, issue }.into())
-}
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Sim(args) => sim::run(&args),
         Command::Bench(args) => bench::run(&args),
-        Command::Demo(_) => not_built("demo", "the ROS 2 node stack (issue 6)"),
+        Command::Demo(args) => demo::run(&args),
         Command::Swarm(args) => swarm::run(&args),
-        Command::Observe(_) => not_built("observe", "the ROS 2 node stack (issue 6)"),
+        Command::Observe(args) => observe::run(&args),
         Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args),
         Command::Bag(BagCommand::Check(args)) => bags_cmd::check(&args),
         Command::Reconstruct(args) => reconstruct::run(&args),
-        Command::Replay(_) => not_built("replay", "the ROS 2 node stack (issue 6)"),
-        Command::Twin(_) => not_built("twin", "the ROS 2 node stack (issue 6)"),
+        Command::Replay(args) => replay::run(&args),
+        Command::Twin(args) => twin::run(&args),
         Command::TrainExpert(args) => train::run(&args),
         Command::Demos(args) => bags_cmd::demos(&args),
         Command::Eval(args) => eval::run(&args),
@@ -68,10 +53,6 @@ pub fn exit_code(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            if let Some(outcome @ Outcome::NotBuilt { .. }) = err.downcast_ref::<Outcome>() {
-                eprintln!("swarmtwin: {outcome}");
-                return ExitCode::from(EXIT_NOT_BUILT);
-            }
             eprintln!("error: {err:#}");
             ExitCode::from(EXIT_ERROR)
         }

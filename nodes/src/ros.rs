@@ -3,9 +3,10 @@
 //! `swarm_msgs` types.
 
 use anyhow::Context as _;
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
 };
 use swarm_msgs::RosMessage;
 
@@ -24,11 +25,34 @@ pub fn domain_id() -> anyhow::Result<u16> {
     }
 }
 
-/// A ROS 2 context on the domain [`domain_id`] names.
+/// Whether `ROS_AUTOMATIC_DISCOVERY_RANGE` keeps discovery on this host
+/// (`LOCALHOST`, as ROS 2 Iron and later read it; `demo` sets it for its nodes).
+pub fn localhost_only() -> anyhow::Result<bool> {
+    match std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE") {
+        Err(_) => Ok(false),
+        Ok(text) => match text.trim().to_ascii_uppercase().as_str() {
+            "" | "SUBNET" | "SYSTEM_DEFAULT" => Ok(false),
+            "LOCALHOST" => Ok(true),
+            _ => anyhow::bail!(
+                "ROS_AUTOMATIC_DISCOVERY_RANGE is `{text}`; use LOCALHOST, SUBNET or SYSTEM_DEFAULT (or leave it unset)"
+            ),
+        },
+    }
+}
+
+/// A ROS 2 context on the domain [`domain_id`] names, on loopback only when
+/// [`localhost_only`] says so.
 pub fn context() -> anyhow::Result<Context> {
     let domain = domain_id()?;
-    Context::with_options(ContextOptions::new().domain_id(domain))
-        .map_err(|e| anyhow::anyhow!("opening DDS domain {domain}: {e:?}"))
+    let mut builder = DomainParticipantBuilder::new(domain);
+    if localhost_only()? {
+        builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+    }
+    let participant = builder
+        .build()
+        .map_err(|e| anyhow::anyhow!("opening DDS domain {domain}: {e:?}"))?;
+    Context::from_domain_participant(participant)
+        .map_err(|e| anyhow::anyhow!("opening a ROS 2 context on DDS domain {domain}: {e:?}"))
 }
 
 /// A node called `name` in the root namespace (visible to `ros2 node list`).
@@ -78,6 +102,67 @@ pub fn publisher<M: RosMessage + serde::Serialize>(
     node.create_publisher(&topic_handle, Some(qos.clone()))
         .map_err(|e| anyhow::anyhow!("publishing on {topic}: {e:?}"))
         .context("creating a publisher")
+}
+
+/// A subscription to `M` on `topic` with `qos`.
+pub fn subscription<M: RosMessage + serde::de::DeserializeOwned + 'static>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> anyhow::Result<Subscription<M>> {
+    let name = Name::parse(topic).map_err(|e| anyhow::anyhow!("topic `{topic}`: {e:?}"))?;
+    let topic_handle = node
+        .create_topic(&name, type_name::<M>()?, qos)
+        .map_err(|e| anyhow::anyhow!("creating topic {topic}: {e:?}"))?;
+    node.create_subscription(&topic_handle, Some(qos.clone()))
+        .map_err(|e| anyhow::anyhow!("subscribing to {topic}: {e:?}"))
+}
+
+/// Best effort, volatile, keep last `depth` (a subscription that hears any writer).
+pub fn best_effort(depth: usize) -> QosProfile {
+    QosProfile::default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth })
+}
+
+/// Nanoseconds since the Unix epoch, now.
+pub fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// Resolves when the process gets SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{SignalKind, signal};
+        match signal(SignalKind::terminate()) {
+            Ok(mut term) => {
+                tokio::select! {
+                    _ = tokio::signal::ctrl_c() => {}
+                    _ = term.recv() => {}
+                }
+            }
+            Err(_) => {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}
+
+/// A two-thread tokio runtime for a node.
+pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
 }
 
 #[cfg(test)]

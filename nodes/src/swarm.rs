@@ -20,12 +20,6 @@ use crate::model_io::load_model;
 use crate::ros;
 use crate::shipped;
 
-fn now_ns() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64)
-}
-
 /// Runs the swarm node until its episodes are flown, `--duration` passes, or
 /// SIGINT/SIGTERM.
 pub fn run(args: &SwarmArgs) -> anyhow::Result<()> {
@@ -52,11 +46,7 @@ pub fn run(args: &SwarmArgs) -> anyhow::Result<()> {
         args.seed,
         true,
     )?;
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let runtime = ros::runtime()?;
     runtime.block_on(fly(&scenario, &episodes, args))
 }
 
@@ -74,12 +64,16 @@ async fn fly(
     let entities = ros::publisher::<PoseArray>(&mut node, ENTITIES_TOPIC, &ros::latched())?;
     let marker = ros::publisher::<UInt32>(&mut node, EPISODE_TOPIC, &ros::latched())?;
     let scale = args.time_scale;
-    let stop = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+    let stop = ros::shutdown_signal();
     tokio::pin!(stop);
+    if args.delay_s > 0.0 {
+        tokio::select! {
+            () = tokio::time::sleep(Duration::from_secs_f64(args.delay_s)) => {}
+            () = &mut stop => return Ok(()),
+        }
+    }
     let wall0 = Instant::now();
-    let stamp0 = now_ns();
+    let stamp0 = ros::now_ns();
     let deadline = args.duration_s.map(Duration::from_secs_f64);
     let mut world = MotionWorld::new(scenario);
     let mut sim_offset_s = 0.0;

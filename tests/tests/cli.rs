@@ -162,17 +162,24 @@ fn bad_flags_are_one_clear_line() {
 }
 
 #[test]
-fn unbuilt_commands_say_so_and_exit_2() {
-    for args in [vec!["demo"], vec!["observe", "--out", "x"]] {
-        let out = swarmtwin(&args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let err = stderr(&out);
-        assert!(
-            err.contains("not built yet") && err.contains("issue"),
-            "{err}"
-        );
-        assert!(stdout(&out).is_empty());
-    }
+fn node_commands_refuse_bad_settings_before_opening_dds() {
+    let err = one_line_error(&["observe", "--out", "x", "--topics", "cf*/pose"]);
+    assert!(
+        err.contains("cf*/pose") && err.contains("start with `/`"),
+        "{err}"
+    );
+    let err = one_line_error(&["twin", "--namespace", "twin"]);
+    assert!(err.contains("namespace `twin`"), "{err}");
+    // replay needs a bag or --live.
+    one_line_error(&["replay", "--model", "m"]);
+    let err = one_line_error(&[
+        "replay",
+        "--model",
+        "/no/such/model",
+        "--bag",
+        "/no/such/bag",
+    ]);
+    assert!(err.contains("/no/such/model"), "{err}");
 }
 
 /// A tiny training run writes a complete model folder, and `--resume` continues it

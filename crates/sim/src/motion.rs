@@ -397,6 +397,13 @@ impl MotionWorld {
     /// hovers above that UAV, clear of the separation distance, so that the cell
     /// under it is still the cell the control layer holds.
     pub fn set_goal_cell(&mut self, drone: usize, cell: Cell) -> Result<GoalOutcome, MotionError> {
+        let goal = self.goal_position(cell);
+        self.set_goal(drone, goal)
+    }
+
+    /// Where [`MotionWorld::set_goal_cell`] sends a drone for `cell`, metres (what
+    /// a replay node publishes as the goal pose).
+    pub fn goal_position(&self, cell: Cell) -> Vector3<f64> {
         let (x, y) = self.map.centre(cell);
         let mut z = self.config.hover_height_m;
         let occupied = self.fixed.iter().any(|b| {
@@ -405,7 +412,7 @@ impl MotionWorld {
         if occupied {
             z = (z + self.config.min_separation_m + 0.05).min(self.config.ceiling_m);
         }
-        self.set_goal(drone, Vector3::new(x, y, z))
+        Vector3::new(x, y, z)
     }
 
     /// Sends drone `drone` to `goal` (metres); a goal outside the geofence is moved

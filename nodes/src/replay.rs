@@ -1,0 +1,1014 @@
+//! `swarmtwin replay`: flies a learned policy on the twin, side by side with the
+//! swarm it learned from. At each control step it reads the twin's poses, builds
+//! the policy's observation from the cells they stand in, and publishes the next
+//! goal of every drone on `{namespace}/cf{i}/goal_pose` (again every 100 ms, so
+//! that the twin's watchdog knows replay is alive). Each episode starts from the
+//! recorded episode's initial cells (`--bag`) or the live swarm's current cells
+//! (`--live`): replay flies the twin there first.
+//!
+//! It publishes `/compare/metrics` (both swarms' true return so far, the distance
+//! between their feature distributions, their coverage overlap) and `/viz/markers`
+//! (arena, entities, both swarms and their trails), and writes a report: JSON and
+//! PNG plots (traces side by side, coverage heat maps, the metrics over time).
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use nalgebra::Vector3;
+use ros2_client::{Publisher, Subscription};
+use serde::Serialize;
+use swarm_bags::pool::{pose_message, pose_topic};
+use swarm_learn::distance::{FeatureReference, demonstration_rows};
+use swarm_learn::eval::{NeuralPolicy, evaluate_model, normalized};
+use swarm_learn::model::PolicyModel;
+use swarm_msgs::builtin_interfaces::Time;
+use swarm_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use swarm_msgs::geometry_msgs::{Point, Pose, PoseStamped, Vector3 as MsgVector3};
+use swarm_msgs::std_msgs::{ColorRGBA, Header};
+use swarm_msgs::visualization_msgs::{Marker, MarkerArray};
+use swarm_sim::{
+    Cell, GridMap, Init, MotionWorld, Policy, RandomPolicy, Rng, Scenario, VecEnv, run_episodes,
+};
+
+use crate::cli::{PoseSourceArgs, ReplayArgs};
+use crate::figures::{HeatMap, TracePanel, heat_maps, traces};
+use crate::model_io::load_model;
+use crate::plot::{Series, line_charts};
+use crate::twin::{goal_topic, namespace, twin_pose_topic};
+use crate::{ros, shipped};
+
+/// The metrics topic.
+pub const METRICS_TOPIC: &str = "/compare/metrics";
+/// The markers topic.
+pub const MARKERS_TOPIC: &str = "/viz/markers";
+
+/// The comparison at one control step.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepMetrics {
+    /// Episode (0-based, of this replay).
+    pub episode: usize,
+    /// Control steps flown in the episode.
+    pub step: usize,
+    /// The twin's true return so far in the episode.
+    pub twin_return: f64,
+    /// The observed swarm's true return so far in the episode.
+    pub observed_return: f64,
+    /// Sliced Wasserstein distance between the two swarms' cohesion-feature pairs
+    /// over every step flown so far (0: indistinguishable).
+    pub feature_distance: Option<f64>,
+    /// Overlap of the two swarms' cell-visit distributions so far (1: the same).
+    pub coverage_overlap: f64,
+}
+
+/// One replayed episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeReport {
+    /// The bag's episode number (`--bag`).
+    pub bag_episode: Option<u32>,
+    /// The cells the episode starts from.
+    pub start: Vec<[i16; 2]>,
+    /// Whether the twin stood in exactly those cells when the episode began.
+    pub start_matched: bool,
+    /// The twin's true return.
+    pub twin_return: f64,
+    /// The observed swarm's true return over the same steps.
+    pub observed_return: f64,
+    /// Steps where some twin drone was not in the cell it was sent to.
+    pub off_plan_steps: usize,
+}
+
+/// What `replay --json` prints (and `report.json` holds).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplayReport {
+    /// Scenario.
+    pub scenario: String,
+    /// The model folder.
+    pub model: String,
+    /// `bag` or `live`.
+    pub against: &'static str,
+    /// Episodes replayed.
+    pub episodes: usize,
+    /// The twin's mean true return.
+    pub twin_mean_return: f64,
+    /// The observed swarm's mean true return over the same episodes.
+    pub observed_mean_return: f64,
+    /// The random swarm's mean return from the same starts (the 0 of the scale).
+    pub random_mean_return: f64,
+    /// The shipped expert's mean return from the same starts (the 1; none for a
+    /// scenario without a shipped expert).
+    pub expert_mean_return: Option<f64>,
+    /// The twin's normalised return.
+    pub twin_normalized: Option<f64>,
+    /// The observed swarm's normalised return.
+    pub observed_normalized: Option<f64>,
+    /// `twin_normalized / observed_normalized`.
+    pub return_ratio: Option<f64>,
+    /// Feature distance, twin to observed swarm.
+    pub feature_distance_twin: Option<f64>,
+    /// Feature distance, a random swarm from the same starts to the observed swarm.
+    pub feature_distance_random: Option<f64>,
+    /// Coverage overlap, twin and observed swarm.
+    pub coverage_overlap_twin: f64,
+    /// Coverage overlap, random swarm and observed swarm.
+    pub coverage_overlap_random: f64,
+    /// Goal messages published.
+    pub goals_published: u64,
+    /// Whether SIGINT/SIGTERM cut the replay short.
+    pub interrupted: bool,
+    /// The report folder.
+    pub report_dir: String,
+    /// Per episode.
+    pub per_episode: Vec<EpisodeReport>,
+    /// Per control step.
+    pub metrics: Vec<StepMetrics>,
+}
+
+/// Cells `[step][agent]` of one episode.
+type Track = Vec<Vec<Cell>>;
+
+/// The true return of a track, scored in the control layer (a move no single
+/// action explains counts as staying).
+pub fn track_return(scenario: &Scenario, track: &[Vec<Cell>]) -> anyhow::Result<f64> {
+    let Some(start) = track.first() else {
+        return Ok(0.0);
+    };
+    let mut env = VecEnv::new(scenario, 1);
+    env.reset_with(std::slice::from_ref(start))?;
+    for pair in track.windows(2) {
+        if env.done() {
+            break;
+        }
+        let actions: Vec<u8> = pair[0]
+            .iter()
+            .zip(&pair[1])
+            .map(|(a, b)| a.action_to(*b).unwrap_or(0))
+            .collect();
+        env.step(&actions)?;
+    }
+    Ok(f64::from(env.episode_return(0)))
+}
+
+/// Cell visits of `tracks`, normalised to sum to 1 (row-major, `y * width + x`).
+pub fn coverage(scenario: &Scenario, tracks: &[Track]) -> Vec<f64> {
+    let (w, h) = (
+        usize::from(scenario.grid.width),
+        usize::from(scenario.grid.height),
+    );
+    let mut counts = vec![0.0; w * h];
+    for c in tracks.iter().flatten().flatten() {
+        if let (Ok(x), Ok(y)) = (usize::try_from(c.x), usize::try_from(c.y))
+            && x < w
+            && y < h
+        {
+            counts[y * w + x] += 1.0;
+        }
+    }
+    let total: f64 = counts.iter().sum();
+    if total > 0.0 {
+        counts.iter_mut().for_each(|c| *c /= total);
+    }
+    counts
+}
+
+/// `sum min(p, q)`: 1 when two visit distributions agree, 0 when disjoint.
+pub fn overlap(p: &[f64], q: &[f64]) -> f64 {
+    p.iter().zip(q).map(|(a, b)| a.min(*b)).sum()
+}
+
+/// The feature distance from `tracks` to `reference` (both need two steps).
+pub fn feature_distance(
+    scenario: &Scenario,
+    reference: &[Track],
+    tracks: &[Track],
+) -> anyhow::Result<Option<f64>> {
+    let usable =
+        |t: &[Track]| -> Vec<Track> { t.iter().filter(|e| e.len() >= 2).cloned().collect() };
+    let (reference, tracks) = (usable(reference), usable(tracks));
+    if reference.is_empty() || tracks.is_empty() {
+        return Ok(None);
+    }
+    let rows = demonstration_rows(scenario, &reference)?;
+    let fitted = FeatureReference::new(&rows, 2 * scenario.feature_dim(), 0)?;
+    Ok(Some(
+        fitted.distance(&demonstration_rows(scenario, &tracks)?)?,
+    ))
+}
+
+/// The control layer in lockstep with the twin: the policy acts on the cells the
+/// twin stands in; the next cells (moves resolved as the control layer resolves
+/// them) become the goals.
+pub struct Planner<'a> {
+    env: VecEnv,
+    planned: Option<VecEnv>,
+    policy: NeuralPolicy<'a>,
+    rngs: Vec<Rng>,
+    actions: Vec<u8>,
+}
+
+impl<'a> Planner<'a> {
+    /// A planner for `model` from the twin's cells `start`.
+    pub fn new(
+        scenario: &Scenario,
+        model: &'a PolicyModel,
+        start: &[Cell],
+        seed: u64,
+    ) -> anyhow::Result<Self> {
+        let mut env = VecEnv::new(scenario, 1);
+        env.reset_with(&[start.to_vec()])?;
+        Ok(Self {
+            actions: vec![0; env.n_agents()],
+            env,
+            planned: None,
+            policy: NeuralPolicy::as_carded(model),
+            rngs: vec![Rng::new(seed)],
+        })
+    }
+
+    /// Whether the episode is over.
+    pub fn done(&self) -> bool {
+        self.env.done()
+    }
+
+    /// The next goal cells.
+    pub fn plan(&mut self) -> anyhow::Result<Vec<Cell>> {
+        self.policy
+            .act(&self.env, &mut self.rngs, &mut self.actions);
+        let mut next = self.env.clone();
+        next.step(&self.actions)?;
+        let cells = (0..next.n_agents()).map(|a| next.cell(0, a)).collect();
+        self.planned = Some(next);
+        Ok(cells)
+    }
+
+    /// Takes in where the twin ended up; returns whether it is where it was sent.
+    pub fn arrived(&mut self, twin: &[Cell]) -> anyhow::Result<bool> {
+        let Some(planned) = self.planned.take() else {
+            return Ok(true);
+        };
+        let on_plan = (0..planned.n_agents()).all(|a| planned.cell(0, a) == twin[a]);
+        if on_plan {
+            self.env = planned;
+        } else {
+            // Follow the twin: the moves that explain where it went (blocked or
+            // unexplained ones stay).
+            let from: Vec<Cell> = (0..self.env.n_agents())
+                .map(|a| self.env.cell(0, a))
+                .collect();
+            let actions: Vec<u8> = from
+                .iter()
+                .zip(twin)
+                .map(|(a, b)| a.action_to(*b).unwrap_or(0))
+                .collect();
+            self.env.step(&actions)?;
+        }
+        Ok(on_plan)
+    }
+}
+
+/// What replay compares the twin with, per episode.
+struct Target {
+    bag_episode: Option<u32>,
+    /// The recorded cells (`--bag`), or just the start (`--live`).
+    cells: Track,
+}
+
+/// The ROS side: goal publishers, pose subscriptions, metrics and markers.
+struct Link {
+    goals: Vec<Publisher<PoseStamped>>,
+    twin: Vec<Subscription<PoseStamped>>,
+    live: Vec<Subscription<PoseStamped>>,
+    metrics: Publisher<DiagnosticArray>,
+    markers: Publisher<MarkerArray>,
+    twin_at: Vec<Option<Vector3<f64>>>,
+    live_at: Vec<Option<Vector3<f64>>>,
+    current_goals: Vec<PoseStamped>,
+    published: u64,
+    stop: Arc<AtomicBool>,
+}
+
+fn drain(subs: &[Subscription<PoseStamped>], at: &mut [Option<Vector3<f64>>]) {
+    for (sub, slot) in subs.iter().zip(at.iter_mut()) {
+        while let Ok(Some((msg, _))) = sub.take() {
+            let p = msg.pose.position;
+            if p.x.is_finite() && p.y.is_finite() && p.z.is_finite() {
+                *slot = Some(Vector3::new(p.x, p.y, p.z));
+            }
+        }
+    }
+}
+
+fn cells_of(map: &GridMap, at: &[Option<Vector3<f64>>]) -> Option<Vec<Cell>> {
+    at.iter()
+        .map(|p| p.and_then(|p| map.cell_of(p.x, p.y)))
+        .collect()
+}
+
+impl Link {
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+
+    fn send_goals(&mut self, goals: &[Vector3<f64>]) {
+        let stamp = ros::now_ns();
+        self.current_goals = goals
+            .iter()
+            .map(|g| pose_message(stamp, g.x, g.y, g.z))
+            .collect();
+        self.republish();
+    }
+
+    fn republish(&mut self) {
+        for (publisher, goal) in self.goals.iter().zip(&self.current_goals) {
+            if publisher.publish(goal.clone()).is_ok() {
+                self.published += 1;
+            }
+        }
+    }
+
+    /// Waits `wall`, reading poses and resending the goals every 100 ms.
+    async fn wait(&mut self, wall: Duration) {
+        let end = Instant::now() + wall;
+        let mut next_beat = Instant::now() + Duration::from_millis(100);
+        loop {
+            drain(&self.twin, &mut self.twin_at);
+            drain(&self.live, &mut self.live_at);
+            let now = Instant::now();
+            if now >= end || self.stopped() {
+                return;
+            }
+            if now >= next_beat {
+                self.republish();
+                next_beat = now + Duration::from_millis(100);
+            }
+            let nap = end
+                .min(next_beat)
+                .saturating_duration_since(now)
+                .min(Duration::from_millis(20));
+            tokio::time::sleep(nap.max(Duration::from_micros(200))).await;
+        }
+    }
+}
+
+fn stamp_now() -> Header {
+    Header {
+        stamp: Time::from_nanos(ros::now_ns()),
+        frame_id: "world".into(),
+    }
+}
+
+fn metrics_message(m: &StepMetrics, off_plan: usize) -> DiagnosticArray {
+    let kv = |key: &str, value: String| KeyValue {
+        key: key.into(),
+        value,
+    };
+    DiagnosticArray {
+        header: stamp_now(),
+        status: vec![DiagnosticStatus {
+            level: DiagnosticStatus::OK,
+            name: "swarmtwin/compare".into(),
+            message: format!("episode {} step {}", m.episode, m.step),
+            hardware_id: "twin".into(),
+            values: vec![
+                kv("episode", m.episode.to_string()),
+                kv("step", m.step.to_string()),
+                kv("twin_return", format!("{:.4}", m.twin_return)),
+                kv("observed_return", format!("{:.4}", m.observed_return)),
+                kv(
+                    "feature_distance",
+                    m.feature_distance
+                        .map_or("nan".into(), |d| format!("{d:.5}")),
+                ),
+                kv("coverage_overlap", format!("{:.4}", m.coverage_overlap)),
+                kv("off_plan_steps", off_plan.to_string()),
+            ],
+        }],
+    }
+}
+
+fn colour(r: f32, g: f32, b: f32) -> ColorRGBA {
+    ColorRGBA { r, g, b, a: 1.0 }
+}
+
+fn point(x: f64, y: f64, z: f64) -> Point {
+    Point { x, y, z }
+}
+
+fn marker(ns: &str, id: i32, kind: i32, scale: f64, c: ColorRGBA, points: Vec<Point>) -> Marker {
+    Marker {
+        header: stamp_now(),
+        ns: ns.into(),
+        id,
+        marker_type: kind,
+        action: Marker::ADD,
+        pose: Pose::default(),
+        scale: MsgVector3 {
+            x: scale,
+            y: scale,
+            z: scale,
+        },
+        color: c,
+        points,
+        ..Marker::default()
+    }
+}
+
+/// The scene for RViz or Foxglove: arena, entities, both swarms and their trails.
+fn markers_message(
+    scenario: &Scenario,
+    world: &MotionWorld,
+    twin: &[Vec<Vector3<f64>>],
+    observed: &[Vec<Vector3<f64>>],
+) -> MarkerArray {
+    let (ax, ay) = (scenario.motion.arena_x_m, scenario.motion.arena_y_m);
+    let mut markers = vec![marker(
+        "arena",
+        0,
+        Marker::LINE_STRIP,
+        0.02,
+        colour(0.3, 0.3, 0.3),
+        vec![
+            point(0.0, 0.0, 0.0),
+            point(ax, 0.0, 0.0),
+            point(ax, ay, 0.0),
+            point(0.0, ay, 0.0),
+            point(0.0, 0.0, 0.0),
+        ],
+    )];
+    let entities = scenario
+        .entities
+        .cells
+        .iter()
+        .map(|c| {
+            let (x, y) = world.map().centre(Cell::new(c[0] as i16, c[1] as i16));
+            point(x, y, scenario.motion.hover_height_m)
+        })
+        .collect();
+    markers.push(marker(
+        "entities",
+        0,
+        Marker::CUBE_LIST,
+        0.15,
+        colour(0.2, 0.2, 0.2),
+        entities,
+    ));
+    for (name, tracks, c) in [
+        ("twin", twin, colour(0.12, 0.47, 0.71)),
+        ("observed", observed, colour(1.0, 0.5, 0.05)),
+    ] {
+        let now: Vec<Point> = tracks
+            .iter()
+            .filter_map(|t| t.last())
+            .map(|p| point(p.x, p.y, p.z))
+            .collect();
+        markers.push(marker(name, 0, Marker::SPHERE_LIST, 0.12, c, now));
+        for (i, t) in tracks.iter().enumerate() {
+            let trail = t.iter().map(|p| point(p.x, p.y, p.z)).collect();
+            markers.push(marker(
+                &format!("{name}_trails"),
+                i as i32,
+                Marker::LINE_STRIP,
+                0.015,
+                c,
+                trail,
+            ));
+        }
+    }
+    MarkerArray { markers }
+}
+
+/// `swarmtwin replay`.
+pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
+    let report = replay(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print_summary(&report);
+    }
+    Ok(())
+}
+
+fn print_summary(r: &ReplayReport) {
+    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
+    println!(
+        "replayed {} episode(s) of {} on the twin against the {}{}",
+        r.episodes,
+        r.scenario,
+        r.against,
+        if r.interrupted { " (interrupted)" } else { "" }
+    );
+    println!("  {:<28} {:>10} {:>10}", "", "twin", "random");
+    println!(
+        "  {:<28} {:>10} {:>10}",
+        "normalised return",
+        f(r.twin_normalized),
+        "0.000"
+    );
+    println!(
+        "  {:<28} {:>10} {:>10}",
+        "feature distance to observed",
+        f(r.feature_distance_twin),
+        f(r.feature_distance_random)
+    );
+    println!(
+        "  {:<28} {:>10.3} {:>10.3}",
+        "coverage overlap", r.coverage_overlap_twin, r.coverage_overlap_random
+    );
+    println!(
+        "  observed swarm: normalised return {}; twin / observed {}",
+        f(r.observed_normalized),
+        f(r.return_ratio)
+    );
+    println!("  report: {}", r.report_dir);
+}
+
+/// Loads the model and the scenario it must fly, refusing a mismatch before
+/// anything is sent.
+fn model_and_scenario(args: &ReplayArgs) -> anyhow::Result<(PolicyModel, Scenario)> {
+    let model = load_model(&args.model)?;
+    let name = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| model.card.scenario.clone());
+    let scenario = Scenario::resolve(&name).with_context(|| {
+        format!(
+            "the model in {} was trained for `{}`; pass that scenario's file with --scenario",
+            args.model.display(),
+            model.card.scenario
+        )
+    })?;
+    model.check(&scenario).with_context(|| {
+        format!(
+            "refusing to fly {} on the {} twin: nothing was sent",
+            args.model.display(),
+            scenario.name
+        )
+    })?;
+    Ok((model, scenario))
+}
+
+fn targets(args: &ReplayArgs, scenario: &Scenario) -> anyhow::Result<Vec<Target>> {
+    let Some(bag) = &args.bag else {
+        return Ok(Vec::new());
+    };
+    let source = PoseSourceArgs {
+        topics: "/cf*/pose".into(),
+        tf: None,
+        odom: None,
+    };
+    let demos = crate::bags_cmd::load_demonstrations(std::slice::from_ref(bag), scenario, &source)?;
+    Ok(demos
+        .into_iter()
+        .take(args.episodes as usize)
+        .enumerate()
+        .map(|(k, cells)| Target {
+            bag_episode: Some(k as u32),
+            cells,
+        })
+        .collect())
+}
+
+fn replay(args: &ReplayArgs) -> anyhow::Result<ReplayReport> {
+    let (model, scenario) = model_and_scenario(args)?;
+    let ns = namespace(&args.namespace)?;
+    let targets = targets(args, &scenario)?;
+    if std::fs::read_dir(&args.out).is_ok_and(|mut d| d.next().is_some()) {
+        anyhow::bail!(
+            "report folder {} already holds files; choose another --out (nothing is overwritten)",
+            args.out.display()
+        );
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating the report folder {}", args.out.display()))?;
+    let runtime = ros::runtime()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    runtime.spawn(async move {
+        ros::shutdown_signal().await;
+        flag.store(true, Ordering::Relaxed);
+    });
+    let flown = runtime.block_on(fly(args, &scenario, &model, &ns, targets, stop.clone()))?;
+    let report = summarise(args, &scenario, &flown, stop.load(Ordering::Relaxed))?;
+    std::fs::write(
+        args.out.join("report.json"),
+        serde_json::to_string_pretty(&report)?,
+    )
+    .with_context(|| format!("writing {}", args.out.join("report.json").display()))?;
+    figures(&args.out, &scenario, &report, &flown)?;
+    Ok(report)
+}
+
+/// What flying produced.
+struct Flown {
+    observed: Vec<Track>,
+    twin: Vec<Track>,
+    twin_positions: Vec<Vec<Vec<Vector3<f64>>>>,
+    per_episode: Vec<EpisodeReport>,
+    metrics: Vec<StepMetrics>,
+    published: u64,
+}
+
+async fn fly(
+    args: &ReplayArgs,
+    scenario: &Scenario,
+    model: &PolicyModel,
+    ns: &str,
+    targets: Vec<Target>,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<Flown> {
+    let context = ros::context()?;
+    let mut node = ros::node(&context, "swarmtwin_replay")?;
+    let n = scenario.n_agents();
+    let qos = ros::reliable(10);
+    let mut link = Link {
+        goals: (0..n)
+            .map(|i| ros::publisher::<PoseStamped>(&mut node, &goal_topic(ns, i), &qos))
+            .collect::<anyhow::Result<_>>()?,
+        twin: (0..n)
+            .map(|i| ros::subscription::<PoseStamped>(&mut node, &twin_pose_topic(ns, i), &qos))
+            .collect::<anyhow::Result<_>>()?,
+        live: if args.live {
+            (0..n)
+                .map(|i| ros::subscription::<PoseStamped>(&mut node, &pose_topic(i), &qos))
+                .collect::<anyhow::Result<_>>()?
+        } else {
+            Vec::new()
+        },
+        metrics: ros::publisher::<DiagnosticArray>(&mut node, METRICS_TOPIC, &qos)?,
+        markers: ros::publisher::<MarkerArray>(&mut node, MARKERS_TOPIC, &qos)?,
+        twin_at: vec![None; n],
+        live_at: vec![None; n],
+        current_goals: Vec::new(),
+        published: 0,
+        stop,
+    };
+    let world = MotionWorld::new(scenario);
+    let map = *world.map();
+    let scale = args.time_scale;
+    let period = Duration::from_secs_f64(scenario.motion.control_period_s / scale);
+    // Poses from the twin (and the live swarm) first.
+    let waited = Instant::now();
+    while cells_of(&map, &link.twin_at).is_none()
+        || (args.live && cells_of(&map, &link.live_at).is_none())
+    {
+        if link.stopped() {
+            anyhow::bail!("interrupted before the twin answered");
+        }
+        if waited.elapsed() > Duration::from_secs(30) {
+            let missing = if cells_of(&map, &link.twin_at).is_none() {
+                format!(
+                    "the twin on {}/cf*/pose (is `swarmtwin twin --namespace {}` running on this ROS_DOMAIN_ID?)",
+                    ns,
+                    if ns.is_empty() { "/" } else { ns }
+                )
+            } else {
+                "the live swarm on /cf*/pose".to_string()
+            };
+            anyhow::bail!("no poses from {missing} after 30 s; nothing was flown");
+        }
+        link.wait(Duration::from_millis(100)).await;
+    }
+    let episodes = if args.live {
+        args.episodes as usize
+    } else {
+        targets.len()
+    };
+    let mut flown = Flown {
+        observed: Vec::new(),
+        twin: Vec::new(),
+        twin_positions: Vec::new(),
+        per_episode: Vec::new(),
+        metrics: Vec::new(),
+        published: 0,
+    };
+    for k in 0..episodes {
+        if link.stopped() {
+            break;
+        }
+        let (bag_episode, recorded) = match targets.get(k) {
+            Some(t) => (t.bag_episode, Some(t.cells.clone())),
+            None => (None, None),
+        };
+        let start = match &recorded {
+            Some(cells) => cells.first().cloned().context("an empty demonstration")?,
+            None => {
+                cells_of(&map, &link.live_at).context("the live swarm's poses left the arena")?
+            }
+        };
+        // Fly the twin to the start cells.
+        let goals: Vec<Vector3<f64>> = start.iter().map(|&c| world.goal_position(c)).collect();
+        link.send_goals(&goals);
+        let limit = Duration::from_secs_f64((90.0 / scale).max(5.0));
+        let began = Instant::now();
+        loop {
+            link.wait(Duration::from_millis(20)).await;
+            let there = link.twin_at.iter().zip(&goals).all(|(p, g)| {
+                p.is_some_and(|p| (p.x - g.x).hypot(p.y - g.y) < 0.03 && (p.z - g.z).abs() < 0.05)
+            });
+            if there || began.elapsed() > limit || link.stopped() {
+                break;
+            }
+        }
+        let twin_start =
+            cells_of(&map, &link.twin_at).context("the twin's poses left the arena")?;
+        let start_matched = twin_start == start;
+        if !start_matched && !args.live {
+            eprintln!(
+                "replay: warning: episode {k}: the twin did not reach the start cells in {:.0} s; it starts from where it is",
+                limit.as_secs_f64()
+            );
+        }
+        let mut planner = Planner::new(
+            scenario,
+            model,
+            &twin_start,
+            args.seed.wrapping_add(k as u64),
+        )?;
+        let mut twin_track = vec![twin_start.clone()];
+        let mut observed_track = vec![start.clone()];
+        let mut positions: Vec<Vec<Vector3<f64>>> = link
+            .twin_at
+            .iter()
+            .map(|p| p.iter().copied().collect())
+            .collect();
+        let mut observed_positions: Vec<Vec<Vector3<f64>>> = start
+            .iter()
+            .map(|&c| vec![world.goal_position(c)])
+            .collect();
+        let mut off_plan = 0;
+        let mut step = 0;
+        while !planner.done() && !link.stopped() {
+            let cells = planner.plan()?;
+            let goals: Vec<Vector3<f64>> = cells.iter().map(|&c| world.goal_position(c)).collect();
+            link.send_goals(&goals);
+            link.wait(period).await;
+            step += 1;
+            let twin_now =
+                cells_of(&map, &link.twin_at).context("the twin's poses left the arena")?;
+            if !planner.arrived(&twin_now)? {
+                off_plan += 1;
+            }
+            twin_track.push(twin_now);
+            for (trail, p) in positions.iter_mut().zip(&link.twin_at) {
+                trail.extend(p.iter().copied());
+            }
+            let observed_now = match &recorded {
+                Some(cells) => cells.get(step).cloned(),
+                None => cells_of(&map, &link.live_at),
+            };
+            if let Some(c) = observed_now {
+                for (trail, &cell) in observed_positions.iter_mut().zip(&c) {
+                    trail.push(world.goal_position(cell));
+                }
+                observed_track.push(c);
+            }
+            let mut observed_so_far = flown.observed.clone();
+            observed_so_far.push(observed_track.clone());
+            let mut twin_so_far = flown.twin.clone();
+            twin_so_far.push(twin_track.clone());
+            let m = StepMetrics {
+                episode: k,
+                step,
+                twin_return: track_return(scenario, &twin_track)?,
+                observed_return: track_return(scenario, &observed_track)?,
+                feature_distance: feature_distance(scenario, &observed_so_far, &twin_so_far)?,
+                coverage_overlap: overlap(
+                    &coverage(scenario, &observed_so_far),
+                    &coverage(scenario, &twin_so_far),
+                ),
+            };
+            let _ = link.metrics.publish(metrics_message(&m, off_plan));
+            let _ = link.markers.publish(markers_message(
+                scenario,
+                &world,
+                &positions,
+                &observed_positions,
+            ));
+            flown.metrics.push(m);
+        }
+        if !args.quiet {
+            eprintln!(
+                "replay: episode {} of {episodes}: twin return {:.2}, observed {:.2}, {off_plan} off-plan steps",
+                k + 1,
+                track_return(scenario, &twin_track)?,
+                track_return(scenario, &observed_track)?
+            );
+        }
+        flown.per_episode.push(EpisodeReport {
+            bag_episode,
+            start: start.iter().map(|c| [c.x, c.y]).collect(),
+            start_matched,
+            twin_return: track_return(scenario, &twin_track)?,
+            observed_return: track_return(scenario, &observed_track)?,
+            off_plan_steps: off_plan,
+        });
+        flown.twin.push(twin_track);
+        flown.observed.push(observed_track);
+        flown.twin_positions.push(positions);
+    }
+    // Leave the twin hovering where it is: stop sending and let its watchdog hold.
+    flown.published = link.published;
+    Ok(flown)
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn summarise(
+    args: &ReplayArgs,
+    scenario: &Scenario,
+    flown: &Flown,
+    interrupted: bool,
+) -> anyhow::Result<ReplayReport> {
+    if flown.per_episode.is_empty() {
+        anyhow::bail!("no episode was replayed (interrupted before the first one ended)");
+    }
+    let starts: Vec<Vec<Cell>> = flown
+        .observed
+        .iter()
+        .filter_map(|t| t.first().cloned())
+        .collect();
+    let init = Init::Dataset(starts);
+    let episodes = flown.per_episode.len();
+    let random = run_episodes(
+        scenario,
+        &mut RandomPolicy,
+        episodes,
+        args.seed,
+        &init,
+        true,
+    )?;
+    let random_tracks: Vec<Track> = random.iter().filter_map(|e| e.cells.clone()).collect();
+    let random_mean = mean(
+        &random
+            .iter()
+            .map(|e| f64::from(e.episode_return))
+            .collect::<Vec<_>>(),
+    );
+    // A scenario without a shipped expert has no 1 on the scale.
+    let expert_mean = match shipped::expert(&scenario.name) {
+        Ok((expert, _)) => Some(mean(
+            &evaluate_model(&expert, scenario, episodes, args.seed, &init)?
+                .iter()
+                .map(|e| f64::from(e.episode_return))
+                .collect::<Vec<_>>(),
+        )),
+        Err(_) => None,
+    };
+    let twin_mean = mean(
+        &flown
+            .per_episode
+            .iter()
+            .map(|e| e.twin_return)
+            .collect::<Vec<_>>(),
+    );
+    let observed_mean = mean(
+        &flown
+            .per_episode
+            .iter()
+            .map(|e| e.observed_return)
+            .collect::<Vec<_>>(),
+    );
+    let twin_normalized = expert_mean.and_then(|e| normalized(twin_mean, random_mean, e));
+    let observed_normalized = expert_mean.and_then(|e| normalized(observed_mean, random_mean, e));
+    let observed_cov = coverage(scenario, &flown.observed);
+    Ok(ReplayReport {
+        scenario: scenario.name.clone(),
+        model: args.model.display().to_string(),
+        against: if args.live { "live" } else { "bag" },
+        episodes,
+        twin_mean_return: twin_mean,
+        observed_mean_return: observed_mean,
+        random_mean_return: random_mean,
+        expert_mean_return: expert_mean,
+        twin_normalized,
+        observed_normalized,
+        return_ratio: match (twin_normalized, observed_normalized) {
+            (Some(t), Some(o)) if o.abs() > 1e-9 => Some(t / o),
+            _ => None,
+        },
+        feature_distance_twin: feature_distance(scenario, &flown.observed, &flown.twin)?,
+        feature_distance_random: feature_distance(scenario, &flown.observed, &random_tracks)?,
+        coverage_overlap_twin: overlap(&observed_cov, &coverage(scenario, &flown.twin)),
+        coverage_overlap_random: overlap(&observed_cov, &coverage(scenario, &random_tracks)),
+        goals_published: flown.published,
+        interrupted,
+        report_dir: args.out.display().to_string(),
+        per_episode: flown.per_episode.clone(),
+        metrics: flown.metrics.clone(),
+    })
+}
+
+fn visits(scenario: &Scenario, tracks: &[Track]) -> Vec<u32> {
+    let total = tracks.iter().flatten().flatten().count() as f64;
+    coverage(scenario, tracks)
+        .iter()
+        .map(|p| (p * total).round() as u32)
+        .collect()
+}
+
+/// traces.png, coverage.png and metrics.png in `out`.
+fn figures(
+    out: &Path,
+    scenario: &Scenario,
+    report: &ReplayReport,
+    flown: &Flown,
+) -> anyhow::Result<()> {
+    let world = MotionWorld::new(scenario);
+    let map = world.map();
+    let marks = crate::experiment::marks(scenario);
+    let metre_marks: Vec<(f64, f64, &'static str)> = marks
+        .iter()
+        .map(|&(x, y, m)| {
+            let (cx, cy) = map.centre(Cell::new(x as i16, y as i16));
+            (cx, cy, m)
+        })
+        .collect();
+    if let (Some(observed), Some(twin)) = (flown.observed.first(), flown.twin_positions.first()) {
+        let n = scenario.n_agents();
+        let observed_tracks = (0..n)
+            .map(|a| observed.iter().map(|row| map.centre(row[a])).collect())
+            .collect();
+        let twin_tracks = twin
+            .iter()
+            .map(|t| t.iter().map(|p| (p.x, p.y)).collect())
+            .collect();
+        traces(
+            &out.join("traces.png"),
+            &format!(
+                "{}: episode 1, observed swarm and twin (dot: start)",
+                scenario.name
+            ),
+            (scenario.motion.arena_x_m, scenario.motion.arena_y_m),
+            &[
+                TracePanel {
+                    title: format!("observed swarm ({})", report.against),
+                    tracks: observed_tracks,
+                    marks: metre_marks.clone(),
+                },
+                TracePanel {
+                    title: "twin (learned policy)".into(),
+                    tracks: twin_tracks,
+                    marks: metre_marks,
+                },
+            ],
+        )?;
+    }
+    let heat = |title: &str, tracks: &[Track]| HeatMap {
+        title: title.into(),
+        width: scenario.grid.width,
+        height: scenario.grid.height,
+        counts: visits(scenario, tracks),
+        marks: marks.clone(),
+    };
+    heat_maps(
+        &out.join("coverage.png"),
+        &format!(
+            "{}: cells visited in {} episode(s)",
+            scenario.name, report.episodes
+        ),
+        &[
+            heat("observed swarm", &flown.observed),
+            heat("twin", &flown.twin),
+        ],
+    )?;
+    let steps: Vec<f64> = (0..report.metrics.len()).map(|k| k as f64 + 1.0).collect();
+    let series = |f: &dyn Fn(&StepMetrics) -> Option<f64>| -> Vec<(f64, f64)> {
+        steps
+            .iter()
+            .zip(&report.metrics)
+            .filter_map(|(&x, m)| f(m).map(|y| (x, y)))
+            .collect()
+    };
+    let returns = [
+        Series {
+            label: "twin",
+            points: series(&|m| Some(m.twin_return)),
+        },
+        Series {
+            label: "observed swarm",
+            points: series(&|m| Some(m.observed_return)),
+        },
+    ];
+    let distance = [Series {
+        label: "twin to observed",
+        points: series(&|m| m.feature_distance),
+    }];
+    let overlap_series = [Series {
+        label: "twin and observed",
+        points: series(&|m| Some(m.coverage_overlap)),
+    }];
+    line_charts(
+        &out.join("metrics.png"),
+        &format!("{}: /compare/metrics over the replay", scenario.name),
+        "control step (episodes one after another)",
+        &[
+            ("true return so far in the episode", &returns),
+            ("feature distance (sliced W1)", &distance),
+            ("coverage overlap", &overlap_series),
+        ],
+    )
+}

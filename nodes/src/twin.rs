@@ -1,0 +1,311 @@
+//! `swarmtwin twin`: the twin swarm. Drones of the motion layer take off from
+//! seeded start cells and fly to the goals that arrive on
+//! `{namespace}/cf{i}/goal_pose`; the node publishes `{namespace}/cf{i}/pose` at
+//! the pose rate of simulated time. A goal outside the geofence is clamped and
+//! logged, a goal with a NaN or infinite value is rejected, counted and logged,
+//! and a drone whose goals stop arriving for `--watchdog` seconds holds where it
+//! is until the next one.
+
+use std::time::{Duration, Instant};
+
+use futures::StreamExt as _;
+use nalgebra::Vector3;
+use serde::Serialize;
+use swarm_bags::pool::{pose_message, pose_topic};
+use swarm_msgs::geometry_msgs::PoseStamped;
+use swarm_sim::motion::ticks_for;
+use swarm_sim::{Cell, MotionWorld, Rng, Scenario, VecEnv};
+use tokio::sync::mpsc;
+
+use crate::cli::TwinArgs;
+use crate::ros;
+
+/// Checks and normalises a topic namespace: `/twin`, `/lab/twin`, or `/` for none.
+pub fn namespace(ns: &str) -> anyhow::Result<String> {
+    let trimmed = ns.trim_end_matches('/');
+    let ok = ns.starts_with('/')
+        && !trimmed.contains("//")
+        && trimmed
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'/'));
+    if !ok {
+        anyhow::bail!(
+            "namespace `{ns}` is not a ROS namespace: it starts with `/` and holds letters, digits, `_` and `/`, e.g. /twin"
+        );
+    }
+    Ok(trimmed.to_string())
+}
+
+/// `{namespace}/cf{i+1}/goal_pose`.
+pub fn goal_topic(namespace: &str, agent: usize) -> String {
+    format!("{namespace}/cf{}/goal_pose", agent + 1)
+}
+
+/// `{namespace}/cf{i+1}/pose`.
+pub fn twin_pose_topic(namespace: &str, agent: usize) -> String {
+    format!("{namespace}{}", pose_topic(agent))
+}
+
+/// Distinct free start cells drawn with `seed`, as the control layer draws them.
+pub fn start_cells(scenario: &Scenario, seed: u64) -> Vec<Cell> {
+    let mut env = VecEnv::new(scenario, 1);
+    env.reset_random(&mut [Rng::new(seed)]);
+    (0..env.n_agents()).map(|a| env.cell(0, a)).collect()
+}
+
+/// What the twin counted, printed when it stops.
+#[derive(Debug, Default, Clone, Serialize)]
+pub struct TwinCounts {
+    /// Goals accepted (inside the geofence or clamped into it).
+    pub goals: u64,
+    /// Goals moved inside the geofence.
+    pub clamped: u64,
+    /// Goals refused: a NaN or infinite value.
+    pub rejected: u64,
+    /// Times a drone started holding because goals stopped.
+    pub holds: u64,
+    /// Poses published.
+    pub poses: u64,
+}
+
+struct Goal {
+    drone: usize,
+    msg: PoseStamped,
+}
+
+async fn listen(
+    sub: ros2_client::Subscription<PoseStamped>,
+    drone: usize,
+    tx: mpsc::UnboundedSender<Goal>,
+) {
+    let stream = sub.async_stream();
+    futures::pin_mut!(stream);
+    while let Some(item) = stream.next().await {
+        match item {
+            Ok((msg, _)) => {
+                if tx.send(Goal { drone, msg }).is_err() {
+                    break;
+                }
+            }
+            Err(e) => eprintln!(
+                "twin: warning: a goal for cf{} did not decode: {e:?}",
+                drone + 1
+            ),
+        }
+    }
+}
+
+/// The twin's state between pose periods: goals applied, watchdog, counters.
+pub struct TwinCore {
+    /// The motion layer.
+    pub world: MotionWorld,
+    last_goal: Vec<Option<Instant>>,
+    holding: Vec<bool>,
+    watchdog: Duration,
+    /// Counters.
+    pub counts: TwinCounts,
+}
+
+impl TwinCore {
+    /// A twin over `scenario` with drones taking off from `starts`.
+    pub fn new(scenario: &Scenario, starts: &[Cell], watchdog: Duration) -> anyhow::Result<Self> {
+        let mut world = MotionWorld::new(scenario);
+        world.reset(starts)?;
+        let n = starts.len();
+        Ok(Self {
+            world,
+            last_goal: vec![None; n],
+            holding: vec![false; n],
+            watchdog,
+            counts: TwinCounts::default(),
+        })
+    }
+
+    /// Applies one goal for `drone` received at `now`.
+    pub fn goal(&mut self, drone: usize, msg: &PoseStamped, now: Instant) {
+        let p = msg.pose.position;
+        let name = format!("cf{}", drone + 1);
+        match self.world.set_goal(drone, Vector3::new(p.x, p.y, p.z)) {
+            Ok(outcome) => {
+                self.counts.goals += 1;
+                if outcome.clamped {
+                    self.counts.clamped += 1;
+                    let c = self.counts.clamped;
+                    if c <= 5 || c.is_power_of_two() {
+                        eprintln!(
+                            "twin: warning: goal ({:.2}, {:.2}, {:.2}) for {name} lies outside the geofence; clamped to ({:.2}, {:.2}, {:.2}) ({c} clamped so far)",
+                            p.x, p.y, p.z, outcome.goal.x, outcome.goal.y, outcome.goal.z
+                        );
+                    }
+                }
+                self.last_goal[drone] = Some(now);
+                self.holding[drone] = false;
+            }
+            Err(e) => {
+                self.counts.rejected += 1;
+                let c = self.counts.rejected;
+                if c <= 5 || c.is_power_of_two() {
+                    eprintln!(
+                        "twin: warning: rejected a goal for {name}: {e} ({c} rejected so far)"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Holds every drone whose goals stopped for longer than the watchdog.
+    pub fn watch(&mut self, now: Instant) {
+        for drone in 0..self.last_goal.len() {
+            let Some(last) = self.last_goal[drone] else {
+                continue;
+            };
+            if self.holding[drone] || now.duration_since(last) < self.watchdog {
+                continue;
+            }
+            let here = self.world.drones()[drone].position;
+            let hold = Vector3::new(here.x, here.y, self.world.drones()[drone].goal.z);
+            if self.world.set_goal(drone, hold).is_ok() {
+                self.holding[drone] = true;
+                self.counts.holds += 1;
+                eprintln!(
+                    "twin: cf{}: no goal for {:.1} s; holding at ({:.2}, {:.2})",
+                    drone + 1,
+                    self.watchdog.as_secs_f64(),
+                    here.x,
+                    here.y
+                );
+            }
+        }
+    }
+
+    /// Whether `drone` is holding for lack of goals.
+    pub fn holding(&self, drone: usize) -> bool {
+        self.holding[drone]
+    }
+}
+
+/// `swarmtwin twin`.
+pub fn run(args: &TwinArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let ns = namespace(&args.namespace)?;
+    let runtime = ros::runtime()?;
+    let counts = runtime.block_on(serve(&scenario, &ns, args))?;
+    if !args.quiet {
+        eprintln!(
+            "twin: stopped: {} goals ({} clamped), {} rejected, {} holds, {} poses published",
+            counts.goals, counts.clamped, counts.rejected, counts.holds, counts.poses
+        );
+    }
+    Ok(())
+}
+
+async fn serve(scenario: &Scenario, ns: &str, args: &TwinArgs) -> anyhow::Result<TwinCounts> {
+    let context = ros::context()?;
+    let mut node = ros::node(&context, "swarmtwin_twin")?;
+    let n = scenario.n_agents();
+    let poses: Vec<_> = (0..n)
+        .map(|i| {
+            ros::publisher::<PoseStamped>(&mut node, &twin_pose_topic(ns, i), &ros::reliable(10))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    for i in 0..n {
+        let sub =
+            ros::subscription::<PoseStamped>(&mut node, &goal_topic(ns, i), &ros::reliable(10))?;
+        tokio::spawn(listen(sub, i, tx.clone()));
+    }
+    drop(tx);
+    let starts = start_cells(scenario, args.seed);
+    let mut twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
+    let config = twin.world.config().clone();
+    let per_pose = ticks_for(&config, 1.0 / config.pose_rate_hz).max(1);
+    let pose_period_s = per_pose as f64 * config.dt_s();
+    if !args.quiet {
+        eprintln!(
+            "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose, {}x real time",
+            scenario.name, args.time_scale
+        );
+    }
+    let stop = ros::shutdown_signal();
+    tokio::pin!(stop);
+    let wall0 = Instant::now();
+    let stamp0 = ros::now_ns();
+    let deadline = args.duration_s.map(Duration::from_secs_f64);
+    let mut sample = 0u64;
+    loop {
+        let sim_s = sample as f64 * pose_period_s;
+        for (drone, publisher) in poses.iter().enumerate() {
+            let p = twin.world.drones()[drone].position;
+            let stamp = stamp0 + (sim_s * 1e9) as u64;
+            if publisher
+                .publish(pose_message(stamp, p.x, p.y, p.z))
+                .is_ok()
+            {
+                twin.counts.poses += 1;
+            }
+        }
+        sample += 1;
+        let due = wall0 + Duration::from_secs_f64(sample as f64 * pose_period_s / args.time_scale);
+        tokio::select! {
+            () = tokio::time::sleep_until(tokio::time::Instant::from_std(due)) => {}
+            () = &mut stop => break,
+        }
+        if deadline.is_some_and(|d| wall0.elapsed() >= d) {
+            break;
+        }
+        let now = Instant::now();
+        while let Ok(goal) = rx.try_recv() {
+            twin.goal(goal.drone, &goal.msg, now);
+        }
+        twin.watch(now);
+        twin.world.advance(per_pose);
+    }
+    Ok(twin.counts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario() -> Scenario {
+        Scenario::resolve("aggregation").unwrap()
+    }
+
+    #[test]
+    fn namespaces_are_checked() {
+        assert_eq!(namespace("/twin").unwrap(), "/twin");
+        assert_eq!(namespace("/twin/").unwrap(), "/twin");
+        assert_eq!(namespace("/").unwrap(), "");
+        assert!(namespace("twin").is_err());
+        assert!(namespace("/tw in").is_err());
+        assert_eq!(goal_topic("/twin", 0), "/twin/cf1/goal_pose");
+        assert_eq!(twin_pose_topic("", 2), "/cf3/pose");
+    }
+
+    #[test]
+    fn goals_are_clamped_rejected_and_held() {
+        let s = scenario();
+        let starts = start_cells(&s, 3);
+        let mut twin = TwinCore::new(&s, &starts, Duration::from_millis(500)).unwrap();
+        let t0 = Instant::now();
+        let mut far = pose_message(0, 50.0, 1.0, 0.5);
+        twin.goal(0, &far, t0);
+        assert_eq!(twin.counts.clamped, 1);
+        assert!(twin.world.drones()[0].goal.x < s.motion.arena_x_m);
+        far.pose.position.y = f64::NAN;
+        twin.goal(1, &far, t0);
+        assert_eq!(twin.counts.rejected, 1);
+        assert!(twin.world.drones()[1].goal.iter().all(|v| v.is_finite()));
+        // Goals keep arriving for drone 0 until 0.4 s, then stop.
+        twin.watch(t0 + Duration::from_millis(400));
+        assert!(!twin.holding(0));
+        twin.world.advance(200);
+        twin.watch(t0 + Duration::from_millis(600));
+        assert!(twin.holding(0));
+        let d = &twin.world.drones()[0];
+        assert!((d.goal.x - d.position.x).abs() < 1e-9, "holds where it is");
+        assert_eq!(twin.counts.holds, 1);
+        // Drone 1 never had a goal: it is not held by the watchdog.
+        assert!(!twin.holding(1));
+    }
+}
