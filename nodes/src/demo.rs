@@ -279,8 +279,11 @@ fn scenario_demo(
             .context("reading the observer's summary")?;
     }
     let recorded = stage.parse("observe", status, &text)?;
-    std::fs::write(dir.join("observe.json"), serde_json::to_string_pretty(&recorded)?)
-        .with_context(|| format!("writing {}", dir.join("observe.json").display()))?;
+    std::fs::write(
+        dir.join("observe.json"),
+        serde_json::to_string_pretty(&recorded)?,
+    )
+    .with_context(|| format!("writing {}", dir.join("observe.json").display()))?;
     let messages = recorded
         .get("messages")
         .and_then(serde_json::Value::as_u64)

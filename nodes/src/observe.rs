@@ -22,10 +22,12 @@ use serde::Serialize;
 use swarm_bags::qos::{Durability, QosProfile, Reliability};
 use swarm_bags::{BagWriter, TopicId, WriterOptions};
 use swarm_msgs::RosMessage;
+use swarm_msgs::diagnostic_msgs::DiagnosticArray;
 use swarm_msgs::geometry_msgs::{Pose, PoseArray, PoseStamped};
 use swarm_msgs::nav_msgs::Odometry;
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::tf2_msgs::TFMessage;
+use swarm_msgs::visualization_msgs::MarkerArray;
 use tokio::sync::mpsc;
 
 use crate::cli::ObserveArgs;
@@ -39,10 +41,20 @@ enum Kind {
     Episode,
     Tf,
     Odom,
+    Diagnostics,
+    Markers,
 }
 
 impl Kind {
-    const ALL: [Kind; 5] = [Kind::Pose, Kind::Array, Kind::Episode, Kind::Tf, Kind::Odom];
+    const ALL: [Kind; 7] = [
+        Kind::Pose,
+        Kind::Array,
+        Kind::Episode,
+        Kind::Tf,
+        Kind::Odom,
+        Kind::Diagnostics,
+        Kind::Markers,
+    ];
 
     fn ros_type(self) -> &'static str {
         match self {
@@ -51,6 +63,8 @@ impl Kind {
             Kind::Episode => UInt32::TYPE_NAME,
             Kind::Tf => TFMessage::TYPE_NAME,
             Kind::Odom => Odometry::TYPE_NAME,
+            Kind::Diagnostics => DiagnosticArray::TYPE_NAME,
+            Kind::Markers => MarkerArray::TYPE_NAME,
         }
     }
 
@@ -73,6 +87,8 @@ enum Sample {
     Episode(UInt32),
     Tf(TFMessage),
     Odom(Box<Odometry>),
+    Diagnostics(Box<DiagnosticArray>),
+    Markers(Box<MarkerArray>),
     /// A sample that did not decode as its topic's type.
     Undecodable(String),
 }
@@ -232,6 +248,8 @@ impl TopicState {
                     .map_or(0, |t| t.header.stamp.as_nanos())
             }
             Sample::Episode(_) => 0,
+            Sample::Diagnostics(d) => d.header.stamp.as_nanos(),
+            Sample::Markers(m) => m.markers.first().map_or(0, |m| m.header.stamp.as_nanos()),
             Sample::Undecodable(e) => {
                 self.report.undecodable += 1;
                 if self.report.undecodable <= 3 {
@@ -398,7 +416,7 @@ impl Observer {
             }
             let Some(kind) = Kind::of_dds(&dds_type) else {
                 tracing_warn(&format!(
-                    "{topic} matches but its type `{dds_type}` is not one the observer records (PoseStamped, PoseArray, UInt32, TFMessage, Odometry); skipped"
+                    "{topic} matches but its type `{dds_type}` is not one the observer records (PoseStamped, PoseArray, UInt32, TFMessage, Odometry, DiagnosticArray, MarkerArray); skipped"
                 ));
                 self.ignored.insert(topic);
                 continue;
@@ -457,6 +475,16 @@ impl Observer {
                 tokio::spawn(listen(sub, index, tx, |m| Sample::Odom(Box::new(m))));
                 self.writer.add_topic::<Odometry>(topic, qos_list)
             }
+            Kind::Diagnostics => {
+                let sub = ros::subscription::<DiagnosticArray>(&mut self.node, topic, &qos)?;
+                tokio::spawn(listen(sub, index, tx, |m| Sample::Diagnostics(Box::new(m))));
+                self.writer.add_topic::<DiagnosticArray>(topic, qos_list)
+            }
+            Kind::Markers => {
+                let sub = ros::subscription::<MarkerArray>(&mut self.node, topic, &qos)?;
+                tokio::spawn(listen(sub, index, tx, |m| Sample::Markers(Box::new(m))));
+                self.writer.add_topic::<MarkerArray>(topic, qos_list)
+            }
         };
         let reliability = if reliable { "reliable" } else { "best_effort" };
         eprintln!(
@@ -511,6 +539,8 @@ impl Observer {
             Sample::Episode(m) => self.writer.write(id, r.log_ns, publish_ns, m),
             Sample::Tf(m) => self.writer.write(id, r.log_ns, publish_ns, m),
             Sample::Odom(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
+            Sample::Diagnostics(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
+            Sample::Markers(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
             Sample::Undecodable(_) => Ok(()),
         };
         written.with_context(|| {

@@ -6,7 +6,8 @@ Starts the swarm (aggregation, time scale 20) and subscribes to /cf1../cf3/pose,
 /arena/entities and /arena/episode with rclpy for up to 20 s; checks that poses
 arrive from every robot in frame `world`, inside the 3 m arena, with increasing
 stamps, that drones climb to the 0.5 m hover height, and that the latched arena
-topics reach a late subscriber. Run it inside a loopback-only network namespace.
+topics reach a late subscriber, and that the node shows in the ROS graph as
+`swarmtwin_swarm` (our `ros2 node list`). Run it inside a loopback-only network namespace.
 """
 
 import subprocess
@@ -41,8 +42,10 @@ def main() -> int:
     node.create_subscription(PoseArray, "/arena/entities", lambda m: arena.__setitem__("entities", m), latched)
     node.create_subscription(UInt32, "/arena/episode", lambda m: arena["episodes"].append(m.data), latched)
     deadline = time.time() + 20.0
+    names = set()
     while time.time() < deadline and min(len(v) for v in poses.values()) < 400:
         rclpy.spin_once(node, timeout_sec=0.1)
+        names.update(node.get_node_names())
     swarm.terminate()
     _, err = swarm.communicate(timeout=20)
     node.destroy_node()
@@ -69,6 +72,8 @@ def main() -> int:
         gaps = sorted(b - a for a, b in zip(stamps, stamps[1:]))
         if abs(gaps[len(gaps) // 2] - 50_000_000) > 1_000_000:
             failures.append(f"/cf{i}/pose: median stamp gap {gaps[len(gaps) // 2]} ns")
+    if "swarmtwin_swarm" not in names:
+        failures.append(f"swarmtwin_swarm not among rclpy's node names {sorted(names)}")
     e = arena["entities"]
     if e is None or len(e.poses) != 2:
         failures.append(f"/arena/entities: {e}")

@@ -5,8 +5,9 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 /// The `swarmtwin` binary of the same profile as the running test, built once per
 /// test process with the cargo that is running the tests.
@@ -85,4 +86,56 @@ pub fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("swarmtwin-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
+}
+
+/// Runs `swarmtwin args`, expecting success, and parses its stdout as JSON.
+pub fn json(args: &[&str]) -> serde_json::Value {
+    let out = swarmtwin(args);
+    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    serde_json::from_str(&stdout(&out)).unwrap()
+}
+
+/// A DDS domain of its own for one test (`base` tells tests apart; the process id
+/// tells concurrent runs apart), 100 to 229.
+pub fn test_domain(base: u16) -> u16 {
+    100 + (base * 13 + (std::process::id() % 97) as u16) % 130
+}
+
+/// A `swarmtwin` command on DDS domain `domain`, discovery kept on loopback.
+pub fn node_command(domain: u16, args: &[&str]) -> Command {
+    let mut cmd = Command::new(swarmtwin_bin());
+    cmd.args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    cmd
+}
+
+/// Starts a `swarmtwin` node in the background (see [`node_command`]).
+pub fn spawn_node(domain: u16, args: &[&str]) -> Child {
+    node_command(domain, args)
+        .spawn()
+        .expect("starting swarmtwin")
+}
+
+/// Sends SIGINT (as ctrl-c does) and collects the node's output; kills it after
+/// `wait`.
+pub fn interrupt(child: Child, wait: Duration) -> Output {
+    let pid = child.id().to_string();
+    let status = Command::new("kill").args(["-INT", &pid]).status();
+    assert!(status.is_ok_and(|s| s.success()), "kill -INT {pid}");
+    let until = Instant::now() + wait;
+    let mut child = child;
+    while child.try_wait().expect("polling a node").is_none() {
+        if Instant::now() > until {
+            let _ = child.kill();
+            panic!("node {pid} ignored SIGINT for {wait:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
+        .wait_with_output()
+        .expect("collecting a node's output")
 }

@@ -4,13 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use serde_json::Value;
-use swarm_e2e::{one_line_error, stderr, stdout, swarmtwin, temp_dir};
-
-fn json(args: &[&str]) -> Value {
-    let out = swarmtwin(args);
-    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
-    serde_json::from_str(&stdout(&out)).unwrap()
-}
+use swarm_e2e::{json, one_line_error, stdout, swarmtwin, temp_dir};
 
 #[test]
 fn demos_info_check_and_dataset_starts() {

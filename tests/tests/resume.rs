@@ -7,13 +7,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use swarm_e2e::{one_line_error, stderr, stdout, swarmtwin, swarmtwin_bin, temp_dir};
-
-fn json(args: &[&str]) -> Value {
-    let out = swarmtwin(args);
-    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
-    serde_json::from_str(&stdout(&out)).unwrap()
-}
+use swarm_e2e::{json, one_line_error, swarmtwin_bin, temp_dir};
 
 #[test]
 fn killed_reconstruction_resumes_to_the_same_model() {

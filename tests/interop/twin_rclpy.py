@@ -1,0 +1,93 @@
+"""rclpy goal poses move `swarmtwin twin`; NaN and out-of-fence goals are handled.
+
+Usage: twin_rclpy.py SWARMTWIN_BIN
+
+Starts the twin (aggregation, real time) and, from rclpy (Fast DDS), sends
+/twin/cf1/goal_pose to (1.65, 1.65, 0.5) at 10 Hz, with a NaN goal and one far
+outside the geofence now and then, while listening to /twin/cf1/pose. The drone
+must end within 5 cm of the goal; the twin must log the NaN goals as rejected and
+the far ones as clamped, and keep flying. Then the goals stop: the drone must hold
+where it is. Run it inside a loopback-only network namespace.
+"""
+
+import math
+import subprocess
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+
+def main() -> int:
+    binary = sys.argv[1]
+    twin = subprocess.Popen([binary, "twin", "--scenario", "aggregation", "--seed", "2"],
+                            stderr=subprocess.PIPE)
+    rclpy.init()
+    node = rclpy.create_node("goal_sender")
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+    pub = node.create_publisher(PoseStamped, "/twin/cf1/goal_pose", qos)
+    poses = []
+    node.create_subscription(PoseStamped, "/twin/cf1/pose", lambda m: poses.append(m), qos)
+    goal = (1.65, 1.65, 0.5)
+    start = time.time()
+    k = 0
+    while time.time() - start < 14.0:
+        m = PoseStamped()
+        m.header.frame_id = "world"
+        m.header.stamp = node.get_clock().now().to_msg()
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = goal
+        m.pose.orientation.w = 1.0
+        if k % 25 == 12:
+            m.pose.position.x = math.nan
+        elif k % 25 == 20:
+            m.pose.position.x = 40.0
+        # Keep the drone's goal on target after an out-of-fence one.
+        pub.publish(m)
+        if k % 25 == 20:
+            m.pose.position.x = goal[0]
+            pub.publish(m)
+        k += 1
+        end = time.time() + 0.1
+        while time.time() < end:
+            rclpy.spin_once(node, timeout_sec=0.02)
+    reached = poses[-1].pose.position if poses else None
+    # Goals stop: within the watchdog the drone holds where it is.
+    end = time.time() + 3.0
+    while time.time() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    held = poses[-1].pose.position if poses else None
+    node.destroy_node()
+    rclpy.shutdown()
+    twin.send_signal(2)
+    _, err = twin.communicate(timeout=20)
+    log = err.decode(errors="replace")
+    failures = []
+    if reached is None:
+        failures.append("no /twin/cf1/pose heard")
+    else:
+        d = math.dist((reached.x, reached.y, reached.z), goal)
+        if d > 0.05:
+            failures.append(f"cf1 ended {d:.3f} m from its goal: {reached}")
+        if math.dist((held.x, held.y), (reached.x, reached.y)) > 0.05:
+            failures.append(f"cf1 drifted after the goals stopped: {reached} -> {held}")
+    if "rejected a goal for cf1" not in log:
+        failures.append("the NaN goals were not logged as rejected")
+    if "outside the geofence" not in log:
+        failures.append("the far goal was not logged as clamped")
+    if "holding" not in log:
+        failures.append("the watchdog did not log a hold")
+    if twin.returncode != 0:
+        failures.append(f"twin exited {twin.returncode}")
+    if failures:
+        print("FAIL", failures, log[-2000:])
+        return 1
+    print(f"ok: rclpy goals moved the twin to {reached.x:.3f}, {reached.y:.3f}, {reached.z:.3f}; "
+          "NaN goals rejected, far goals clamped, hold on silence")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,271 @@
+//! The node stack end to end: swarm, observer, reconstruct, twin and replay, each
+//! its own process, talking DDS on a private domain kept on loopback
+//! (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`; CI also runs the suite in a
+//! loopback-only network namespace).
+
+use std::path::Path;
+use std::time::Duration;
+
+use serde_json::Value;
+use swarm_e2e::{
+    interrupt, json, node_command, one_line_error, spawn_node, stderr, stdout, swarmtwin, temp_dir,
+    test_domain,
+};
+
+fn topic<'a>(summary: &'a Value, name: &str) -> &'a Value {
+    summary["topics"]
+        .as_array()
+        .and_then(|t| t.iter().find(|t| t["topic"] == name))
+        .unwrap_or_else(|| panic!("{name} not in {summary}"))
+}
+
+fn count(summary: &Value, name: &str) -> u64 {
+    topic(summary, name)["messages"].as_u64().unwrap()
+}
+
+fn parse(out: &std::process::Output) -> Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    serde_json::from_str(stdout(out).trim()).unwrap_or_else(|e| panic!("{e}: {}", stdout(out)))
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn swarm_to_observer_to_model_to_twin_and_replay() {
+    let dir = temp_dir("pipeline");
+    std::fs::create_dir_all(&dir).unwrap();
+    let domain = test_domain(1);
+    let (bag, pool, model) = (dir.join("bag"), dir.join("pool"), dir.join("model"));
+
+    // 1. The observer records the black-box swarm flying three episodes 200x
+    // faster than real time.
+    let observer = spawn_node(
+        domain,
+        &[
+            "observe",
+            "--out",
+            s(&bag),
+            "--topics",
+            "/cf*/pose,/arena/*",
+            "--json",
+            "--quiet",
+        ],
+    );
+    let swarm = node_command(
+        domain,
+        &[
+            "swarm",
+            "--episodes",
+            "3",
+            "--time-scale",
+            "200",
+            "--seed",
+            "5",
+            "--delay",
+            "2",
+            "--quiet",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(swarm.status.success(), "{}", stderr(&swarm));
+    std::thread::sleep(Duration::from_secs(1));
+    let recorded = parse(&interrupt(observer, Duration::from_secs(20)));
+    assert_eq!(recorded["stopped_by"], "signal");
+    assert_eq!(topic(&recorded, "/cf1/pose")["reliability"], "reliable");
+    assert_eq!(topic(&recorded, "/arena/episode")["transient_local"], true);
+
+    // The same episodes written offline by `demos`: the live bag holds (nearly)
+    // every pose, and ingests to exactly the same demonstrations.
+    json(&[
+        "demos",
+        "--scenario",
+        "aggregation",
+        "--count",
+        "3",
+        "--seed",
+        "5",
+        "--out",
+        s(&pool),
+        "--json",
+    ]);
+    let offline = json(&["bag", "info", s(&pool), "--json"]);
+    for robot in ["/cf1/pose", "/cf2/pose", "/cf3/pose"] {
+        let sent = offline["topics"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["topic"] == robot)
+            .and_then(|t| t["count"].as_u64())
+            .unwrap_or_else(|| panic!("{robot} in {offline}"));
+        let got = count(&recorded, robot);
+        assert!(
+            got <= sent && got * 1000 >= sent * 999,
+            "{robot}: {got} of {sent}"
+        );
+        assert_eq!(topic(&recorded, robot)["rejected_non_finite"], 0);
+    }
+    let live = json(&[
+        "bag",
+        "check",
+        s(&bag),
+        "--scenario",
+        "aggregation",
+        "--json",
+    ]);
+    let made = json(&[
+        "bag",
+        "check",
+        s(&pool),
+        "--scenario",
+        "aggregation",
+        "--json",
+    ]);
+    assert_eq!(live["demonstrations"], 3, "{live}");
+    assert_eq!(live["demonstrations_digest"], made["demonstrations_digest"]);
+
+    // 2. Reconstruct from the live bag (a small budget).
+    let trained = json(&[
+        "reconstruct",
+        "--bag",
+        s(&bag),
+        "--scenario",
+        "aggregation",
+        "--episodes",
+        "200",
+        "--out",
+        s(&model),
+        "--json",
+    ]);
+    assert_eq!(trained["demos"], 3);
+    assert!(model.join("card.json").is_file());
+
+    // 3. The twin, a second observer recording what replay publishes, and replay.
+    let twin = spawn_node(domain, &["twin", "--time-scale", "200"]);
+    let session = dir.join("session");
+    let recorder = spawn_node(
+        domain,
+        &[
+            "observe",
+            "--out",
+            s(&session),
+            "--topics",
+            "/compare/metrics,/viz/markers,/twin/cf1/*",
+            "--json",
+            "--quiet",
+        ],
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    let report_dir = dir.join("report");
+    let replay = node_command(
+        domain,
+        &[
+            "replay",
+            "--model",
+            s(&model),
+            "--bag",
+            s(&bag),
+            "--episodes",
+            "1",
+            "--time-scale",
+            "200",
+            "--out",
+            s(&report_dir),
+            "--json",
+            "--quiet",
+        ],
+    )
+    .output()
+    .unwrap();
+    let report = parse(&replay);
+    assert_eq!(report["episodes"], 1);
+    assert_eq!(
+        report["metrics"].as_array().unwrap().len(),
+        50,
+        "one row per control step"
+    );
+    assert_eq!(report["per_episode"][0]["start_matched"], true, "{report}");
+    assert!(report["twin_normalized"].is_number(), "{report}");
+    assert!(report["feature_distance_twin"].is_number(), "{report}");
+    assert!(report["goals_published"].as_u64().unwrap() >= 150);
+    for file in ["report.json", "traces.png", "coverage.png", "metrics.png"] {
+        let len = std::fs::metadata(report_dir.join(file))
+            .map(|m| m.len())
+            .unwrap_or(0);
+        assert!(len > 1000, "{file}: {len} bytes");
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    let heard = parse(&interrupt(recorder, Duration::from_secs(20)));
+    assert!(count(&heard, "/compare/metrics") >= 40, "{heard}");
+    assert!(count(&heard, "/viz/markers") >= 40, "{heard}");
+    assert!(count(&heard, "/twin/cf1/goal_pose") >= 40, "{heard}");
+    assert!(count(&heard, "/twin/cf1/pose") > 1000, "{heard}");
+    let twin_out = interrupt(twin, Duration::from_secs(10));
+    assert!(twin_out.status.success(), "{}", stderr(&twin_out));
+    assert!(
+        stderr(&twin_out).contains("0 rejected"),
+        "{}",
+        stderr(&twin_out)
+    );
+
+    // 4. Bad input: a model for another scenario is refused before anything is
+    // sent; a bag without poses is one clear line.
+    let err = one_line_error(&[
+        "replay",
+        "--model",
+        s(&model),
+        "--scenario",
+        "homing",
+        "--bag",
+        s(&bag),
+        "--out",
+        s(&dir.join("r2")),
+    ]);
+    assert!(
+        err.contains("refusing") && err.contains("nothing was sent"),
+        "{err}"
+    );
+    let err = one_line_error(&[
+        "replay",
+        "--model",
+        s(&model),
+        "--bag",
+        s(&session),
+        "--out",
+        s(&dir.join("r3")),
+    ]);
+    assert!(err.contains("no robot poses"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn observer_says_when_no_topic_matches() {
+    let dir = temp_dir("observe-nothing");
+    let bag = dir.join("bag");
+    let out = node_command(
+        test_domain(2),
+        &[
+            "observe",
+            "--out",
+            s(&bag),
+            "--topics",
+            "/nothing/*",
+            "--duration",
+            "2",
+            "--quiet",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("no topic matched /nothing/*"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // The (empty) bag is finished all the same.
+    assert!(bag.join("metadata.yaml").is_file());
+    let info = swarmtwin(&["bag", "info", s(&bag)]);
+    assert!(info.status.success(), "{}", stderr(&info));
+    let _ = std::fs::remove_dir_all(&dir);
+}
