@@ -1,8 +1,8 @@
 //! The node stack end to end: swarm, observer, reconstruct, twin and replay, each
 //! its own process, talking DDS on a private domain kept on loopback
 //! (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`; CI also runs the suite in a
-#![allow(clippy::unwrap_used, clippy::expect_used)]
 //! loopback-only network namespace).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::Path;
 use std::time::Duration;
