@@ -491,37 +491,48 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
 }
 
 fn print_summary(r: &ReplayReport) {
+    print!("{}", summary_text(r));
+}
+
+/// The summary `replay` prints and writes to `summary.md`.
+fn summary_text(r: &ReplayReport) -> String {
+    use std::fmt::Write as _;
     let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
-    println!(
+    let mut out = String::new();
+    let mut println = |line: String| {
+        let _ = writeln!(out, "{line}");
+    };
+    println(format!(
         "replayed {} episode(s) of {} on the twin against the {}{}",
         r.episodes,
         r.scenario,
         r.against,
         if r.interrupted { " (interrupted)" } else { "" }
-    );
-    println!("  {:<28} {:>10} {:>10}", "", "twin", "random");
-    println!(
+    ));
+    println(format!("  {:<28} {:>10} {:>10}", "", "twin", "random"));
+    println(format!(
         "  {:<28} {:>10} {:>10}",
         "normalised return",
         f(r.twin_normalized),
         "0.000"
-    );
-    println!(
+    ));
+    println(format!(
         "  {:<28} {:>10} {:>10}",
         "feature distance to observed",
         f(r.feature_distance_twin),
         f(r.feature_distance_random)
-    );
-    println!(
+    ));
+    println(format!(
         "  {:<28} {:>10.3} {:>10.3}",
         "coverage overlap", r.coverage_overlap_twin, r.coverage_overlap_random
-    );
-    println!(
+    ));
+    println(format!(
         "  observed swarm: normalised return {}; twin / observed {}",
         f(r.observed_normalized),
         f(r.return_ratio)
-    );
-    println!("  report: {}", r.report_dir);
+    ));
+    println(format!("  report: {}", r.report_dir));
+    out
 }
 
 /// Loads the model and the scenario it must fly, refusing a mismatch before
@@ -597,6 +608,9 @@ fn replay(args: &ReplayArgs) -> anyhow::Result<ReplayReport> {
     )
     .with_context(|| format!("writing {}", args.out.join("report.json").display()))?;
     figures(&args.out, &scenario, &report, &flown)?;
+    let summary = args.out.join("summary.md");
+    std::fs::write(&summary, format!("```\n{}```\n", summary_text(&report)))
+        .with_context(|| format!("writing {}", summary.display()))?;
     Ok(report)
 }
 

@@ -270,3 +270,58 @@ fn observer_says_when_no_topic_matches() {
     assert!(info.status.success(), "{}", stderr(&info));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn replay_flies_beside_the_live_swarm() {
+    let dir = temp_dir("replay-live");
+    std::fs::create_dir_all(&dir).unwrap();
+    let domain = test_domain(3);
+    let expert = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/experts/aggregation");
+    let swarm = spawn_node(
+        domain,
+        &[
+            "swarm",
+            "--episodes",
+            "50",
+            "--time-scale",
+            "200",
+            "--quiet",
+        ],
+    );
+    let twin = spawn_node(domain, &["twin", "--time-scale", "200", "--seed", "4"]);
+    let report_dir = dir.join("report");
+    let replay = node_command(
+        domain,
+        &[
+            "replay",
+            "--model",
+            s(&expert),
+            "--live",
+            "--episodes",
+            "1",
+            "--time-scale",
+            "200",
+            "--out",
+            s(&report_dir),
+            "--json",
+            "--quiet",
+        ],
+    )
+    .output()
+    .unwrap();
+    let report = parse(&replay);
+    assert_eq!(report["against"], "live");
+    assert_eq!(report["episodes"], 1);
+    assert_eq!(report["metrics"].as_array().unwrap().len(), 50);
+    assert_eq!(
+        report["per_episode"][0]["start"].as_array().unwrap().len(),
+        3
+    );
+    assert!(report["feature_distance_twin"].is_number(), "{report}");
+    assert!(report_dir.join("metrics.png").is_file());
+    for node in [twin, swarm] {
+        let out = interrupt(node, Duration::from_secs(10));
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
