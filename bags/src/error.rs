@@ -27,6 +27,15 @@ pub enum BagError {
         #[source]
         source: mcap::McapError,
     },
+    /// Writing an MCAP file failed (a full disk, a vanished folder, ...).
+    #[error("{path}: writing failed")]
+    McapWrite {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: mcap::McapError,
+    },
     /// `metadata.yaml` is missing a field or is not YAML.
     #[error("{path}: broken rosbag2 metadata: {problem}; remove it to read the .mcap files alone")]
     Metadata {

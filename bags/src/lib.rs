@@ -28,6 +28,7 @@ pub mod metadata;
 pub mod pool;
 pub mod qos;
 pub mod reader;
+pub mod recover;
 pub mod writer;
 
 pub use error::BagError;
@@ -35,4 +36,5 @@ pub use ingest::{Clock, Demonstration, IngestOptions, PoseSource, QualityReport,
 pub use pool::PoolRecorder;
 pub use qos::QosProfile;
 pub use reader::{Bag, BagSummary, ChannelInfo, Damage, MessageRef, ReadReport};
+pub use recover::{RecoverReport, recover, recover_into};
 pub use writer::{BagWriter, TopicId, WriterOptions};

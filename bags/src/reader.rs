@@ -27,6 +27,10 @@ pub struct ChannelInfo {
     pub schema_encoding: String,
     /// The `offered_qos_profiles` channel metadata, as written.
     pub offered_qos: String,
+    /// The schema text (`ros2msg`).
+    pub schema: String,
+    /// The `topic_type_hash` channel metadata (empty when absent).
+    pub type_hash: String,
 }
 
 /// One message, borrowed from the reader's buffers.
@@ -77,6 +81,29 @@ pub struct ReadReport {
 
 fn is_mcap(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "mcap")
+}
+
+/// The `.mcap` files directly inside `dir`, in split order (`NAME_2.mcap` before
+/// `NAME_10.mcap`), whatever `metadata.yaml` lists.
+pub fn mcap_files_in(dir: &Path) -> Result<Vec<PathBuf>, BagError> {
+    let path = dir;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+        .map_err(|e| BagError::io(path, "listing the bag folder", e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| is_mcap(p))
+        .collect();
+    // NAME_2.mcap before NAME_10.mcap.
+    files.sort_by_key(|p| {
+        let stem = p
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("")
+            .to_string();
+        let split = stem.rfind('_').map_or(stem.len(), |i| i + 1);
+        let index: u64 = stem[split..].parse().unwrap_or(u64::MAX);
+        (stem[..split].to_string(), index, stem)
+    });
+    Ok(files)
 }
 
 impl Bag {
@@ -130,22 +157,7 @@ impl Bag {
                 metadata: Some(meta),
             });
         }
-        let mut files: Vec<PathBuf> = std::fs::read_dir(path)
-            .map_err(|e| BagError::io(path, "listing the bag folder", e))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| is_mcap(p))
-            .collect();
-        // NAME_2.mcap before NAME_10.mcap.
-        files.sort_by_key(|p| {
-            let stem = p
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("")
-                .to_string();
-            let split = stem.rfind('_').map_or(stem.len(), |i| i + 1);
-            let index: u64 = stem[split..].parse().unwrap_or(u64::MAX);
-            (stem[..split].to_string(), index, stem)
-        });
+        let files = mcap_files_in(path)?;
         if files.is_empty() {
             return Err(BagError::NotABag {
                 path: path.into(),
@@ -247,7 +259,7 @@ const MAX_RECORD: usize = 256 << 20;
 
 struct FileState<'p> {
     path: &'p Path,
-    schemas: HashMap<u16, (String, String)>,
+    schemas: HashMap<u16, (String, String, String)>,
     channels: HashMap<u16, Arc<ChannelInfo>>,
     offset: u64,
     scratch: Vec<u8>,
@@ -369,14 +381,14 @@ impl FileState<'_> {
                 })
             }
             op::SCHEMA => {
-                let (id, name, encoding) =
+                let (id, name, encoding, text) =
                     parse_schema(data).ok_or_else(|| self.malformed("a schema record"))?;
-                self.schemas.insert(id, (name, encoding));
+                self.schemas.insert(id, (name, encoding, text));
                 Ok(())
             }
             op::CHANNEL => {
                 let ch = parse_channel(data).ok_or_else(|| self.malformed("a channel record"))?;
-                let (type_name, schema_encoding) =
+                let (type_name, schema_encoding, schema) =
                     self.schemas.get(&ch.schema_id).cloned().unwrap_or_default();
                 self.channels.insert(
                     ch.id,
@@ -386,6 +398,8 @@ impl FileState<'_> {
                         encoding: ch.message_encoding,
                         schema_encoding,
                         offered_qos: ch.offered_qos,
+                        schema,
+                        type_hash: ch.type_hash,
                     }),
                 );
                 Ok(())
@@ -423,9 +437,12 @@ impl<'a> Cursor<'a> {
 }
 
 /// A Schema record's id, name and encoding (its data is not needed to read).
-fn parse_schema(data: &[u8]) -> Option<(u16, String, String)> {
+fn parse_schema(data: &[u8]) -> Option<(u16, String, String, String)> {
     let mut c = Cursor { rest: data };
-    Some((c.u16()?, c.string()?, c.string()?))
+    let (id, name, encoding) = (c.u16()?, c.string()?, c.string()?);
+    let len = c.u32()? as usize;
+    let text = String::from_utf8_lossy(c.take(len)?).into_owned();
+    Some((id, name, encoding, text))
 }
 
 struct RawChannel {
@@ -434,6 +451,7 @@ struct RawChannel {
     topic: String,
     message_encoding: String,
     offered_qos: String,
+    type_hash: String,
 }
 
 /// A Channel record, with its `offered_qos_profiles` metadata entry.
@@ -448,11 +466,14 @@ fn parse_channel(data: &[u8]) -> Option<RawChannel> {
         rest: c.take(map_len)?,
     };
     let mut offered_qos = String::new();
+    let mut type_hash = String::new();
     while !map.rest.is_empty() {
         let key = map.string()?;
         let value = map.string()?;
-        if key == "offered_qos_profiles" {
-            offered_qos = value;
+        match key.as_str() {
+            "offered_qos_profiles" => offered_qos = value,
+            "topic_type_hash" => type_hash = value,
+            _ => {}
         }
     }
     Some(RawChannel {
@@ -461,6 +482,7 @@ fn parse_channel(data: &[u8]) -> Option<RawChannel> {
         topic,
         message_encoding,
         offered_qos,
+        type_hash,
     })
 }
 

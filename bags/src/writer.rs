@@ -138,6 +138,43 @@ impl BagWriter {
                 });
             }
         }
+        Self::at(dir, options)
+    }
+
+    /// Continues the bag at `dir` in new files after the ones it holds
+    /// (`NAME_k.mcap`, never overwriting one), recovering it first if its recorder
+    /// died; `metadata.yaml` will list the old files and the new.
+    pub fn resume(
+        dir: &Path,
+        options: WriterOptions,
+    ) -> Result<(Self, crate::recover::RecoverReport), BagError> {
+        let report = crate::recover::recover(dir)?;
+        let info = crate::recover::own_metadata(dir)?.rosbag2_bagfile_information;
+        let mut writer = Self::at(dir, options)?;
+        if info.message_count > 0 {
+            let start = info.starting_time.nanoseconds_since_epoch;
+            writer.first_ns = Some(start);
+            writer.last_ns = start + info.duration.nanoseconds;
+            writer.last_flush_ns = writer.last_ns;
+        }
+        writer.files = info.files;
+        writer.topics = info
+            .topics_with_message_count
+            .into_iter()
+            .map(|t| Topic {
+                name: t.topic_metadata.name,
+                type_name: t.topic_metadata.type_name,
+                // Filled in when the topic is declared again.
+                schema: String::new(),
+                type_hash: t.topic_metadata.type_description_hash,
+                qos: t.topic_metadata.offered_qos_profiles,
+                count: t.message_count,
+            })
+            .collect();
+        Ok((writer, report))
+    }
+
+    fn at(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| BagError::io(dir, "creating the bag folder", e))?;
         let name = dir
@@ -192,6 +229,9 @@ impl BagWriter {
             .iter()
             .position(|t| t.name == name && t.type_name == type_name)
         {
+            if self.topics[k].schema.is_empty() {
+                self.topics[k].schema = schema.into();
+            }
             return TopicId(k);
         }
         self.topics.push(Topic {
@@ -269,9 +309,8 @@ impl BagWriter {
         };
         file.mcap
             .write_to_known_channel(&header, data)
-            .map_err(|source| BagError::Mcap {
+            .map_err(|source| BagError::McapWrite {
                 path: file.path.clone(),
-                offset: None,
                 source,
             })?;
         self.sequence = self.sequence.wrapping_add(1);
@@ -293,9 +332,8 @@ impl BagWriter {
     /// Closes the open chunk and hands everything written to the OS.
     pub fn flush(&mut self) -> Result<(), BagError> {
         if let Some(file) = self.open.as_mut() {
-            file.mcap.flush().map_err(|source| BagError::Mcap {
+            file.mcap.flush().map_err(|source| BagError::McapWrite {
                 path: file.path.clone(),
-                offset: None,
                 source,
             })?;
         }
@@ -321,12 +359,16 @@ impl BagWriter {
     }
 
     fn open_file(&mut self) -> Result<(), BagError> {
-        let index = self.files.len();
-        let relative = format!("{}_{index}.mcap", self.name);
-        let path = self.dir.join(&relative);
-        if path.exists() {
-            return Err(BagError::Exists { path });
-        }
+        // The first free index from the number of files written (a resumed bag
+        // continues after its old files).
+        let (relative, path) = (self.files.len()..)
+            .map(|index| {
+                let relative = format!("{}_{index}.mcap", self.name);
+                let path = self.dir.join(&relative);
+                (relative, path)
+            })
+            .find(|(_, path)| !path.exists())
+            .ok_or_else(|| BagError::Usage("no free file name in the bag folder".into()))?;
         let file =
             File::create_new(&path).map_err(|e| BagError::io(&path, "creating a bag file", e))?;
         let written = Arc::new(AtomicU64::new(0));
@@ -346,9 +388,8 @@ impl BagWriter {
             .compression_level(self.options.zstd_level)
             .chunk_size(Some(self.options.chunk_size_bytes))
             .create(sink)
-            .map_err(|source| BagError::Mcap {
+            .map_err(|source| BagError::McapWrite {
                 path: path.clone(),
-                offset: None,
                 source,
             })?;
         self.open = Some(OpenFile {
@@ -378,11 +419,7 @@ impl BagWriter {
         }
         let mcap_err = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| BagError::Mcap {
-                path,
-                offset: None,
-                source,
-            }
+            move |source| BagError::McapWrite { path, source }
         };
         let schema = match file.schemas.get(&t.type_name) {
             Some(id) => *id,
@@ -467,9 +504,8 @@ impl BagWriter {
             metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml)]),
         };
         let path = file.path.clone();
-        let err = |source| BagError::Mcap {
+        let err = |source| BagError::McapWrite {
             path: path.clone(),
-            offset: None,
             source,
         };
         file.mcap.write_metadata(&metadata).map_err(err)?;

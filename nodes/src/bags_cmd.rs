@@ -63,8 +63,10 @@ pub fn info(args: &BagInfoArgs) -> anyhow::Result<()> {
     println!("Storage id:        mcap");
     println!("Duration:          {:.3}s", seconds(duration_ns));
     if let (Some(a), Some(b)) = (s.start_ns, s.end_ns) {
-        println!("Start:             {:.9} (ns since epoch {a})", seconds(a));
-        println!("End:               {:.9} (ns since epoch {b})", seconds(b));
+        // Whole seconds and nanoseconds apart: an f64 cannot hold both exactly.
+        let exact = |ns: u64| format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
+        println!("Start:             {} (ns since epoch {a})", exact(a));
+        println!("End:               {} (ns since epoch {b})", exact(b));
     }
     println!("Messages:          {}", s.messages);
     println!("Topic information:");
@@ -96,6 +98,32 @@ pub fn ingest_options(source: &PoseSourceArgs) -> anyhow::Result<IngestOptions> 
         source,
         ..IngestOptions::default()
     })
+}
+
+/// `swarmtwin bag recover`.
+pub fn recover(args: &crate::cli::BagRecoverArgs) -> anyhow::Result<()> {
+    let report = match &args.out {
+        Some(out) => swarm_bags::recover_into(&args.bag, out)?,
+        None => swarm_bags::recover(&args.bag)?,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    for (file, problem) in &report.damaged {
+        println!("{file}: damaged ({problem})");
+    }
+    match (&report.originals_kept_in, report.rewritten) {
+        (Some(kept), true) => println!(
+            "{}: recovered {} messages into complete files and a new metadata.yaml; the originals are in {kept}",
+            report.bag, report.messages
+        ),
+        _ => println!(
+            "{}: sound ({} files, {} messages); nothing to recover",
+            report.bag, report.files, report.messages
+        ),
+    }
+    Ok(())
 }
 
 /// What `bag check --json` prints.

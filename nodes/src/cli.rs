@@ -53,7 +53,8 @@ pub enum Command {
 /// `swarmtwin observe`.
 #[derive(Debug, Args)]
 pub struct ObserveArgs {
-    /// The bag folder to write (it must not exist yet, or be empty).
+    /// The bag folder to write. A folder that holds a bag already (a restart after
+    /// a crash) is recovered and continued in new files, never overwritten.
     #[arg(long)]
     pub out: PathBuf,
     /// Topics to record: ROS names where `*` stands for any part of a name
@@ -186,6 +187,23 @@ pub enum BagCommand {
     Info(BagInfoArgs),
     /// Validate a bag and report gaps, jumps, dropped robots and bad values
     Check(BagCheckArgs),
+    /// Repair a bag whose recorder died: complete files and a fresh
+    /// metadata.yaml from every intact record (the originals are kept)
+    Recover(BagRecoverArgs),
+}
+
+/// `swarmtwin bag recover`
+#[derive(Debug, Args)]
+pub struct BagRecoverArgs {
+    /// The rosbag2 folder.
+    pub bag: PathBuf,
+    /// Write the recovered bag here instead, leaving BAG untouched (for a full
+    /// disk, say).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout instead of a report.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `swarmtwin experiment ...`

@@ -37,6 +37,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Observe(args) => observe::run(&args),
         Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args),
         Command::Bag(BagCommand::Check(args)) => bags_cmd::check(&args),
+        Command::Bag(BagCommand::Recover(args)) => bags_cmd::recover(&args),
         Command::Reconstruct(args) => reconstruct::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Twin(args) => twin::run(&args),

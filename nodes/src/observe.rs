@@ -174,8 +174,8 @@ pub struct TopicReport {
     pub undecodable: u64,
     /// Header stamps earlier than the previous one (written, flagged).
     pub out_of_order: u64,
-    /// Samples a publisher sent again with a sequence number already seen
-    /// (written, flagged).
+    /// Samples a publisher sent again: a sequence number already seen, or the
+    /// same header stamp as its previous sample (written, flagged).
     pub duplicates: u64,
 }
 
@@ -207,7 +207,7 @@ struct TopicState {
     last_stamp_ns: u64,
     mean_interval_ns: f64,
     window: u64,
-    last_seq: HashMap<Gid, i64>,
+    last_seq: HashMap<Gid, (i64, u64)>,
     warned: u64,
 }
 
@@ -262,12 +262,13 @@ impl TopicState {
             }
         };
         if let Some((gid, seq)) = r.writer {
-            match self.last_seq.get(&gid) {
-                Some(&last) if seq <= last => self.report.duplicates += 1,
-                _ => {
-                    self.last_seq.insert(gid, seq);
-                }
+            // A repeat: a sequence number seen again, or the publisher's previous
+            // stamp sent again.
+            let (last_seq, last_stamp) = self.last_seq.get(&gid).copied().unwrap_or((i64::MIN, 0));
+            if seq <= last_seq || (stamp_ns != 0 && stamp_ns == last_stamp) {
+                self.report.duplicates += 1;
             }
+            self.last_seq.insert(gid, (seq.max(last_seq), stamp_ns));
         }
         if stamp_ns != 0 {
             if stamp_ns < self.last_stamp_ns {
@@ -544,9 +545,9 @@ impl Observer {
             Sample::Undecodable(_) => Ok(()),
         };
         written.with_context(|| {
+            let dir = self.writer.dir().display();
             format!(
-                "writing to {} (everything before this message is in the bag)",
-                self.writer.dir().display()
+                "recording to {dir} stopped (everything before this message is in the bag; `swarmtwin bag recover {dir} --out ELSEWHERE` copies it out)"
             )
         })
     }
@@ -628,8 +629,30 @@ pub fn run(args: &ObserveArgs) -> anyhow::Result<()> {
         max_bag_duration_ns: args.max_bag_duration_s.map(|s| (s * 1e9) as u64),
         ..WriterOptions::default()
     };
-    let writer = BagWriter::create(&args.out, options)
-        .with_context(|| format!("starting a bag at {}", args.out.display()))?;
+    let holds_bag = swarm_bags::reader::mcap_files_in(&args.out).is_ok_and(|f| !f.is_empty());
+    let writer = if holds_bag {
+        // A restart into the same folder (after a crash, say): recover what the
+        // last run left, then continue in new files after it.
+        let (writer, recovered) = BagWriter::resume(&args.out, options)
+            .with_context(|| format!("continuing the bag at {}", args.out.display()))?;
+        if recovered.rewritten {
+            eprintln!(
+                "observe: {} was left unfinished: recovered {} messages (originals kept in {})",
+                args.out.display(),
+                recovered.messages,
+                recovered.originals_kept_in.as_deref().unwrap_or("?")
+            );
+        }
+        eprintln!(
+            "observe: continuing the bag at {} in a new file ({} messages already there)",
+            args.out.display(),
+            recovered.messages
+        );
+        writer
+    } else {
+        BagWriter::create(&args.out, options)
+            .with_context(|| format!("starting a bag at {}", args.out.display()))?
+    };
     let runtime = ros::runtime()?;
     let (report, failure) = runtime.block_on(observe(args, writer))?;
     if args.json {
@@ -747,13 +770,8 @@ async fn observe(
         (Err(e), None) => {
             Err(anyhow::Error::new(e).context(format!("finishing the bag at {}", dir.display())))
         }
-        (Err(e), Some(first)) => Ok((
-            report,
-            Some(first.context(format!(
-                "and finishing the bag at {} failed too: {e}",
-                dir.display()
-            ))),
-        )),
+        // The first failure says what happened; finishing fails the same way.
+        (Err(_), Some(first)) => Ok((report, Some(first))),
     }
 }
 

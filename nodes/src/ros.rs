@@ -43,9 +43,13 @@ pub fn localhost_only() -> anyhow::Result<bool> {
 /// A ROS 2 context on the domain [`domain_id`] names, on loopback only when
 /// [`localhost_only`] says so.
 pub fn context() -> anyhow::Result<Context> {
-    let domain = domain_id()?;
+    context_on(domain_id()?, localhost_only()?)
+}
+
+/// A ROS 2 context on DDS domain `domain`, on loopback only if `localhost`.
+pub fn context_on(domain: u16, localhost: bool) -> anyhow::Result<Context> {
     let mut builder = DomainParticipantBuilder::new(domain);
-    if localhost_only()? {
+    if localhost {
         builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
     }
     let participant = builder
