@@ -100,6 +100,11 @@ pub struct TwinArgs {
     /// Wall seconds without a goal after which a drone holds where it is.
     #[arg(long = "watchdog", default_value_t = 0.5, value_parser = positive_seconds_any)]
     pub watchdog_s: f64,
+    /// The only node whose goals the twin obeys (its fully qualified name, as
+    /// `ros2 node list` shows it), or `any`. Goals from other nodes are logged,
+    /// counted and dropped.
+    #[arg(long, default_value = "/swarmtwin_replay")]
+    pub commander: String,
     /// Seed of the cells the drones start from.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

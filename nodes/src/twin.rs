@@ -6,10 +6,13 @@
 //! and a drone whose goals stop arriving for `--watchdog` seconds holds where it
 //! is until the next one.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt as _;
 use nalgebra::Vector3;
+use ros2_client::Gid;
 use serde::Serialize;
 use swarm_bags::pool::{pose_message, pose_topic};
 use swarm_msgs::geometry_msgs::PoseStamped;
@@ -62,6 +65,8 @@ pub struct TwinCounts {
     pub clamped: u64,
     /// Goals refused: a NaN or infinite value.
     pub rejected: u64,
+    /// Goals dropped: not from the commanding node.
+    pub unauthorised: u64,
     /// Times a drone started holding because goals stopped.
     pub holds: u64,
     /// Poses published.
@@ -71,6 +76,7 @@ pub struct TwinCounts {
 struct Goal {
     drone: usize,
     msg: PoseStamped,
+    from: Gid,
 }
 
 async fn listen(
@@ -82,8 +88,9 @@ async fn listen(
     futures::pin_mut!(stream);
     while let Some(item) = stream.next().await {
         match item {
-            Ok((msg, _)) => {
-                if tx.send(Goal { drone, msg }).is_err() {
+            Ok((msg, info)) => {
+                let from = info.publisher_gid();
+                if tx.send(Goal { drone, msg, from }).is_err() {
                     break;
                 }
             }
@@ -92,6 +99,81 @@ async fn listen(
                 drone + 1
             ),
         }
+    }
+}
+
+/// Which node wrote each goal: writer GIDs to node names, from the
+/// `ros_discovery_info` every ROS 2 participant publishes.
+#[derive(Debug, Default, Clone)]
+pub struct Writers {
+    names: Arc<Mutex<HashMap<Gid, String>>>,
+}
+
+/// `rmw_dds_common/msg/NodeEntitiesInfo`, the fields we read.
+#[derive(serde::Deserialize)]
+struct NodeWriters {
+    node_namespace: String,
+    node_name: String,
+    writer_gid_seq: Vec<Gid>,
+}
+
+impl Writers {
+    fn learn(&self, info: &ros2_client::entities_info::ParticipantEntitiesInfo) {
+        let Ok(mut names) = self.names.lock() else {
+            return;
+        };
+        for node in info.nodes() {
+            // NodeEntitiesInfo keeps its writers private; its serde form is the
+            // .msg's fields.
+            let Ok(parsed) =
+                serde_json::to_value(node).and_then(serde_json::from_value::<NodeWriters>)
+            else {
+                continue;
+            };
+            let ns = parsed.node_namespace.trim_end_matches('/');
+            let name = format!("{ns}/{}", parsed.node_name);
+            for gid in parsed.writer_gid_seq {
+                names.insert(gid, name.clone());
+            }
+        }
+    }
+
+    /// The node that owns writer `gid`, when discovery has said.
+    pub fn name_of(&self, gid: &Gid) -> Option<String> {
+        self.names.lock().ok().and_then(|n| n.get(gid).cloned())
+    }
+}
+
+/// Who may command the twin.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Commander {
+    /// Goals from every publisher.
+    Anyone,
+    /// Goals only from writers of the node with this fully qualified name.
+    Node(String),
+}
+
+impl Commander {
+    /// `any`, or a node name (`swarmtwin_replay` and `/swarmtwin_replay` are one).
+    pub fn parse(text: &str) -> anyhow::Result<Self> {
+        if text == "any" {
+            return Ok(Self::Anyone);
+        }
+        let name = if text.starts_with('/') {
+            text.to_string()
+        } else {
+            format!("/{text}")
+        };
+        let ok = name.len() > 1
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'/'));
+        if !ok {
+            anyhow::bail!(
+                "--commander `{text}` is not a node name (e.g. /swarmtwin_replay) or `any`"
+            );
+        }
+        Ok(Self::Node(name))
     }
 }
 
@@ -119,6 +201,19 @@ impl TwinCore {
             watchdog,
             counts: TwinCounts::default(),
         })
+    }
+
+    /// Drops a goal from a node that may not command the twin.
+    pub fn unauthorised(&mut self, drone: usize, from: Option<&str>, allowed: &str) {
+        self.counts.unauthorised += 1;
+        let c = self.counts.unauthorised;
+        if c <= 5 || c.is_power_of_two() {
+            eprintln!(
+                "twin: warning: ignored a goal for cf{} from {}: only {allowed} commands this twin (--commander) ({c} ignored so far)",
+                drone + 1,
+                from.unwrap_or("a node discovery has not named yet")
+            );
+        }
     }
 
     /// Applies one goal for `drone` received at `now`.
@@ -188,12 +283,18 @@ impl TwinCore {
 pub fn run(args: &TwinArgs) -> anyhow::Result<()> {
     let scenario = Scenario::resolve(&args.scenario)?;
     let ns = namespace(&args.namespace)?;
+    Commander::parse(&args.commander)?;
     let runtime = ros::runtime()?;
     let counts = runtime.block_on(serve(&scenario, &ns, args))?;
     if !args.quiet {
         eprintln!(
-            "twin: stopped: {} goals ({} clamped), {} rejected, {} holds, {} poses published",
-            counts.goals, counts.clamped, counts.rejected, counts.holds, counts.poses
+            "twin: stopped: {} goals ({} clamped), {} rejected, {} unauthorised, {} holds, {} poses published",
+            counts.goals,
+            counts.clamped,
+            counts.rejected,
+            counts.unauthorised,
+            counts.holds,
+            counts.poses
         );
     }
     Ok(())
@@ -215,6 +316,26 @@ async fn serve(scenario: &Scenario, ns: &str, args: &TwinArgs) -> anyhow::Result
         tokio::spawn(listen(sub, i, tx.clone()));
     }
     drop(tx);
+    let commander = Commander::parse(&args.commander)?;
+    let writers = Writers::default();
+    if let Commander::Node(_) = &commander {
+        let spinner = node
+            .spinner()
+            .map_err(|e| anyhow::anyhow!("starting the node's spinner: {e:?}"))?;
+        tokio::spawn(async move {
+            let _ = spinner.spin().await;
+        });
+        if let Some(events) = node.status_receiver() {
+            let learned = writers.clone();
+            tokio::spawn(async move {
+                while let Ok(event) = events.recv().await {
+                    if let ros2_client::NodeEvent::ParticipantEntities(info) = event {
+                        learned.learn(&info);
+                    }
+                }
+            });
+        }
+    }
     let starts = start_cells(scenario, args.seed);
     let mut twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
     let config = twin.world.config().clone();
@@ -222,8 +343,13 @@ async fn serve(scenario: &Scenario, ns: &str, args: &TwinArgs) -> anyhow::Result
     let pose_period_s = per_pose as f64 * config.dt_s();
     if !args.quiet {
         eprintln!(
-            "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose, {}x real time",
-            scenario.name, args.time_scale
+            "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose from {}, {}x real time",
+            scenario.name,
+            match &commander {
+                Commander::Anyone => "any node".to_string(),
+                Commander::Node(name) => name.clone(),
+            },
+            args.time_scale
         );
     }
     let stop = ros::shutdown_signal();
@@ -255,7 +381,17 @@ async fn serve(scenario: &Scenario, ns: &str, args: &TwinArgs) -> anyhow::Result
         }
         let now = Instant::now();
         while let Ok(goal) = rx.try_recv() {
-            twin.goal(goal.drone, &goal.msg, now);
+            match &commander {
+                Commander::Anyone => twin.goal(goal.drone, &goal.msg, now),
+                Commander::Node(allowed) => {
+                    let from = writers.name_of(&goal.from);
+                    if from.as_deref() == Some(allowed.as_str()) {
+                        twin.goal(goal.drone, &goal.msg, now);
+                    } else {
+                        twin.unauthorised(goal.drone, from.as_deref(), allowed);
+                    }
+                }
+            }
         }
         twin.watch(now);
         twin.world.advance(per_pose);

@@ -1,4 +1,5 @@
-"""rclpy goal poses move `swarmtwin twin`; NaN and out-of-fence goals are handled.
+"""rclpy goal poses move `swarmtwin twin`; NaN and out-of-fence goals are handled;
+goals from a node that may not command the twin are ignored.
 
 Usage: twin_rclpy.py SWARMTWIN_BIN
 
@@ -6,8 +7,10 @@ Starts the twin (aggregation, real time) and, from rclpy (Fast DDS), sends
 /twin/cf1/goal_pose to (1.65, 1.65, 0.5) at 10 Hz, with a NaN goal and one far
 outside the geofence now and then, while listening to /twin/cf1/pose. The drone
 must end within 5 cm of the goal; the twin must log the NaN goals as rejected and
-the far ones as clamped, and keep flying. Then the goals stop: the drone must hold
-where it is. Run it inside a loopback-only network namespace.
+the far ones as clamped, and keep flying. A second rclpy node, `/intruder`, sends
+goals to the opposite corner on the same topic all along: the twin (started with
+`--commander /goal_sender`) must ignore and log them. Then the goals stop: the
+drone must hold where it is. Run it inside a loopback-only network namespace.
 """
 
 import math
@@ -22,13 +25,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 def main() -> int:
     binary = sys.argv[1]
-    twin = subprocess.Popen([binary, "twin", "--scenario", "aggregation", "--seed", "2"],
-                            stderr=subprocess.PIPE)
+    twin = subprocess.Popen([binary, "twin", "--scenario", "aggregation", "--seed", "2",
+                             "--commander", "/goal_sender"], stderr=subprocess.PIPE)
     rclpy.init()
     node = rclpy.create_node("goal_sender")
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
     pub = node.create_publisher(PoseStamped, "/twin/cf1/goal_pose", qos)
+    intruder = rclpy.create_node("intruder")
+    rogue = intruder.create_publisher(PoseStamped, "/twin/cf1/goal_pose", qos)
     poses = []
     node.create_subscription(PoseStamped, "/twin/cf1/pose", lambda m: poses.append(m), qos)
     goal = (1.65, 1.65, 0.5)
@@ -49,6 +54,11 @@ def main() -> int:
         if k % 25 == 20:
             m.pose.position.x = goal[0]
             pub.publish(m)
+        r = PoseStamped()
+        r.header = m.header
+        r.pose.position.x, r.pose.position.y, r.pose.position.z = 0.45, 2.55, 0.5
+        r.pose.orientation.w = 1.0
+        rogue.publish(r)
         k += 1
         end = time.time() + 0.1
         while time.time() < end:
@@ -60,6 +70,7 @@ def main() -> int:
         rclpy.spin_once(node, timeout_sec=0.05)
     held = poses[-1].pose.position if poses else None
     node.destroy_node()
+    intruder.destroy_node()
     rclpy.shutdown()
     twin.send_signal(2)
     _, err = twin.communicate(timeout=20)
@@ -77,6 +88,8 @@ def main() -> int:
         failures.append("the NaN goals were not logged as rejected")
     if "outside the geofence" not in log:
         failures.append("the far goal was not logged as clamped")
+    if "ignored a goal for cf1 from /intruder" not in log:
+        failures.append("the intruder's goals were not logged as ignored")
     if "holding" not in log:
         failures.append("the watchdog did not log a hold")
     if twin.returncode != 0:
@@ -85,7 +98,7 @@ def main() -> int:
         print("FAIL", failures, log[-2000:])
         return 1
     print(f"ok: rclpy goals moved the twin to {reached.x:.3f}, {reached.y:.3f}, {reached.z:.3f}; "
-          "NaN goals rejected, far goals clamped, hold on silence")
+          "NaN goals rejected, far goals clamped, the intruder ignored, hold on silence")
     return 0
 
 

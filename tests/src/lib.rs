@@ -139,3 +139,79 @@ pub fn interrupt(child: Child, wait: Duration) -> Output {
         .wait_with_output()
         .expect("collecting a node's output")
 }
+
+/// A node whose stderr is read line by line as it runs, so a test can wait for
+/// what it says (`observe: recording /cf1/pose`, say) instead of guessing a delay.
+pub struct Watched {
+    child: Child,
+    lines: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+    reader: Option<std::thread::JoinHandle<()>>,
+}
+
+/// Starts a node (see [`node_command`]) and watches its stderr.
+pub fn spawn_watched(domain: u16, args: &[&str]) -> Watched {
+    let mut child = spawn_node(domain, args);
+    let stderr = child.stderr.take().expect("piped stderr");
+    let lines = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let sink = lines.clone();
+    let reader = std::thread::spawn(move || {
+        use std::io::BufRead as _;
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            sink.lock().unwrap().push(line);
+        }
+    });
+    Watched {
+        child,
+        lines,
+        reader: Some(reader),
+    }
+}
+
+impl Watched {
+    /// Waits until a stderr line contains `needle`; panics after `timeout`.
+    pub fn wait_for(&self, needle: &str, timeout: Duration) {
+        let until = Instant::now() + timeout;
+        while !self
+            .lines
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|l| l.contains(needle))
+        {
+            assert!(
+                Instant::now() < until,
+                "no `{needle}` on stderr after {timeout:?}:\n{}",
+                self.stderr()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Its stderr so far.
+    pub fn stderr(&self) -> String {
+        self.lines.lock().unwrap().join("\n")
+    }
+
+    /// SIGINT, then its output (stderr as watched).
+    pub fn interrupt(mut self, wait: Duration) -> Output {
+        let child = std::mem::replace(
+            &mut self.child,
+            Command::new("true").spawn().expect("a placeholder process"),
+        );
+        let mut out = interrupt(child, wait);
+        if let Some(r) = self.reader.take() {
+            let _ = r.join();
+        }
+        out.stderr = self.stderr().into_bytes();
+        out
+    }
+
+    /// SIGKILL, and wait for it.
+    pub fn kill(mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

@@ -13,7 +13,7 @@ use ros2_client::{Context, Node, Publisher};
 use serde_json::Value;
 use swarm_bags::pool::pose_message;
 use swarm_e2e::{
-    interrupt, json, node_command, spawn_node, stderr, stdout, swarmtwin, temp_dir, test_domain,
+    Watched, json, node_command, spawn_watched, stderr, stdout, swarmtwin, temp_dir, test_domain,
 };
 use swarm_msgs::geometry_msgs::PoseStamped;
 use swarm_nodes::ros;
@@ -67,6 +67,13 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// Waits until the observer subscribed to `topic`, and a second more for the
+/// publisher and the subscription to match.
+fn ready(observer: &Watched, topic: &str) {
+    observer.wait_for(&format!("recording {topic}"), Duration::from_secs(30));
+    std::thread::sleep(Duration::from_secs(1));
+}
+
 /// Paces a loop at `period` from `start`.
 fn pace(start: Instant, k: u64, period: Duration) {
     let due = start + period * k as u32;
@@ -80,7 +87,7 @@ fn observer_records_through_robot_faults() {
     let dir = temp_dir("faults-robots");
     let bag = dir.join("bag");
     let domain = test_domain(11);
-    let observer = spawn_node(
+    let observer = spawn_watched(
         domain,
         &[
             "observe",
@@ -98,7 +105,7 @@ fn observer_records_through_robot_faults() {
         &["/cf1/pose", "/cf2/pose", "/cf3/pose"],
     );
     let intruder = Robots::new(domain, "second_mocap", &["/cf1/pose"]);
-    std::thread::sleep(Duration::from_secs(3));
+    ready(&observer, "/cf3/pose");
     // One 303 s episode of stamps (0 to 302.5 s), 0.5 s apart, sent 10 ms apart; each robot
     // hovers over its own cell.
     let base = 1_800_000_000_000_000_000u64;
@@ -135,7 +142,7 @@ fn observer_records_through_robot_faults() {
         }
     }
     std::thread::sleep(Duration::from_secs(1));
-    let out = interrupt(observer, Duration::from_secs(20));
+    let out = observer.interrupt(Duration::from_secs(20));
     assert!(out.status.success(), "{}", stderr(&out));
     let report = summary(&out);
     let cf1 = topic(&report, "/cf1/pose");
@@ -194,7 +201,7 @@ fn a_burst_of_ten_times_the_rate_loses_nothing_on_a_reliable_topic() {
     let dir = temp_dir("faults-burst");
     let bag = dir.join("bag");
     let domain = test_domain(12);
-    let observer = spawn_node(
+    let observer = spawn_watched(
         domain,
         &[
             "observe",
@@ -211,7 +218,7 @@ fn a_burst_of_ten_times_the_rate_loses_nothing_on_a_reliable_topic() {
         "bursting_mocap",
         &["/cf1/pose", "/cf2/pose", "/cf3/pose"],
     );
-    std::thread::sleep(Duration::from_secs(3));
+    ready(&observer, "/cf3/pose");
     let mut sent = 0u64;
     // 1 s at 20 Hz, 10 s at 200 Hz, 1 s at 20 Hz.
     let phases = [(20u64, 1u64), (200, 10), (20, 1)];
@@ -228,7 +235,7 @@ fn a_burst_of_ten_times_the_rate_loses_nothing_on_a_reliable_topic() {
         }
     }
     std::thread::sleep(Duration::from_secs(1));
-    let out = interrupt(observer, Duration::from_secs(20));
+    let out = observer.interrupt(Duration::from_secs(20));
     let report = summary(&out);
     for name in ["/cf1/pose", "/cf2/pose", "/cf3/pose"] {
         assert_eq!(

@@ -65,7 +65,7 @@ fn swarm_to_observer_to_model_to_twin_and_replay() {
             "--seed",
             "5",
             "--delay",
-            "2",
+            "4",
             "--quiet",
         ],
     )
