@@ -114,3 +114,96 @@ fn killed_reconstruction_resumes_to_the_same_model() {
     assert!(err.contains("nothing to resume"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The same for `train-expert`: killed with SIGKILL after its first checkpoint,
+/// resumed, it evaluates return for return like a run that was never stopped.
+#[test]
+fn killed_expert_training_resumes_to_the_same_model() {
+    let dir = temp_dir("resume-expert");
+    let args = |out: &std::path::Path| -> Vec<String> {
+        [
+            "train-expert",
+            "--scenario",
+            "homing",
+            "--episodes",
+            "2048",
+            "--seed",
+            "7",
+            "--checkpoint-every-s",
+            "0.5",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let whole = dir.join("whole");
+    let a = args(&whole);
+    json(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let cut = dir.join("cut");
+    let a = args(&cut);
+    let mut child = Command::new(swarmtwin_bin())
+        .args(&a)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !cut.join("checkpoint").join("state.json").exists() {
+        assert!(Instant::now() < deadline, "no checkpoint appeared");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before a checkpoint"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    assert!(
+        !cut.join("card.json").exists(),
+        "killed too late to test anything"
+    );
+    json(&[
+        "train-expert",
+        "--scenario",
+        "homing",
+        "--episodes",
+        "2048",
+        "--resume",
+        cut.to_str().unwrap(),
+        "--json",
+    ]);
+    let eval = |model: &std::path::Path| -> Value {
+        json(&[
+            "eval",
+            "--model",
+            model.to_str().unwrap(),
+            "--scenario",
+            "homing",
+            "--episodes",
+            "30",
+            "--json",
+        ])
+    };
+    let (a, b) = (eval(&whole), eval(&cut));
+    assert_eq!(
+        a["returns"], b["returns"],
+        "resumed run differs from the straight one"
+    );
+    // Every column of the training curve but the wall clock.
+    let columns = |d: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("training_curve.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut cols: Vec<&str> = l.split(',').collect();
+                cols.remove(1);
+                cols.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(columns(&whole), columns(&cut), "training curves differ");
+    let _ = std::fs::remove_dir_all(&dir);
+}
