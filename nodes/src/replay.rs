@@ -268,6 +268,28 @@ impl<'a> Planner<'a> {
     }
 }
 
+/// Goal cells that are on the grid and at most one cell (a king's move) from
+/// where each drone stands; anything else is replaced by the drone's own cell.
+/// Returns the goals and how many were replaced (the planner's moves never
+/// need it; this is the last line of defence before a command leaves).
+pub fn safe_goals(map: &GridMap, from: &[Cell], to: &[Cell]) -> (Vec<Cell>, usize) {
+    let mut replaced = 0;
+    let goals = from
+        .iter()
+        .zip(to)
+        .map(|(&a, &b)| {
+            let on_grid = b.x >= 0 && b.y >= 0 && b.x < map.width as i16 && b.y < map.height as i16;
+            if on_grid && (a.x - b.x).abs() <= 1 && (a.y - b.y).abs() <= 1 {
+                b
+            } else {
+                replaced += 1;
+                a
+            }
+        })
+        .collect();
+    (goals, replaced)
+}
+
 /// What replay compares the twin with, per episode.
 struct Target {
     bag_episode: Option<u32>,
@@ -754,7 +776,13 @@ async fn fly(
         let mut off_plan = 0;
         let mut step = 0;
         while !planner.done() && !link.stopped() {
-            let cells = planner.plan()?;
+            let here = twin_track.last().cloned().unwrap_or_default();
+            let (cells, replaced) = safe_goals(&map, &here, &planner.plan()?);
+            if replaced > 0 {
+                eprintln!(
+                    "replay: warning: {replaced} goal(s) were not one cell from their drone; held instead"
+                );
+            }
             let goals: Vec<Vector3<f64>> = cells.iter().map(|&c| world.goal_position(c)).collect();
             link.send_goals(&goals);
             link.wait(period).await;
@@ -1025,4 +1053,76 @@ fn figures(
             ("coverage overlap", &overlap_series),
         ],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Over many steps, with the twin sometimes not arriving, every goal the
+    /// planner makes is on the grid, one cell at most from its drone, and inside
+    /// the geofence.
+    #[test]
+    fn planned_goals_are_adjacent_and_inside_the_geofence() {
+        for name in ["aggregation", "homing", "obstacle_avoidance"] {
+            let scenario = Scenario::resolve(name).unwrap();
+            let (model, _) = shipped::expert(name).unwrap();
+            let world = MotionWorld::new(&scenario);
+            let m = &scenario.motion;
+            for seed in 0..5u64 {
+                let start = crate::twin::start_cells(&scenario, seed);
+                let mut planner = Planner::new(&scenario, &model, &start, seed).unwrap();
+                let mut here = start.clone();
+                let mut step = 0u64;
+                while !planner.done() {
+                    let goals = planner.plan().unwrap();
+                    let (safe, replaced) = safe_goals(world.map(), &here, &goals);
+                    assert_eq!(replaced, 0, "{name}: {here:?} -> {goals:?}");
+                    for c in &safe {
+                        let p = world.goal_position(*c);
+                        assert!(
+                            p.x >= m.geofence_margin_m && p.x <= m.arena_x_m - m.geofence_margin_m
+                        );
+                        assert!(
+                            p.y >= m.geofence_margin_m && p.y <= m.arena_y_m - m.geofence_margin_m
+                        );
+                    }
+                    // Every seventh step the twin fails to move (a blocked drone).
+                    if step % 7 != 3 {
+                        here = safe;
+                    }
+                    planner.arrived(&here).unwrap();
+                    step += 1;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn unsafe_goals_are_held() {
+        let scenario = Scenario::resolve("aggregation").unwrap();
+        let map = GridMap::of(&scenario);
+        let from = [Cell::new(0, 0), Cell::new(5, 5)];
+        let (goals, replaced) = safe_goals(&map, &from, &[Cell::new(2, 0), Cell::new(-1, 5)]);
+        assert_eq!(replaced, 2);
+        assert_eq!(goals, from);
+    }
+
+    #[test]
+    fn coverage_overlap_is_one_for_the_same_visits_and_zero_for_disjoint() {
+        let scenario = Scenario::resolve("aggregation").unwrap();
+        let a = vec![vec![vec![
+            Cell::new(0, 0),
+            Cell::new(1, 1),
+            Cell::new(2, 2),
+        ]]];
+        let b = vec![vec![vec![
+            Cell::new(5, 5),
+            Cell::new(6, 6),
+            Cell::new(7, 7),
+        ]]];
+        let (ca, cb) = (coverage(&scenario, &a), coverage(&scenario, &b));
+        assert!((overlap(&ca, &ca) - 1.0).abs() < 1e-12);
+        assert!(overlap(&ca, &cb).abs() < 1e-12);
+    }
 }

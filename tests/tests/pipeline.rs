@@ -325,3 +325,84 @@ fn replay_flies_beside_the_live_swarm() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_twin_holds_within_a_second_when_replay_dies() {
+    use swarm_msgs::geometry_msgs::PoseStamped;
+    let dir = temp_dir("twin-holds");
+    std::fs::create_dir_all(&dir).unwrap();
+    let domain = test_domain(4);
+    let pool = dir.join("pool");
+    json(&[
+        "demos",
+        "--scenario",
+        "aggregation",
+        "--count",
+        "2",
+        "--seed",
+        "9",
+        "--out",
+        s(&pool),
+        "--json",
+    ]);
+    let expert = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/experts/aggregation");
+    let twin = swarm_e2e::spawn_watched(domain, &["twin", "--time-scale", "5"]);
+    let context = swarm_nodes::ros::context_on(domain, true).unwrap();
+    let mut node = swarm_nodes::ros::node(&context, "hold_watcher").unwrap();
+    let poses: Vec<_> = (1..=3)
+        .map(|i| {
+            swarm_nodes::ros::subscription::<PoseStamped>(
+                &mut node,
+                &format!("/twin/cf{i}/pose"),
+                &swarm_nodes::ros::reliable(10),
+            )
+            .unwrap()
+        })
+        .collect();
+    let replay = swarm_e2e::spawn_watched(
+        domain,
+        &[
+            "replay",
+            "--model",
+            s(&expert),
+            "--bag",
+            s(&pool),
+            "--episodes",
+            "1",
+            "--time-scale",
+            "5",
+            "--out",
+            s(&dir.join("report")),
+        ],
+    );
+    // Let it fly a few control steps (6 s of simulated time is 1.2 s here).
+    std::thread::sleep(Duration::from_secs(8));
+    replay.kill(); // SIGKILL: no goodbye
+    // The watchdog holds every drone within a second...
+    twin.wait_for("holding", Duration::from_secs(1));
+    // ...and from then on they stay put.
+    let read = |latest: &mut [Option<(f64, f64)>; 3]| {
+        for (i, sub) in poses.iter().enumerate() {
+            while let Ok(Some((m, _))) = sub.take() {
+                latest[i] = Some((m.pose.position.x, m.pose.position.y));
+            }
+        }
+    };
+    let mut latest = [None; 3];
+    std::thread::sleep(Duration::from_millis(200));
+    read(&mut latest);
+    let before = latest;
+    let watched = std::time::Instant::now();
+    while watched.elapsed() < Duration::from_millis(1500) {
+        read(&mut latest);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    for (a, b) in before.iter().zip(&latest) {
+        let ((x0, y0), (x1, y1)) = (a.unwrap(), b.unwrap());
+        let moved = (x1 - x0).hypot(y1 - y0);
+        assert!(moved < 0.02, "a held drone moved {moved:.3} m");
+    }
+    let out = twin.interrupt(Duration::from_secs(10));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let _ = std::fs::remove_dir_all(&dir);
+}
