@@ -193,6 +193,10 @@ fn observer_records_through_robot_faults() {
         "cf2 stopped at 150 s (step 25): {q}"
     );
     assert!(n(&q["out_of_order"]) >= late, "{q}");
+    eprintln!(
+        "measured: {nan} NaN sent, {} rejected; {late} late and {twice} repeated sent, {} and {} flagged; {second} from a second publisher; cf2 gaps from step {first_gap}",
+        cf1["rejected_non_finite"], cf3["out_of_order"], cf3["duplicates"]
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -244,6 +248,7 @@ fn a_burst_of_ten_times_the_rate_loses_nothing_on_a_reliable_topic() {
             "{name}: {report}"
         );
     }
+    eprintln!("measured: {sent} poses per robot sent in the burst test, all recorded");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -320,6 +325,10 @@ fn a_killed_observer_loses_at_most_a_second_and_continues_in_the_same_bag() {
         );
     }
     let before = n(&recovered["messages"]);
+    eprintln!(
+        "measured: killed at {killed_ns}, last recovered message {} ms before that, {before} messages recovered",
+        (killed_ns - end) / 1_000_000
+    );
     // A restart into the same folder continues in a new file.
     let again = node_command(
         domain,
@@ -414,6 +423,9 @@ fn a_full_disk_is_a_clear_error_and_keeps_what_was_written() {
     assert!(
         kept > 0 && kept + 330 >= written,
         "rescued {kept} of {written}"
+    );
+    eprintln!(
+        "measured: the full disk stopped the observer after {written} messages; {kept} rescued"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
