@@ -15,13 +15,23 @@ out="${OUT:-pipeline-out}"
 if [ -e "$out" ]; then echo "$out exists; set OUT to another folder" >&2; exit 1; fi
 mkdir -p "$out"
 
+observer=""
+twin=""
+# Stop whatever is still running, however the script ends.
+cleanup() {
+  for pid in $observer $twin; do kill -INT "$pid" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap cleanup EXIT INT TERM
+
 echo "== record: the observer records while the swarm flies"
-"$here/observe.sh" "$out/bag" --topics '/cf*/pose,/arena/*' --quiet &
+TOPICS='/cf*/pose,/arena/*' "$here/observe.sh" "$out/bag" --quiet &
 observer=$!
 EPISODES="${EPISODES:-100}" "$here/swarm.sh" --delay 3 --quiet
 sleep 1
 kill -INT "$observer"
 wait "$observer"
+observer=""
 
 echo "== reconstruct"
 RECONSTRUCT_FLAGS="--episodes ${TRAIN_EPISODES:-3000} --demos ${EPISODES:-100}" \
@@ -33,4 +43,5 @@ twin=$!
 REPORT="$out/report" "$here/replay.sh" "$out/model" "$out/bag" --episodes 5
 kill -INT "$twin"
 wait "$twin" || true
+twin=""
 echo "report: $out/report"

@@ -246,7 +246,26 @@ impl Ingest<'_> {
     }
 
     fn marker(&mut self, t: u64, episode: u32) {
+        let first = !self.report.used_markers;
         self.report.used_markers = true;
+        if first && let Some(current) = self.current.as_mut() {
+            // The first marker came in after a few poses (it travels on its own
+            // topic, and a latched marker reaches a late recorder after live
+            // poses): poses spanning less than a control period are the start of
+            // the marker's episode, not an episode of their own.
+            let span = current
+                .poses
+                .iter()
+                .flatten()
+                .map(|p| p.0)
+                .max()
+                .unwrap_or(current.start_ns)
+                .saturating_sub(current.start_ns);
+            if (span as f64) < self.scenario.motion.control_period_s * 1e9 {
+                current.episode = episode;
+                return;
+            }
+        }
         if let Some(done) = self.current.take() {
             self.finish(done);
         }

@@ -265,6 +265,11 @@ pub fn check(args: &BagCheckArgs) -> anyhow::Result<()> {
             ""
         }
     );
+    if q.ambiguous_actions > 0 {
+        println!(
+            "(ambiguous actions are stays that a blocked move would explain as well: normal for a swarm that clusters; not an error)"
+        );
+    }
     for g in q.gaps.iter().take(10) {
         println!(
             "  gap: robot {} episode {} step {}",

@@ -138,10 +138,11 @@ pub struct ReplayArgs {
     /// Episodes to fly.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     pub episodes: u64,
-    /// Simulated seconds per wall second (the twin's and the live swarm's).
+    /// Simulated seconds per wall second: must be the twin's `--time-scale` (and
+    /// the live swarm's).
     #[arg(long, default_value_t = 1.0, value_parser = time_scale)]
     pub time_scale: f64,
-    /// Report folder (report.json and PNG plots).
+    /// Report folder (report.json, summary.md and PNG plots).
     #[arg(long, default_value = "replay-report")]
     pub out: PathBuf,
     /// Seed of the policy's random choices.

@@ -8,8 +8,29 @@ use std::process::ExitCode;
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     match swarm_nodes::parse(std::env::args_os()) {
         Ok(cli) => swarm_nodes::exit_code(swarm_nodes::run(cli)),
         Err(code) => code,
     }
+}
+
+/// `swarmtwin bag check BAG | head` closes stdout early; Rust ignores SIGPIPE, so
+/// the next `println!` panics. Exit quietly instead, as a Unix tool does (141 is
+/// what a shell reports for a process killed by SIGPIPE). Any other panic keeps
+/// the default report.
+fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }

@@ -120,6 +120,7 @@ pub fn check_pattern(pattern: &str) -> anyhow::Result<()> {
     let ok = pattern.starts_with('/')
         && pattern.len() > 1
         && !pattern.contains("//")
+        && !pattern.contains("**")
         && pattern
             .bytes()
             .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'/' | b'*'));
@@ -127,7 +128,7 @@ pub fn check_pattern(pattern: &str) -> anyhow::Result<()> {
         Ok(())
     } else {
         anyhow::bail!(
-            "topic pattern `{pattern}` is not a ROS topic name: names start with `/` and hold letters, digits, `_` and `/`; `*` stands for any part of a name between slashes, e.g. /cf*/pose"
+            "topic pattern `{pattern}` is not a ROS topic name: names start with `/` and hold letters, digits, `_` and `/`; one `*` stands for any part of a name between slashes, e.g. /cf*/pose"
         )
     }
 }
@@ -619,6 +620,27 @@ impl Observer {
     }
 }
 
+/// A folder that holds nothing but the `metadata.yaml` of an empty bag (what a
+/// run that matched no topic leaves) is taken as a fresh folder.
+fn forget_empty_bag(dir: &std::path::Path) -> anyhow::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    let names: Vec<_> = entries
+        .filter_map(|e| e.ok().map(|e| e.file_name()))
+        .collect();
+    let meta = dir.join(swarm_bags::metadata::FILE_NAME);
+    let empty = names.len() == 1
+        && names[0] == swarm_bags::metadata::FILE_NAME
+        && swarm_bags::metadata::read_foreign(&meta)
+            .is_ok_and(|m| m.message_count == 0 && m.relative_file_paths.is_empty());
+    if empty {
+        std::fs::remove_file(&meta)
+            .with_context(|| format!("removing the empty bag's {}", meta.display()))?;
+    }
+    Ok(())
+}
+
 /// `swarmtwin observe`.
 pub fn run(args: &ObserveArgs) -> anyhow::Result<()> {
     for p in &args.topics {
@@ -630,6 +652,7 @@ pub fn run(args: &ObserveArgs) -> anyhow::Result<()> {
         ..WriterOptions::default()
     };
     let holds_bag = swarm_bags::reader::mcap_files_in(&args.out).is_ok_and(|f| !f.is_empty());
+    forget_empty_bag(&args.out)?;
     let writer = if holds_bag {
         // A restart into the same folder (after a crash, say): recover what the
         // last run left, then continue in new files after it.
@@ -665,10 +688,15 @@ pub fn run(args: &ObserveArgs) -> anyhow::Result<()> {
     }
     if report.topics.is_empty() {
         anyhow::bail!(
-            "no topic matched {} in {:.0} s, so the bag at {} is empty; topics seen: {}. Check the pattern (--topics) and ROS_DOMAIN_ID",
+            "no topic matched {} in {:.0} s, so nothing was recorded to {}{}; topics seen: {}. Check the pattern (--topics) and ROS_DOMAIN_ID",
             args.topics.join(", "),
             report.duration_s,
             report.bag,
+            if holds_bag {
+                " (what it held is untouched)"
+            } else {
+                ""
+            },
             if report.topics_seen.is_empty() {
                 "none (is anything publishing on this domain?)".to_string()
             } else {
@@ -793,7 +821,14 @@ mod tests {
     #[test]
     fn patterns_must_be_topic_names() {
         assert!(check_pattern("/cf*/pose").is_ok());
-        for bad in ["cf*/pose", "/", "/cf?/pose", "/a//b", "/cf[1-3]/pose"] {
+        for bad in [
+            "cf*/pose",
+            "/",
+            "/cf?/pose",
+            "/a//b",
+            "/cf[1-3]/pose",
+            "/cf**/pose",
+        ] {
             let err = check_pattern(bad).unwrap_err().to_string();
             assert!(err.contains(bad), "{err}");
         }

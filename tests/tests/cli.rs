@@ -360,3 +360,29 @@ fn swarm_refuses_bad_settings() {
         "{err}"
     );
 }
+
+/// Found by the `model_card` fuzz target: a card whose sizes disagree with the
+/// record it sits beside was loaded, and inference then panicked in the backend.
+#[test]
+fn a_card_that_misdescribes_its_network_is_refused() {
+    let dir = temp_dir("bad-card");
+    let src =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/experts/aggregation");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(src.join("actor.bpk"), dir.join("actor.bpk")).unwrap();
+    let mut card: Value =
+        serde_json::from_str(&std::fs::read_to_string(src.join("card.json")).unwrap()).unwrap();
+    card["observation"]["dim"] = Value::from(11);
+    std::fs::write(dir.join("card.json"), card.to_string()).unwrap();
+    let err = one_line_error(&[
+        "eval",
+        "--model",
+        dir.to_str().unwrap(),
+        "--scenario",
+        "aggregation",
+        "--episodes",
+        "2",
+    ]);
+    assert!(err.contains("observation dim 11"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -303,6 +303,24 @@ impl PolicyModel {
         } else {
             vec![load_record(template, record, "actor")?]
         };
+        // A record loads whatever shapes it holds: the card must describe them,
+        // or inference would fail deep inside the backend.
+        for (k, actor) in actors.iter().enumerate() {
+            let found = actor.sizes();
+            if found != card.network.sizes {
+                return Err(LearnError::Checkpoint(format!(
+                    "the card says the network has sizes {:?}, but actor {k} of the record has {found:?}",
+                    card.network.sizes
+                )));
+            }
+        }
+        if card.network.sizes.first() != Some(&card.observation.dim) {
+            return Err(LearnError::Checkpoint(format!(
+                "the card's observation dim {} is not its network's input size {:?}",
+                card.observation.dim,
+                card.network.sizes.first()
+            )));
+        }
         Ok(Self { card, actors })
     }
 

@@ -83,6 +83,20 @@ impl Mlp {
         }
     }
 
+    /// The sizes the loaded weights really have, `[input, hidden..., output]`
+    /// (what a model card must agree with before anything is run).
+    pub fn sizes(&self) -> Vec<usize> {
+        let mut sizes = Vec::with_capacity(self.layers.len() + 1);
+        for (k, layer) in self.layers.iter().enumerate() {
+            let [d_in, d_out] = layer.weight.dims();
+            if k == 0 {
+                sizes.push(d_in);
+            }
+            sizes.push(d_out);
+        }
+        sizes
+    }
+
     /// Forward pass on a `[batch, input]` tensor.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len().saturating_sub(1);
