@@ -228,3 +228,54 @@ fn a_record_overrunning_its_chunk_is_refused() {
     );
     assert!(result.unwrap_err().to_string().contains("overflow.mcap"));
 }
+
+/// A live recorder can hear a few poses before the first `/arena/episode` (it
+/// travels on its own topic): those poses open the marker's episode, so the bag
+/// ingests as if the marker had come first.
+#[test]
+fn poses_just_before_the_first_marker_belong_to_its_episode() {
+    let scenario = Scenario::resolve("aggregation").unwrap();
+    let first = temp("marker-first");
+    let eps = record(&first, &scenario, 2);
+    let late = temp("marker-late");
+    let bag = Bag::open(&first).unwrap();
+    let mut messages = Vec::new();
+    bag.read(Damage::Refuse, |m| {
+        messages.push((
+            m.channel.clone(),
+            m.log_time_ns,
+            m.publish_time_ns,
+            m.data.to_vec(),
+        ));
+        Ok(())
+    })
+    .unwrap();
+    // Move the first marker behind the first nine poses.
+    let marker = messages
+        .iter()
+        .position(|m| m.0.topic == "/arena/episode")
+        .unwrap();
+    let moved = messages.remove(marker);
+    let ninth = messages
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m.0.topic.ends_with("/pose"))
+        .nth(8)
+        .map(|(i, _)| i)
+        .unwrap();
+    messages.insert(ninth + 1, moved);
+    let mut writer = swarm_bags::BagWriter::create(&late, WriterOptions::default()).unwrap();
+    for (c, log, publish, data) in &messages {
+        let id = writer.add_topic_raw(&c.topic, &c.type_name, &c.schema, &c.type_hash, Vec::new());
+        writer.write_raw(id, *log, *publish, data).unwrap();
+    }
+    writer.finish().unwrap();
+    let options = IngestOptions::default();
+    let (a, qa) = ingest(&Bag::open(&first).unwrap(), &scenario, &options).unwrap();
+    let (b, qb) = ingest(&Bag::open(&late).unwrap(), &scenario, &options).unwrap();
+    assert_eq!(a.len(), eps.len());
+    assert_eq!(qb.episodes_found, qa.episodes_found, "{qb:?}");
+    assert_eq!(a, b);
+    let _ = std::fs::remove_dir_all(&first);
+    let _ = std::fs::remove_dir_all(&late);
+}
