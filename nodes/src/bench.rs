@@ -400,6 +400,30 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         merge(&mut json, serde_json::to_value(&bag)?);
     }
+    // Opens DDS sockets: only when asked for by name.
+    if args.which == Some(BenchWhich::Observer) {
+        let obs = crate::bench_observer::bench_observer(
+            args.robots as usize,
+            args.rate_hz,
+            args.observer_seconds,
+        )?;
+        if !args.json {
+            println!(
+                "observer: {} robots x {} Hz for {} s over loopback DDS: {:.0} msgs/s written, {} of {} lost (ratio {:.2e}), latency p50 {:.2} ms p99 {:.2} ms, peak memory {:.0} MiB",
+                obs.observer_robots,
+                obs.observer_rate_hz,
+                obs.observer_seconds,
+                obs.observer_msgs_per_s,
+                obs.observer_published - obs.observer_written.min(obs.observer_published),
+                obs.observer_published,
+                obs.observer_drop_ratio,
+                obs.observer_latency_p50_ms,
+                obs.observer_latency_p99_ms,
+                obs.observer_peak_rss_mib
+            );
+        }
+        merge(&mut json, serde_json::to_value(&obs)?);
+    }
     if args.json {
         println!("{}", serde_json::Value::Object(json));
     }

@@ -361,6 +361,9 @@ pub enum BenchWhich {
     Train,
     /// Bag writing, reading and ingestion.
     Bag,
+    /// The observer over loopback DDS: robots x rate for a while, drops, latency,
+    /// memory (opens DDS sockets on a private domain, discovery on loopback).
+    Observer,
 }
 
 /// `swarmtwin bench`
@@ -381,6 +384,15 @@ pub struct BenchArgs {
     /// PS-MAPPO updates timed by `bench train` (after one warm-up update).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub updates: u32,
+    /// Robots (PoseStamped topics) that `bench observer` publishes.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub robots: u32,
+    /// Poses per second per robot in `bench observer`.
+    #[arg(long, default_value_t = 100.0, value_parser = positive_seconds)]
+    pub rate_hz: f64,
+    /// Seconds `bench observer` publishes for.
+    #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
+    pub observer_seconds: f64,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -3,6 +3,7 @@
 
 pub mod bags_cmd;
 pub mod bench;
+pub mod bench_observer;
 pub mod cli;
 pub mod demo;
 pub mod eval;
