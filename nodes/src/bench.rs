@@ -28,8 +28,11 @@ pub struct EnvFigure {
 pub struct EnvBench {
     /// The slowest scenario's agent-steps per second.
     pub agent_steps_per_s: f64,
-    /// Each scenario.
+    /// Each scenario of the paper.
     pub by_scenario: Vec<EnvFigure>,
+    /// The larger swarms (`aggregation_n10`, `_n30`, `_n100`: observations of the
+    /// 6 nearest entities), each with `3 * envs / n` environments side by side.
+    pub larger: Vec<EnvFigure>,
     /// Environments stepped side by side.
     pub envs: u32,
     /// Threads used.
@@ -323,11 +326,22 @@ pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
         .iter()
         .map(|f| f.agent_steps_per_s)
         .fold(f64::INFINITY, f64::min);
+    // The larger swarms: as many agents in all as the paper's set steps.
+    let mut larger = Vec::new();
+    for scenario in Scenario::large()? {
+        let side = (envs as usize * 3 / scenario.n_agents()).max(1);
+        let rate = env_throughput(&scenario, side, seconds)?;
+        larger.push(EnvFigure {
+            scenario: scenario.name.clone(),
+            agent_steps_per_s: rate,
+        });
+    }
     let scenario = Scenario::resolve("aggregation")?;
     let factor = motion_realtime_factor(&scenario, seconds)?;
     Ok(EnvBench {
         agent_steps_per_s: slowest,
         by_scenario,
+        larger,
         envs,
         threads: 1,
         actions: "uniform random, drawn before timing",
@@ -359,6 +373,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 "  slowest              {:>8.2} M agent-steps/s",
                 env.agent_steps_per_s / 1e6
             );
+            for f in &env.larger {
+                println!(
+                    "  {:<20} {:>8.2} M agent-steps/s",
+                    f.scenario,
+                    f.agent_steps_per_s / 1e6
+                );
+            }
             println!(
                 "motion layer, {} drones at {} Hz physics: {:.0}x real time",
                 env.motion_drones, env.motion_physics_rate_hz, env.motion_realtime_factor

@@ -127,6 +127,15 @@ pub fn scenario_fingerprint(scenario: &Scenario) -> String {
 
 /// The observation layout of a scenario, in words.
 pub fn observation_card(scenario: &Scenario) -> LayoutCard {
+    if let Some(k) = scenario.agents.observe_nearest {
+        return LayoutCard {
+            dim: scenario.obs_dim(),
+            layout: format!(
+                "own (x, y); then (x, y) of the {k} nearest other agents or fixed entities within {} cells (Chebyshev), nearest first, ties by id (agents before fixed entities); each / (grid - 1); (-1, -1) for empty slots",
+                scenario.agents.perception_range
+            ),
+        };
+    }
     LayoutCard {
         dim: scenario.obs_dim(),
         layout: format!(

@@ -101,6 +101,10 @@ pub struct VecEnv {
     t: u32,
     reward: Reward,
     sort_agents: bool,
+    /// Observe only this many nearest entities (`agents.observe_nearest`).
+    nearest: Option<usize>,
+    /// Scratch for the nearest-entity search: (Chebyshev distance, order, x, y).
+    candidates: Vec<(i16, usize, i16, i16)>,
     obs_dim: usize,
     feat_dim: usize,
     state_dim: usize,
@@ -189,6 +193,8 @@ impl VecEnv {
             t: scenario.episode.steps,
             reward,
             sort_agents: scenario.features.sort_agents,
+            nearest: scenario.agents.observe_nearest.map(usize::from),
+            candidates: Vec::with_capacity(n_agents + n_fixed),
             obs_dim: scenario.obs_dim(),
             feat_dim: scenario.feature_dim(),
             state_dim: scenario.state_dim(),
@@ -568,13 +574,42 @@ impl VecEnv {
                     .filter(|(j, _)| *j != i)
                     .map(|(_, p)| p)
                     .chain(self.fixed_x.iter().zip(&self.fixed_y));
+                let by_id = self.nearest.is_none();
+                self.candidates.clear();
                 for (f, (&x, &y)) in others.enumerate() {
-                    let o = 2 + 2 * f;
                     let (dx, dy) = ((x - xi).unsigned_abs(), (y - yi).unsigned_abs());
-                    let seen = dx.max(dy) as i16 <= range;
-                    obs[o] = if seen { f32::from(x) * inv_x } else { -1.0 };
-                    obs[o + 1] = if seen { f32::from(y) * inv_y } else { -1.0 };
+                    let chebyshev = dx.max(dy) as i16;
+                    let seen = chebyshev <= range;
+                    if by_id {
+                        let o = 2 + 2 * f;
+                        obs[o] = if seen { f32::from(x) * inv_x } else { -1.0 };
+                        obs[o + 1] = if seen { f32::from(y) * inv_y } else { -1.0 };
+                    } else if seen {
+                        self.candidates.push((chebyshev, f, x, y));
+                    }
                     feat[f] = self.neg_norm_dist[usize::from(dx) * hs + usize::from(dy)];
+                }
+                if let Some(k) = self.nearest {
+                    // Nearest first; ties in entity order (other agents by id,
+                    // then fixed entities by id).
+                    let take = k.min(self.candidates.len());
+                    if take > 0 && take < self.candidates.len() {
+                        self.candidates.select_nth_unstable(take - 1);
+                    }
+                    self.candidates[..take].sort_unstable();
+                    for slot in 0..k {
+                        let o = 2 + 2 * slot;
+                        match self.candidates.get(slot).filter(|_| slot < take) {
+                            Some(&(_, _, x, y)) => {
+                                obs[o] = f32::from(x) * inv_x;
+                                obs[o + 1] = f32::from(y) * inv_y;
+                            }
+                            None => {
+                                obs[o] = -1.0;
+                                obs[o + 1] = -1.0;
+                            }
+                        }
+                    }
                 }
                 if self.sort_agents && a > 2 {
                     // Nearest first: features are minus distances, so descending.
@@ -591,6 +626,47 @@ mod tests {
 
     fn scenario(name: &str) -> Scenario {
         Scenario::resolve(name).unwrap()
+    }
+
+    #[test]
+    fn nearest_observations_list_the_closest_entities_first() {
+        let mut s = scenario("aggregation");
+        s.agents.observe_nearest = Some(2);
+        assert_eq!(s.obs_dim(), 6);
+        let mut env = VecEnv::new(&s, 1);
+        env.reset_with(&[vec![Cell::new(0, 0), Cell::new(1, 0), Cell::new(5, 5)]])
+            .unwrap();
+        let o = env.observations();
+        let g = 1.0 / 9.0;
+        // Agent 0: agent 1 (1 cell) then agent 2 (5 cells); the UAVs are 7 away.
+        assert_eq!(&o[0..6], &[0.0, 0.0, g, 0.0, 5.0 * g, 5.0 * g]);
+        // Agent 2: both UAVs are 3 cells away, nearer than the agents (5).
+        assert_eq!(
+            &o[12..18],
+            &[5.0 * g, 5.0 * g, 2.0 * g, 7.0 * g, 7.0 * g, 2.0 * g]
+        );
+        // Agent 1 at (1, 0): agent 0 (1), agent 2 (5); UAV (2, 7) is 7 away, (7, 2) 6.
+        assert_eq!(&o[6..12], &[g, 0.0, 0.0, 0.0, 5.0 * g, 5.0 * g]);
+        // Fewer entities in range than slots read (-1, -1).
+        s.agents.observe_nearest = Some(5);
+        let mut env = VecEnv::new(&s, 1);
+        env.reset_with(&[vec![Cell::new(0, 0), Cell::new(1, 0), Cell::new(9, 9)]])
+            .unwrap();
+        let o = &env.observations()[0..12];
+        assert_eq!(&o[2..4], &[g, 0.0]);
+        assert!(o[4..].iter().all(|&v| v == -1.0), "{o:?}");
+    }
+
+    #[test]
+    fn the_larger_swarms_step() {
+        for s in Scenario::large().unwrap() {
+            let mut env = VecEnv::new(&s, 2);
+            env.reset_random(&mut [Rng::new(1), Rng::new(2)]);
+            assert_eq!(env.observations().len(), 2 * s.n_agents() * 14);
+            let actions = vec![1u8; 2 * s.n_agents()];
+            env.step(&actions).unwrap();
+            assert!(env.rewards().iter().all(|r| r.is_finite()));
+        }
     }
 
     fn env_at(name: &str, cells: &[(i16, i16)]) -> VecEnv {

@@ -20,6 +20,24 @@ pub const BUILTIN: [(&str, &str); 3] = [
     ),
 ];
 
+/// Larger swarms (scale benchmarks): aggregation with 10, 30 and 100 agents on
+/// larger grids, fixed entities in proportion to the area, and observations of
+/// the 6 nearest entities. Resolvable by name; not part of the paper's set.
+pub const LARGE: [(&str, &str); 3] = [
+    (
+        "aggregation_n10",
+        include_str!("../../../scenarios/aggregation_n10.toml"),
+    ),
+    (
+        "aggregation_n30",
+        include_str!("../../../scenarios/aggregation_n30.toml"),
+    ),
+    (
+        "aggregation_n100",
+        include_str!("../../../scenarios/aggregation_n100.toml"),
+    ),
+];
+
 /// A scenario that cannot be used, with where and why.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
@@ -107,6 +125,12 @@ pub struct AgentSpec {
     pub count: u16,
     /// Perception range, cells, Chebyshev: entities farther away read (-1, -1).
     pub perception_range: u16,
+    /// Observe only the `k` nearest entities (other agents and fixed ones) within
+    /// the perception range, nearest first, instead of every entity by id: an
+    /// observation of `2 + 2k` numbers whatever the swarm's size, so one policy
+    /// shape serves any swarm. Unset: every entity by id (the paper's layout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observe_nearest: Option<u16>,
 }
 
 /// The fixed entities.
@@ -200,7 +224,11 @@ pub struct Scenario {
 impl Scenario {
     /// A built-in scenario by name, or a scenario file by path.
     pub fn resolve(name_or_path: &str) -> Result<Self, ScenarioError> {
-        if let Some((_, text)) = BUILTIN.iter().find(|(name, _)| *name == name_or_path) {
+        if let Some((_, text)) = BUILTIN
+            .iter()
+            .chain(LARGE.iter())
+            .find(|(name, _)| *name == name_or_path)
+        {
             return Self::from_toml(text, &format!("scenarios/{name_or_path}.toml"));
         }
         let path = std::path::Path::new(name_or_path);
@@ -218,7 +246,15 @@ impl Scenario {
         Self::from_toml(&text, name_or_path)
     }
 
-    /// Every built-in scenario, in a fixed order.
+    /// The larger swarms of [`LARGE`], in order of size.
+    pub fn large() -> Result<Vec<Self>, ScenarioError> {
+        LARGE
+            .iter()
+            .map(|(name, text)| Self::from_toml(text, &format!("scenarios/{name}.toml")))
+            .collect()
+    }
+
+    /// Every built-in scenario of the paper, in a fixed order.
     pub fn builtins() -> Result<Vec<Self>, ScenarioError> {
         BUILTIN
             .iter()
@@ -260,6 +296,14 @@ impl Scenario {
         }
         if n > 4096 {
             return Err(bad("agents.count", format!("{n} agents; at most 4096")));
+        }
+        if let Some(k) = self.agents.observe_nearest
+            && !(1..=256).contains(&k)
+        {
+            return Err(bad(
+                "agents.observe_nearest",
+                format!("{k} entities; observe 1 to 256 nearest, or leave it out to observe all"),
+            ));
         }
         let fixed = &self.entities.cells;
         for (i, [x, y]) in fixed.iter().enumerate() {
@@ -344,9 +388,12 @@ impl Scenario {
     }
 
     /// Length of an observation: own (x, y), then (x, y) of every other agent and
-    /// every fixed entity.
+    /// every fixed entity, or of the `observe_nearest` nearest ones.
     pub fn obs_dim(&self) -> usize {
-        2 * (self.n_agents() + self.n_fixed())
+        match self.agents.observe_nearest {
+            Some(k) => 2 + 2 * usize::from(k),
+            None => 2 * (self.n_agents() + self.n_fixed()),
+        }
     }
 
     /// Length of a cohesion-feature vector: one distance per other entity.
