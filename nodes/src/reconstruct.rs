@@ -47,6 +47,9 @@ pub struct ReconstructReport {
     pub out: String,
 }
 
+/// `reconstruct --episodes` when not given (the paper's budget).
+pub const DEFAULT_EPISODES: u64 = 10_000;
+
 /// Everything that says how to train, apart from the data.
 #[derive(Debug, Clone)]
 pub struct Recipe {
@@ -84,6 +87,12 @@ impl Recipe {
             ),
         };
         imitation.episodes = episodes;
+        if algo == Algo::Bc && (episodes != DEFAULT_EPISODES || preset != Preset::Swarmtwin) {
+            // BC never flies while it learns: say so rather than ignore the flags.
+            eprintln!(
+                "reconstruct: note: --algo bc learns from the demonstrations alone; --episodes and --preset apply to ma-gail and ps-airl and are ignored (BC's own settings come from --config)"
+            );
+        }
         let checked = match algo {
             Algo::Bc => bc.validate(),
             _ => imitation.validate(),
