@@ -2,9 +2,10 @@
 //! random swarm and the scenario's expert on the same initial states.
 
 use serde::Serialize;
-use swarm_learn::distance::{FeatureReference, behaviour_rows, demonstration_rows};
-use swarm_learn::eval::{NeuralPolicy, evaluate_model, normalized};
-use swarm_sim::{Init, RandomPolicy, Scenario, run_episodes};
+use swarm_learn::distance::{FeatureReference, demonstration_rows};
+use swarm_learn::eval::{NeuralPolicy, normalized};
+use swarm_learn::model::PolicyModel;
+use swarm_sim::{Episode, Init, Policy, RandomPolicy, Scenario, run_episodes};
 
 use crate::cli::{EvalArgs, InitArg};
 use crate::model_io::load_model;
@@ -87,26 +88,36 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
         );
     }
     let episodes = args.episodes as usize;
-    let returns = |eps: Vec<swarm_sim::Episode>| -> Vec<f64> {
-        eps.iter().map(|e| f64::from(e.episode_return)).collect()
+    // Each swarm flies once; with a bag its cells are kept for the distance too.
+    let record = demos.is_some();
+    let fly = |policy: &mut dyn Policy| -> anyhow::Result<Vec<Episode>> {
+        Ok(run_episodes(
+            &scenario, policy, episodes, args.seed, &init, record,
+        )?)
     };
-    let ours = returns(evaluate_model(
-        &model, &scenario, episodes, args.seed, &init,
-    )?);
-    let theirs = returns(evaluate_model(
-        &expert, &scenario, episodes, args.seed, &init,
-    )?);
-    let random = returns(run_episodes(
-        &scenario,
-        &mut RandomPolicy,
-        episodes,
-        args.seed,
-        &init,
-        false,
-    )?);
+    let fly_model = |m: &PolicyModel| -> anyhow::Result<Vec<Episode>> {
+        m.check(&scenario)?;
+        let mut policy = NeuralPolicy::as_carded(m);
+        let out = fly(&mut policy)?;
+        match policy.error {
+            Some(e) => Err(e.into()),
+            None => Ok(out),
+        }
+    };
+    let (ours_eps, theirs_eps) = (fly_model(&model)?, fly_model(&expert)?);
+    let random_eps = fly(&mut RandomPolicy)?;
+    let returns =
+        |eps: &[Episode]| -> Vec<f64> { eps.iter().map(|e| f64::from(e.episode_return)).collect() };
+    let (ours, theirs, random) = (
+        returns(&ours_eps),
+        returns(&theirs_eps),
+        returns(&random_eps),
+    );
     let distances = match &demos {
         Some(demos) => Some(distances(
-            &scenario, demos, &model, &expert, episodes, args.seed, &init,
+            &scenario,
+            demos,
+            [&ours_eps, &theirs_eps, &random_eps],
         )?),
         None => None,
     };
@@ -132,26 +143,24 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalReport> {
     })
 }
 
-/// Each swarm's behaviour distance to the bag's demonstrations.
+/// Each swarm's behaviour distance to the bag's demonstrations, from the
+/// episodes it flew (model, expert, random; cells recorded).
 fn distances(
     scenario: &Scenario,
     demos: &[Vec<Vec<swarm_sim::Cell>>],
-    model: &swarm_learn::model::PolicyModel,
-    expert: &swarm_learn::model::PolicyModel,
-    episodes: usize,
-    seed: u64,
-    init: &Init,
+    flown: [&[Episode]; 3],
 ) -> anyhow::Result<Distances> {
     let rows = demonstration_rows(scenario, demos)?;
     let reference = FeatureReference::new(&rows, 2 * scenario.feature_dim(), 0)?;
-    let of = |policy: &mut dyn swarm_sim::Policy| -> anyhow::Result<f64> {
-        let rows = behaviour_rows(scenario, policy, init, episodes, seed)?;
-        Ok(reference.distance(&rows)?)
+    let of = |eps: &[Episode]| -> anyhow::Result<f64> {
+        let tracks: Vec<Vec<Vec<swarm_sim::Cell>>> =
+            eps.iter().filter_map(|e| e.cells.clone()).collect();
+        Ok(reference.distance(&demonstration_rows(scenario, &tracks)?)?)
     };
     Ok(Distances {
-        model: of(&mut NeuralPolicy::as_carded(model))?,
-        expert: of(&mut NeuralPolicy::as_carded(expert))?,
-        random: of(&mut RandomPolicy)?,
+        model: of(flown[0])?,
+        expert: of(flown[1])?,
+        random: of(flown[2])?,
     })
 }
 
