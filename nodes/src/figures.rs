@@ -250,10 +250,15 @@ fn heat_map(area: &DrawingArea<BitMapBackend, Shift>, map: &HeatMap) -> DrawResu
         .caption(&map.title, ("sans-serif", 16))
         .margin(8)
         .margin_right(20)
-        .x_label_area_size(24)
-        .y_label_area_size(30)
+        .x_label_area_size(36)
+        .y_label_area_size(44)
         .build_cartesian_2d(0f64..w, 0f64..h)?;
-    chart.configure_mesh().disable_mesh().draw()?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (cell)")
+        .y_desc("y (cell)")
+        .draw()?;
     let max = map.counts.iter().copied().max().unwrap_or(0).max(1);
     chart.draw_series(
         (0..map.height)

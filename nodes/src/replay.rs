@@ -1009,7 +1009,7 @@ fn figures(
     heat_maps(
         &out.join("coverage.png"),
         &format!(
-            "{}: cells visited in {} episode(s)",
+            "{}: cells visited in {} episode(s) (marks: fixed entities)",
             scenario.name, report.episodes
         ),
         &[
