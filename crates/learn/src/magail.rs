@@ -377,7 +377,9 @@ pub struct Magail {
     generator: Mappo,
     discriminators: Discriminators,
     /// Expert features per agent (with sharing, every pool is the union).
-    expert: Vec<Vec<f32>>,
+    /// Expert rows per discriminator; with sharing, every entry is the same
+    /// allocation (n copies of every agent's rows would cost n^2 memory).
+    expert: Vec<std::sync::Arc<[f32]>>,
     /// Learner features per agent since the last discriminator training.
     learner: Vec<Vec<f32>>,
     n_agents: usize,
@@ -425,12 +427,13 @@ impl Magail {
         let n = scenario.n_agents();
         let fd = config.inputs.dim(scenario) * if config.transitions { 2 } else { 1 };
         let per_agent = demo_inputs(scenario, demos, config.transitions, config.inputs)?;
-        let expert = if config.share_demonstrations || config.shared_discriminator {
-            let all: Vec<f32> = per_agent.concat();
-            vec![all; n]
-        } else {
-            per_agent
-        };
+        let expert: Vec<std::sync::Arc<[f32]>> =
+            if config.share_demonstrations || config.shared_discriminator {
+                let all: std::sync::Arc<[f32]> = per_agent.concat().into();
+                vec![all; n]
+            } else {
+                per_agent.into_iter().map(Into::into).collect()
+            };
         let device = training_device();
         let mut rng = Rng::stream(seed, u64::MAX - 1);
         let count = if config.shared_discriminator { 1 } else { n };
@@ -571,7 +574,7 @@ impl Magail {
 
     /// The expert feature rows discriminator `k` trains against.
     pub fn expert_pool(&self, k: usize) -> &[f32] {
-        &self.expert[k.min(self.expert.len() - 1)]
+        &self.expert[k.min(self.expert.len() - 1)][..]
     }
 
     /// The snapshot closest to the demonstrations so far (the final policy is
