@@ -421,6 +421,28 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         merge(&mut json, serde_json::to_value(&bag)?);
     }
+    // Minutes at 100 agents: only when asked for by name.
+    if args.which == Some(BenchWhich::Magail) {
+        let m = bench_magail(args.magail_episodes)?;
+        if !args.json {
+            for f in &m.magail {
+                println!(
+                    "MA-GAIL {:<18} {:>4} agents: {:>9.0} agent-steps/s ({:.1} s for {} episodes; peak memory {:.0} MiB)",
+                    f.scenario,
+                    f.agents,
+                    f.agent_steps_per_s,
+                    f.wall_s,
+                    m.magail_episodes,
+                    f.peak_rss_mib
+                );
+            }
+            println!(
+                "MA-GAIL throughput at 100 agents / at 3: {:.3}",
+                m.magail_throughput_n100_over_n3
+            );
+        }
+        merge(&mut json, serde_json::to_value(&m)?);
+    }
     // Opens DDS sockets: only when asked for by name.
     if args.which == Some(BenchWhich::Observer) {
         let obs = crate::bench_observer::bench_observer(
@@ -455,4 +477,98 @@ fn merge(into: &mut serde_json::Map<String, serde_json::Value>, value: serde_jso
     if let serde_json::Value::Object(map) = value {
         into.extend(map);
     }
+}
+
+/// MA-GAIL throughput at one swarm size.
+#[derive(Debug, Serialize)]
+pub struct MagailFigure {
+    /// Scenario.
+    pub scenario: String,
+    /// Agents (and discriminators).
+    pub agents: usize,
+    /// Learner agent-steps per wall second, rollouts, discriminator trainings and
+    /// generator updates included.
+    pub agent_steps_per_s: f64,
+    /// Wall seconds of the run.
+    pub wall_s: f64,
+    /// This process's peak resident memory after the run, MiB.
+    pub peak_rss_mib: f64,
+}
+
+/// What `bench magail` measures.
+#[derive(Debug, Serialize)]
+pub struct MagailBench {
+    /// `aggregation` (3 agents) and the larger swarms, in order of size.
+    pub magail: Vec<MagailFigure>,
+    /// Agent-steps per second at 100 agents over that at 3.
+    pub magail_throughput_n100_over_n3: f64,
+    /// Learner episodes per run.
+    pub magail_episodes: u64,
+    /// How: the default preset without the BC warm start (so the figure is the
+    /// adversarial loop's), on 8 random-swarm demonstrations; one discriminator
+    /// per agent, each its own network.
+    pub magail_setting: &'static str,
+}
+
+fn own_peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+/// Times MA-GAIL for `episodes` learner episodes at 3, 10, 30 and 100 agents.
+pub fn bench_magail(episodes: u64) -> anyhow::Result<MagailBench> {
+    let mut scenarios = vec![Scenario::resolve("aggregation")?];
+    scenarios.extend(Scenario::large()?);
+    let mut figures = Vec::new();
+    for scenario in &scenarios {
+        let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
+            scenario,
+            &mut swarm_sim::RandomPolicy,
+            8,
+            3,
+            &swarm_sim::Init::Random,
+            true,
+        )?
+        .into_iter()
+        .filter_map(|e| e.cells)
+        .collect();
+        let config = swarm_learn::magail::MagailConfig {
+            episodes,
+            warm_start_epochs: 0,
+            ..swarm_learn::magail::MagailConfig::default()
+        };
+        let start = Instant::now();
+        let mut run = swarm_learn::magail::Magail::new(scenario, &demos, config, 1)?;
+        while !run.done() {
+            run.iterate()?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let steps = run.episodes() * u64::from(scenario.episode.steps) * scenario.n_agents() as u64;
+        figures.push(MagailFigure {
+            scenario: scenario.name.clone(),
+            agents: scenario.n_agents(),
+            agent_steps_per_s: steps as f64 / wall,
+            wall_s: wall,
+            peak_rss_mib: own_peak_rss_mib(),
+        });
+    }
+    let rate = |n: usize| {
+        figures
+            .iter()
+            .find(|f| f.agents == n)
+            .map_or(f64::NAN, |f| f.agent_steps_per_s)
+    };
+    Ok(MagailBench {
+        magail_throughput_n100_over_n3: rate(100) / rate(3),
+        magail: figures,
+        magail_episodes: episodes,
+        magail_setting: "default preset, no warm start, 8 random-swarm demonstrations, n separate discriminator networks",
+    })
 }

@@ -364,6 +364,8 @@ pub enum BenchWhich {
     /// The observer over loopback DDS: robots x rate for a while, drops, latency,
     /// memory (opens DDS sockets on a private domain, discovery on loopback).
     Observer,
+    /// MA-GAIL throughput at 3, 10, 30 and 100 agents (minutes at 100).
+    Magail,
 }
 
 /// `swarmtwin bench`
@@ -384,6 +386,9 @@ pub struct BenchArgs {
     /// PS-MAPPO updates timed by `bench train` (after one warm-up update).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub updates: u32,
+    /// Learner episodes per MA-GAIL run in `bench magail`.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(32..=100_000))]
+    pub magail_episodes: u64,
     /// Robots (PoseStamped topics) that `bench observer` publishes.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub robots: u32,
