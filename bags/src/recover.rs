@@ -34,13 +34,9 @@ pub struct RecoverReport {
     pub originals_kept_in: Option<String>,
 }
 
-fn qos_of(channel: &ChannelInfo) -> Vec<QosProfile> {
-    serde_yaml::from_str(&channel.offered_qos).unwrap_or_default()
-}
-
-/// Checks `dir` and, if a file is damaged or `metadata.yaml` is missing or
-/// incomplete, rewrites the bag from every intact record.
-pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
+/// The `.mcap` files really in `dir` (whatever `metadata.yaml` lists), and
+/// what reading every intact record of them found.
+fn scan(dir: &Path) -> Result<(Bag, crate::reader::ReadReport), BagError> {
     if !dir.is_dir() {
         return Err(BagError::NotABag {
             path: dir.to_path_buf(),
@@ -54,22 +50,37 @@ pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
             problem: "holds no .mcap file to recover".into(),
         });
     }
+    let bag = Bag {
+        path: dir.to_path_buf(),
+        files,
+        metadata: None,
+    };
+    let read = bag.read(Damage::ReadUpTo, |_| Ok(()))?;
+    Ok((bag, read))
+}
+
+fn damaged(read: &crate::reader::ReadReport) -> Vec<(String, String)> {
+    read.damaged
+        .iter()
+        .map(|(p, e)| (p.display().to_string(), e.clone()))
+        .collect()
+}
+
+fn qos_of(channel: &ChannelInfo) -> Vec<QosProfile> {
+    serde_yaml::from_str(&channel.offered_qos).unwrap_or_default()
+}
+
+/// Checks `dir` and, if a file is damaged or `metadata.yaml` is missing or
+/// incomplete, rewrites the bag from every intact record.
+pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
+    let (scan, read) = scan(dir)?;
+    let files = scan.files.clone();
     let mut report = RecoverReport {
         bag: dir.display().to_string(),
         files: files.len(),
+        damaged: damaged(&read),
         ..RecoverReport::default()
     };
-    let scan = Bag {
-        path: dir.to_path_buf(),
-        files: files.clone(),
-        metadata: None,
-    };
-    let read = scan.read(Damage::ReadUpTo, |_| Ok(()))?;
-    report.damaged = read
-        .damaged
-        .iter()
-        .map(|(p, e)| (p.display().to_string(), e.clone()))
-        .collect();
     let listed = metadata::read_foreign(&dir.join(metadata::FILE_NAME))
         .map(|m| m.relative_file_paths.len() == files.len() && m.message_count == read.messages)
         .unwrap_or(false);
@@ -79,12 +90,7 @@ pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
         return Ok(report);
     }
     // 1. A complete copy beside the originals (they stay untouched meanwhile).
-    let name = dir
-        .file_name()
-        .and_then(|n| n.to_str())
-        .filter(|n| !n.is_empty())
-        .unwrap_or("bag")
-        .to_string();
+    let name = crate::writer::bag_name(dir);
     let work = dir.join(".recovering");
     if work.exists() {
         std::fs::remove_dir_all(&work)
@@ -171,22 +177,12 @@ fn copy_intact(scan: &Bag, to: &Path) -> Result<(u64, Vec<String>), BagError> {
 /// (which must not hold anything), leaving `dir` as it is: for a bag on a full
 /// disk, or one that must not be touched.
 pub fn recover_into(dir: &Path, out: &Path) -> Result<RecoverReport, BagError> {
-    let files = mcap_files_in(dir)?;
-    let scan = Bag {
-        path: dir.to_path_buf(),
-        files: files.clone(),
-        metadata: None,
-    };
-    let read = scan.read(Damage::ReadUpTo, |_| Ok(()))?;
+    let (scan, read) = scan(dir)?;
     let (copied, _) = copy_intact(&scan, out)?;
     Ok(RecoverReport {
         bag: out.display().to_string(),
-        files: files.len(),
-        damaged: read
-            .damaged
-            .iter()
-            .map(|(p, e)| (p.display().to_string(), e.clone()))
-            .collect(),
+        files: scan.files.len(),
+        damaged: damaged(&read),
         metadata_missing: !dir.join(metadata::FILE_NAME).exists(),
         messages: copied,
         rewritten: true,

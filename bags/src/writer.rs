@@ -116,6 +116,15 @@ pub struct BagWriter {
     scratch: Vec<u8>,
 }
 
+/// A bag's name: its folder's (files are `NAME_k.mcap`), or `bag`.
+pub(crate) fn bag_name(dir: &Path) -> String {
+    dir.file_name()
+        .and_then(|n| n.to_str())
+        .filter(|n| !n.is_empty())
+        .unwrap_or("bag")
+        .to_string()
+}
+
 impl BagWriter {
     /// Creates the bag folder `dir` (which must not exist yet, or be empty).
     pub fn create(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
@@ -177,12 +186,7 @@ impl BagWriter {
     fn at(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| BagError::io(dir, "creating the bag folder", e))?;
-        let name = dir
-            .file_name()
-            .and_then(|n| n.to_str())
-            .filter(|n| !n.is_empty())
-            .unwrap_or("bag")
-            .to_string();
+        let name = bag_name(dir);
         Ok(Self {
             dir: dir.to_path_buf(),
             name,

@@ -201,7 +201,6 @@ pub struct ObserveReport {
 
 struct TopicState {
     report: TopicReport,
-    kind: Kind,
     id: TopicId,
     first_log_ns: u64,
     last_log_ns: u64,
@@ -209,7 +208,6 @@ struct TopicState {
     mean_interval_ns: f64,
     window: u64,
     last_seq: HashMap<Gid, (i64, u64)>,
-    warned: u64,
 }
 
 impl TopicState {
@@ -304,7 +302,6 @@ impl TopicState {
                 self.report.topic
             ));
         }
-        self.warned += 1;
         None
     }
 }
@@ -512,7 +509,6 @@ impl Observer {
                 out_of_order: 0,
                 duplicates: 0,
             },
-            kind,
             id,
             first_log_ns: 0,
             last_log_ns: 0,
@@ -520,7 +516,6 @@ impl Observer {
             mean_interval_ns: 0.0,
             window: 0,
             last_seq: HashMap::new(),
-            warned: 0,
         });
         self.by_name.insert(topic.to_string(), index);
         Ok(())
@@ -534,7 +529,6 @@ impl Observer {
             return Ok(());
         };
         let id = state.id;
-        debug_assert!(Kind::ALL.contains(&state.kind));
         let written = match &r.sample {
             Sample::Pose(m) => self.writer.write(id, r.log_ns, publish_ns, m),
             Sample::Array(m) => self.writer.write(id, r.log_ns, publish_ns, m),

@@ -806,21 +806,29 @@ async fn fly(
                 }
                 observed_track.push(c);
             }
-            let mut observed_so_far = flown.observed.clone();
-            observed_so_far.push(observed_track.clone());
-            let mut twin_so_far = flown.twin.clone();
-            twin_so_far.push(twin_track.clone());
-            let m = StepMetrics {
-                episode: k,
-                step,
-                twin_return: track_return(scenario, &twin_track)?,
-                observed_return: track_return(scenario, &observed_track)?,
-                feature_distance: feature_distance(scenario, &observed_so_far, &twin_so_far)?,
-                coverage_overlap: overlap(
-                    &coverage(scenario, &observed_so_far),
-                    &coverage(scenario, &twin_so_far),
-                ),
-            };
+            // Earlier episodes and this one so far: the current tracks join the
+            // flown ones for the measurement and leave again.
+            flown.observed.push(observed_track);
+            flown.twin.push(twin_track);
+            let measured = (|| -> anyhow::Result<StepMetrics> {
+                Ok(StepMetrics {
+                    episode: k,
+                    step,
+                    twin_return: track_return(scenario, flown.twin.last().map_or(&[][..], |t| t))?,
+                    observed_return: track_return(
+                        scenario,
+                        flown.observed.last().map_or(&[][..], |t| t),
+                    )?,
+                    feature_distance: feature_distance(scenario, &flown.observed, &flown.twin)?,
+                    coverage_overlap: overlap(
+                        &coverage(scenario, &flown.observed),
+                        &coverage(scenario, &flown.twin),
+                    ),
+                })
+            })();
+            twin_track = flown.twin.pop().unwrap_or_default();
+            observed_track = flown.observed.pop().unwrap_or_default();
+            let m = measured?;
             let _ = link.metrics.publish(metrics_message(&m, off_plan));
             let _ = link.markers.publish(markers_message(
                 scenario,
@@ -830,20 +838,22 @@ async fn fly(
             ));
             flown.metrics.push(m);
         }
+        let (twin_return, observed_return) = (
+            track_return(scenario, &twin_track)?,
+            track_return(scenario, &observed_track)?,
+        );
         if !args.quiet {
             eprintln!(
-                "replay: episode {} of {episodes}: twin return {:.2}, observed {:.2}, {off_plan} off-plan steps",
+                "replay: episode {} of {episodes}: twin return {twin_return:.2}, observed {observed_return:.2}, {off_plan} off-plan steps",
                 k + 1,
-                track_return(scenario, &twin_track)?,
-                track_return(scenario, &observed_track)?
             );
         }
         flown.per_episode.push(EpisodeReport {
             bag_episode,
             start: start.iter().map(|c| [c.x, c.y]).collect(),
             start_matched,
-            twin_return: track_return(scenario, &twin_track)?,
-            observed_return: track_return(scenario, &observed_track)?,
+            twin_return,
+            observed_return,
             off_plan_steps: off_plan,
         });
         flown.twin.push(twin_track);

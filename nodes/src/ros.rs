@@ -93,16 +93,24 @@ pub fn type_name<M: RosMessage>() -> anyhow::Result<MessageTypeName> {
     }
 }
 
+/// The ROS topic `topic` of message type `M`.
+fn topic_of<M: RosMessage>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> anyhow::Result<ros2_client::dds::rustdds::Topic> {
+    let name = Name::parse(topic).map_err(|e| anyhow::anyhow!("topic `{topic}`: {e:?}"))?;
+    node.create_topic(&name, type_name::<M>()?, qos)
+        .map_err(|e| anyhow::anyhow!("creating topic {topic}: {e:?}"))
+}
+
 /// A publisher of `M` on `topic` with `qos`.
 pub fn publisher<M: RosMessage + serde::Serialize>(
     node: &mut Node,
     topic: &str,
     qos: &QosProfile,
 ) -> anyhow::Result<Publisher<M>> {
-    let name = Name::parse(topic).map_err(|e| anyhow::anyhow!("topic `{topic}`: {e:?}"))?;
-    let topic_handle = node
-        .create_topic(&name, type_name::<M>()?, qos)
-        .map_err(|e| anyhow::anyhow!("creating topic {topic}: {e:?}"))?;
+    let topic_handle = topic_of::<M>(node, topic, qos)?;
     node.create_publisher(&topic_handle, Some(qos.clone()))
         .map_err(|e| anyhow::anyhow!("publishing on {topic}: {e:?}"))
         .context("creating a publisher")
@@ -114,10 +122,7 @@ pub fn subscription<M: RosMessage + serde::de::DeserializeOwned + 'static>(
     topic: &str,
     qos: &QosProfile,
 ) -> anyhow::Result<Subscription<M>> {
-    let name = Name::parse(topic).map_err(|e| anyhow::anyhow!("topic `{topic}`: {e:?}"))?;
-    let topic_handle = node
-        .create_topic(&name, type_name::<M>()?, qos)
-        .map_err(|e| anyhow::anyhow!("creating topic {topic}: {e:?}"))?;
+    let topic_handle = topic_of::<M>(node, topic, qos)?;
     node.create_subscription(&topic_handle, Some(qos.clone()))
         .map_err(|e| anyhow::anyhow!("subscribing to {topic}: {e:?}"))
 }

@@ -283,9 +283,9 @@ impl TwinCore {
 pub fn run(args: &TwinArgs) -> anyhow::Result<()> {
     let scenario = Scenario::resolve(&args.scenario)?;
     let ns = namespace(&args.namespace)?;
-    Commander::parse(&args.commander)?;
+    let commander = Commander::parse(&args.commander)?;
     let runtime = ros::runtime()?;
-    let counts = runtime.block_on(serve(&scenario, &ns, args))?;
+    let counts = runtime.block_on(serve(&scenario, &ns, commander, args))?;
     if !args.quiet {
         eprintln!(
             "twin: stopped: {} goals ({} clamped), {} rejected, {} unauthorised, {} holds, {} poses published",
@@ -300,7 +300,12 @@ pub fn run(args: &TwinArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-async fn serve(scenario: &Scenario, ns: &str, args: &TwinArgs) -> anyhow::Result<TwinCounts> {
+async fn serve(
+    scenario: &Scenario,
+    ns: &str,
+    commander: Commander,
+    args: &TwinArgs,
+) -> anyhow::Result<TwinCounts> {
     let context = ros::context()?;
     let mut node = ros::node(&context, "swarmtwin_twin")?;
     let n = scenario.n_agents();
@@ -316,7 +321,6 @@ async fn serve(scenario: &Scenario, ns: &str, args: &TwinArgs) -> anyhow::Result
         tokio::spawn(listen(sub, i, tx.clone()));
     }
     drop(tx);
-    let commander = Commander::parse(&args.commander)?;
     let writers = Writers::default();
     if let Commander::Node(_) = &commander {
         let spinner = node

@@ -215,3 +215,16 @@ impl Watched {
         let _ = self.child.wait();
     }
 }
+
+/// The entry for `name` in the `topics` list of an `observe --json` summary.
+pub fn topic_summary<'a>(summary: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    summary["topics"]
+        .as_array()
+        .and_then(|t| t.iter().find(|t| t["topic"] == name))
+        .unwrap_or_else(|| panic!("{name} not in {summary}"))
+}
+
+/// A path as the `&str` a command line takes.
+pub fn path_str(p: &std::path::Path) -> &str {
+    p.to_str().expect("a UTF-8 path")
+}

@@ -13,7 +13,8 @@ use ros2_client::{Context, Node, Publisher};
 use serde_json::Value;
 use swarm_bags::pool::pose_message;
 use swarm_e2e::{
-    Watched, json, node_command, spawn_watched, stderr, stdout, swarmtwin, temp_dir, test_domain,
+    Watched, json, node_command, path_str as s, spawn_watched, stderr, stdout, swarmtwin, temp_dir,
+    test_domain, topic_summary as topic,
 };
 use swarm_msgs::geometry_msgs::PoseStamped;
 use swarm_nodes::ros;
@@ -52,19 +53,8 @@ fn summary(out: &std::process::Output) -> Value {
         .unwrap_or_else(|e| panic!("{e}: {} / {}", stdout(out), stderr(out)))
 }
 
-fn topic<'a>(summary: &'a Value, name: &str) -> &'a Value {
-    summary["topics"]
-        .as_array()
-        .and_then(|t| t.iter().find(|t| t["topic"] == name))
-        .unwrap_or_else(|| panic!("{name} not in {summary}"))
-}
-
 fn n(v: &Value) -> u64 {
     v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 /// Waits until the observer subscribed to `topic`, and a second more for the

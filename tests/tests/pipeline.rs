@@ -9,16 +9,9 @@ use std::time::Duration;
 
 use serde_json::Value;
 use swarm_e2e::{
-    interrupt, json, node_command, one_line_error, spawn_node, stderr, stdout, swarmtwin, temp_dir,
-    test_domain,
+    interrupt, json, node_command, one_line_error, path_str as s, spawn_node, stderr, stdout,
+    swarmtwin, temp_dir, test_domain, topic_summary as topic,
 };
-
-fn topic<'a>(summary: &'a Value, name: &str) -> &'a Value {
-    summary["topics"]
-        .as_array()
-        .and_then(|t| t.iter().find(|t| t["topic"] == name))
-        .unwrap_or_else(|| panic!("{name} not in {summary}"))
-}
 
 fn count(summary: &Value, name: &str) -> u64 {
     topic(summary, name)["messages"].as_u64().unwrap()
@@ -27,10 +20,6 @@ fn count(summary: &Value, name: &str) -> u64 {
 fn parse(out: &std::process::Output) -> Value {
     assert!(out.status.success(), "{}", stderr(out));
     serde_json::from_str(stdout(out).trim()).unwrap_or_else(|e| panic!("{e}: {}", stdout(out)))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]
