@@ -355,7 +355,27 @@ pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let want = |b: BenchWhich| args.which.is_none_or(|w| w == b);
     let mut json = serde_json::Map::new();
+    let machine = Machine::here();
+    if !args.json {
+        println!(
+            "machine: {}, {} cores, {:.1} GiB, backend {}",
+            machine.cpu,
+            machine.cores,
+            machine.memory_gib,
+            swarm_learn::backend::BACKEND_NAME
+        );
+    }
+    json.insert("machine".into(), serde_json::to_value(&machine)?);
+    // Each part's own peak memory: the high-water mark is reset before it.
+    let peak = |json: &mut serde_json::Map<String, serde_json::Value>, key: &str, quiet: bool| {
+        let mib = own_peak_rss_mib();
+        if !quiet {
+            println!("  peak memory {mib:.0} MiB");
+        }
+        json.insert(key.into(), mib.into());
+    };
     if want(BenchWhich::Env) {
+        reset_peak_rss();
         let env = bench_env(args.envs, args.seconds)?;
         if !args.json {
             println!(
@@ -386,8 +406,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         merge(&mut json, serde_json::to_value(&env)?);
+        peak(&mut json, "env_peak_rss_mib", args.json);
     }
     if want(BenchWhich::Train) {
+        reset_peak_rss();
         let train = bench_train(args.updates)?;
         if !args.json {
             println!(
@@ -404,8 +426,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         merge(&mut json, serde_json::to_value(&train)?);
+        peak(&mut json, "train_peak_rss_mib", args.json);
     }
     if want(BenchWhich::Bag) {
+        reset_peak_rss();
         let bag = bench_bag(args.pool_episodes)?;
         if !args.json {
             println!(
@@ -420,9 +444,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         merge(&mut json, serde_json::to_value(&bag)?);
+        peak(&mut json, "bag_peak_rss_mib", args.json);
     }
-    // Minutes at 100 agents: only when asked for by name.
-    if args.which == Some(BenchWhich::Magail) {
+    // Minutes at 100 agents.
+    if want(BenchWhich::Magail) {
         let m = bench_magail(args.magail_episodes)?;
         if !args.json {
             for f in &m.magail {
@@ -442,9 +467,41 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         merge(&mut json, serde_json::to_value(&m)?);
+        for f in &m.magail {
+            json.insert(
+                format!("magail_agent_steps_per_s_n{}", f.agents),
+                f.agent_steps_per_s.into(),
+            );
+            json.insert(
+                format!("magail_peak_rss_mib_n{}", f.agents),
+                f.peak_rss_mib.into(),
+            );
+        }
     }
-    // Opens DDS sockets: only when asked for by name.
-    if args.which == Some(BenchWhich::Observer) {
+    // These two open DDS sockets (a private domain, discovery on loopback).
+    if want(BenchWhich::Replay) {
+        reset_peak_rss();
+        let r = crate::bench_replay::bench_replay(args.ticks as usize)?;
+        if !args.json {
+            for f in &r.replay {
+                println!(
+                    "replay tick {:<18} {:>4} agents, goals {:<9}: p50 {:.3} ms, p99 {:.3} ms (planner p99 {:.3} ms, publishing p99 {:.3} ms; {} ticks, {} of {} goals received)",
+                    f.scenario,
+                    f.agents,
+                    f.goals,
+                    f.tick_p50_ms,
+                    f.tick_p99_ms,
+                    f.plan_p99_ms,
+                    f.publish_p99_ms,
+                    f.ticks,
+                    f.goals_received,
+                    f.ticks * f.agents
+                );
+            }
+        }
+        merge(&mut json, serde_json::to_value(&r)?);
+    }
+    if want(BenchWhich::Observer) {
         let obs = crate::bench_observer::bench_observer(
             args.robots as usize,
             args.rate_hz,
@@ -491,7 +548,7 @@ pub struct MagailFigure {
     pub agent_steps_per_s: f64,
     /// Wall seconds of the run.
     pub wall_s: f64,
-    /// This process's peak resident memory after the run, MiB.
+    /// This run's peak resident memory, MiB.
     pub peak_rss_mib: f64,
 }
 
@@ -506,11 +563,59 @@ pub struct MagailBench {
     pub magail_episodes: u64,
     /// How: the default preset without the BC warm start (so the figure is the
     /// adversarial loop's), on 8 random-swarm demonstrations; one discriminator
-    /// per agent, each its own network.
+    /// head per agent, the heads grouped into two networks trained side by side.
     pub magail_setting: &'static str,
 }
 
-fn own_peak_rss_mib() -> f64 {
+/// Resets this process's peak resident memory (VmHWM) to what it holds now, so
+/// the next reading is the next part's own (Linux; elsewhere a no-op, and the
+/// readings are cumulative).
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// The machine the figures come from.
+#[derive(Debug, Serialize)]
+pub struct Machine {
+    /// CPU model.
+    pub cpu: String,
+    /// Cores this process may use.
+    pub cores: usize,
+    /// Physical memory, GiB.
+    pub memory_gib: f64,
+    /// Operating system and architecture.
+    pub os: String,
+}
+
+impl Machine {
+    /// This machine, from `/proc` where there is one.
+    pub fn here() -> Self {
+        let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+        let cpu = cpuinfo
+            .lines()
+            .find(|l| l.starts_with("model name"))
+            .and_then(|l| l.split(':').nth(1))
+            .map_or_else(|| "unknown".to_string(), |m| m.trim().to_string());
+        let memory_gib = std::fs::read_to_string("/proc/meminfo")
+            .ok()
+            .and_then(|m| {
+                m.lines()
+                    .find(|l| l.starts_with("MemTotal:"))
+                    .and_then(|l| l.split_whitespace().nth(1))
+                    .and_then(|kb| kb.parse::<f64>().ok())
+            })
+            .map_or(0.0, |kb| kb / 1048576.0);
+        Self {
+            cpu,
+            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            memory_gib,
+            os: format!("{} {}", std::env::consts::OS, std::env::consts::ARCH),
+        }
+    }
+}
+
+/// This process's peak resident memory so far (VmHWM), MiB.
+pub(crate) fn own_peak_rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
@@ -544,6 +649,7 @@ pub fn bench_magail(episodes: u64) -> anyhow::Result<MagailBench> {
             warm_start_epochs: 0,
             ..swarm_learn::magail::MagailConfig::default()
         };
+        reset_peak_rss();
         let start = Instant::now();
         let mut run = swarm_learn::magail::Magail::new(scenario, &demos, config, 1)?;
         while !run.done() {
@@ -569,6 +675,6 @@ pub fn bench_magail(episodes: u64) -> anyhow::Result<MagailBench> {
         magail_throughput_n100_over_n3: rate(100) / rate(3),
         magail: figures,
         magail_episodes: episodes,
-        magail_setting: "default preset, no warm start, 8 random-swarm demonstrations, n separate discriminator networks",
+        magail_setting: "default preset (learner memory 512 MiB), no warm start, 8 random-swarm demonstrations; n discriminator heads as grouped networks in 2 blocks on 2 threads",
     })
 }

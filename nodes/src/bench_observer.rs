@@ -15,6 +15,7 @@ use swarm_bags::pool::pose_message;
 use swarm_bags::{Bag, Damage};
 use swarm_msgs::geometry_msgs::PoseStamped;
 
+use crate::percentile;
 use crate::ros;
 
 /// What `bench observer` measures.
@@ -49,14 +50,6 @@ fn peak_rss_mib(pid: u32) -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
-}
-
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let k = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[k.min(sorted.len() - 1)]
 }
 
 /// Runs the benchmark.

@@ -148,12 +148,27 @@ pub struct ReplayArgs {
     /// Seed of the policy's random choices.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// How the goals go out: one PoseStamped per drone on
+    /// `{namespace}/cf{i}/goal_pose`, or one PoseArray for the whole swarm on
+    /// `{namespace}/goals` (a message a tick instead of one per drone: for large
+    /// swarms; the twin takes both).
+    #[arg(long, value_enum, default_value_t = GoalsOut::PerDrone)]
+    pub goals: GoalsOut,
     /// No progress lines on stderr.
     #[arg(long)]
     pub quiet: bool,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// How `replay` publishes its goals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GoalsOut {
+    /// `{namespace}/cf{i}/goal_pose`, PoseStamped, one per drone.
+    PerDrone,
+    /// `{namespace}/goals`, one PoseArray, `poses[i]` for `cf{i+1}`.
+    Swarm,
 }
 
 /// `swarmtwin demo`.
@@ -366,12 +381,16 @@ pub enum BenchWhich {
     Observer,
     /// MA-GAIL throughput at 3, 10, 30 and 100 agents (minutes at 100).
     Magail,
+    /// The replay node's control tick at 3 and 100 agents, goals published over
+    /// loopback DDS (opens DDS sockets on a private domain, discovery on loopback).
+    Replay,
 }
 
 /// `swarmtwin bench`
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// The benchmark; all of them when left out.
+    /// The benchmark; all of them when left out (about 10 minutes here; `observer`
+    /// and `replay` open DDS sockets on a private domain kept on loopback).
     #[arg(value_enum)]
     pub which: Option<BenchWhich>,
     /// Environments stepped side by side in the control-layer benchmark.
@@ -398,6 +417,9 @@ pub struct BenchArgs {
     /// Seconds `bench observer` publishes for.
     #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
     pub observer_seconds: f64,
+    /// Control ticks timed at each swarm size by `bench replay`.
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u32).range(10..=1_000_000))]
+    pub ticks: u32,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     pub json: bool,

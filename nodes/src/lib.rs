@@ -4,6 +4,7 @@
 pub mod bags_cmd;
 pub mod bench;
 pub mod bench_observer;
+pub mod bench_replay;
 pub mod cli;
 pub mod demo;
 pub mod eval;
@@ -96,4 +97,13 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Cli, 
             }
         },
     }
+}
+
+/// The `q` quantile (0 to 1) of ascending `sorted`, nearest rank; NaN when empty.
+pub(crate) fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[k.min(sorted.len() - 1)]
 }

@@ -273,8 +273,8 @@ pub fn save_magail_checkpoint(
             .zip(&checkpoint.disc_optims)
             .enumerate()
         {
-            write_atomic(&dir.join(format!("disc_{k}.bpk")), net)?;
-            write_atomic(&dir.join(format!("disc_optim_{k}.bin")), optim)?;
+            write_atomic(&dir.join(format!("disc_block_{k}.bpk")), net)?;
+            write_atomic(&dir.join(format!("disc_block_optim_{k}.bin")), optim)?;
         }
         write_atomic(&dir.join("learner.bin"), &f32_bytes(&checkpoint.learner))?;
         if let Some(best) = &checkpoint.best_record {
@@ -322,14 +322,22 @@ pub fn load_magail_checkpoint(
             dir.join("state.json").display()
         )
     })?;
-    let count = (0..)
-        .take_while(|k| dir.join(format!("disc_{k}.bpk")).exists())
+    if dir.join("disc_0.bpk").exists() {
+        anyhow::bail!(
+            "{}: this checkpoint keeps one file per discriminator, as swarmtwin did before its \
+             discriminators became one grouped network; it cannot be resumed by this version: \
+             start the run again without --resume",
+            dir.display()
+        );
+    }
+    let blocks = (0..)
+        .take_while(|k| dir.join(format!("disc_block_{k}.bpk")).exists())
         .count();
-    let mut discriminators = Vec::new();
-    let mut disc_optims = Vec::new();
-    for k in 0..count {
-        discriminators.push(read(&format!("disc_{k}.bpk"))?);
-        disc_optims.push(read(&format!("disc_optim_{k}.bin"))?);
+    let mut discriminators = Vec::with_capacity(blocks);
+    let mut disc_optims = Vec::with_capacity(blocks);
+    for k in 0..blocks {
+        discriminators.push(read(&format!("disc_block_{k}.bpk"))?);
+        disc_optims.push(read(&format!("disc_block_optim_{k}.bin"))?);
     }
     let learner = f32_rows(&read("learner.bin")?, &dir.join("learner.bin"))?;
     let best_record = if state.best.is_some() {

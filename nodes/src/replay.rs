@@ -21,23 +21,23 @@ use nalgebra::Vector3;
 use ros2_client::{Publisher, Subscription};
 use serde::Serialize;
 use swarm_bags::pool::{pose_message, pose_topic};
-use swarm_learn::distance::{FeatureReference, demonstration_rows};
+use swarm_learn::distance::{FeatureReference, RunningProjection, demonstration_rows};
 use swarm_learn::eval::{NeuralPolicy, evaluate_model, normalized};
 use swarm_learn::model::PolicyModel;
 use swarm_msgs::builtin_interfaces::Time;
 use swarm_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use swarm_msgs::geometry_msgs::{Point, Pose, PoseStamped, Vector3 as MsgVector3};
+use swarm_msgs::geometry_msgs::{Point, Pose, PoseArray, PoseStamped, Vector3 as MsgVector3};
 use swarm_msgs::std_msgs::{ColorRGBA, Header};
 use swarm_msgs::visualization_msgs::{Marker, MarkerArray};
 use swarm_sim::{
     Cell, GridMap, Init, MotionWorld, Policy, RandomPolicy, Rng, Scenario, VecEnv, run_episodes,
 };
 
-use crate::cli::{PoseSourceArgs, ReplayArgs};
+use crate::cli::{GoalsOut, PoseSourceArgs, ReplayArgs};
 use crate::figures::{HeatMap, TracePanel, heat_maps, traces};
 use crate::model_io::load_model;
 use crate::plot::{Series, line_charts};
-use crate::twin::{goal_topic, namespace, twin_pose_topic};
+use crate::twin::{goal_topic, namespace, swarm_goal_topic, twin_pose_topic};
 use crate::{ros, shipped};
 
 /// The metrics topic.
@@ -116,6 +116,12 @@ pub struct ReplayReport {
     pub coverage_overlap_random: f64,
     /// Goal messages published.
     pub goals_published: u64,
+    /// Control ticks timed (the twin's cells in, every drone's goal published).
+    pub ticks: usize,
+    /// Median milliseconds of a control tick.
+    pub tick_p50_ms: f64,
+    /// 99th percentile milliseconds of a control tick.
+    pub tick_p99_ms: f64,
     /// Whether SIGINT/SIGTERM cut the replay short.
     pub interrupted: bool,
     /// The report folder.
@@ -176,6 +182,18 @@ pub fn coverage(scenario: &Scenario, tracks: &[Track]) -> Vec<f64> {
 /// `sum min(p, q)`: 1 when two visit distributions agree, 0 when disjoint.
 pub fn overlap(p: &[f64], q: &[f64]) -> f64 {
     p.iter().zip(q).map(|(a, b)| a.min(*b)).sum()
+}
+
+/// The cohesion-feature pairs of a track's last step, `(f_{t-1}, f_t)` per
+/// agent (none while it has one step).
+fn last_pair_rows(scenario: &Scenario, track: &[Vec<Cell>]) -> anyhow::Result<Vec<f32>> {
+    if track.len() < 2 {
+        return Ok(Vec::new());
+    }
+    Ok(demonstration_rows(
+        scenario,
+        &[track[track.len() - 2..].to_vec()],
+    )?)
 }
 
 /// The feature distance from `tracks` to `reference` (both need two steps).
@@ -268,6 +286,20 @@ impl<'a> Planner<'a> {
     }
 }
 
+/// The planner's next goals from where the twin stands: positions to send, and
+/// how many goals [`safe_goals`] held.
+pub fn next_goals(
+    planner: &mut Planner<'_>,
+    world: &MotionWorld,
+    here: &[Cell],
+) -> anyhow::Result<(Vec<Vector3<f64>>, usize)> {
+    let (cells, replaced) = safe_goals(world.map(), here, &planner.plan()?);
+    Ok((
+        cells.iter().map(|&c| world.goal_position(c)).collect(),
+        replaced,
+    ))
+}
+
 /// Goal cells that are on the grid and at most one cell (a king's move) from
 /// where each drone stands; anything else is replaced by the drone's own cell.
 /// Returns the goals and how many were replaced (the planner's moves never
@@ -297,16 +329,78 @@ struct Target {
     cells: Track,
 }
 
+/// Where the goals go: a topic per drone, or one for the swarm.
+pub enum GoalPublisher {
+    /// `{namespace}/cf{i}/goal_pose`.
+    PerDrone(Vec<Publisher<PoseStamped>>),
+    /// `{namespace}/goals`.
+    Swarm(Box<Publisher<PoseArray>>),
+}
+
+impl GoalPublisher {
+    /// Publishers for `n` drones under `ns`.
+    pub fn new(
+        node: &mut ros2_client::Node,
+        ns: &str,
+        n: usize,
+        how: GoalsOut,
+    ) -> anyhow::Result<Self> {
+        let qos = ros::reliable(10);
+        Ok(match how {
+            GoalsOut::PerDrone => Self::PerDrone(
+                (0..n)
+                    .map(|i| ros::publisher::<PoseStamped>(node, &goal_topic(ns, i), &qos))
+                    .collect::<anyhow::Result<_>>()?,
+            ),
+            GoalsOut::Swarm => Self::Swarm(Box::new(ros::publisher::<PoseArray>(
+                node,
+                &swarm_goal_topic(ns),
+                &qos,
+            )?)),
+        })
+    }
+
+    /// Publishes `goals` (drone `i`'s at `i`), stamped now; returns how many
+    /// goals went out.
+    pub fn publish(&self, goals: &[Vector3<f64>]) -> u64 {
+        let stamp = ros::now_ns();
+        match self {
+            Self::PerDrone(publishers) => publishers
+                .iter()
+                .zip(goals)
+                .filter(|(p, g)| p.publish(pose_message(stamp, g.x, g.y, g.z)).is_ok())
+                .count() as u64,
+            Self::Swarm(publisher) => {
+                let array = PoseArray {
+                    header: Header {
+                        stamp: Time::from_nanos(stamp),
+                        frame_id: "world".into(),
+                    },
+                    poses: goals
+                        .iter()
+                        .map(|g| pose_message(stamp, g.x, g.y, g.z).pose)
+                        .collect(),
+                };
+                if publisher.publish(array).is_ok() {
+                    goals.len() as u64
+                } else {
+                    0
+                }
+            }
+        }
+    }
+}
+
 /// The ROS side: goal publishers, pose subscriptions, metrics and markers.
 struct Link {
-    goals: Vec<Publisher<PoseStamped>>,
+    goals: GoalPublisher,
     twin: Vec<Subscription<PoseStamped>>,
     live: Vec<Subscription<PoseStamped>>,
     metrics: Publisher<DiagnosticArray>,
     markers: Publisher<MarkerArray>,
     twin_at: Vec<Option<Vector3<f64>>>,
     live_at: Vec<Option<Vector3<f64>>>,
-    current_goals: Vec<PoseStamped>,
+    current_goals: Vec<Vector3<f64>>,
     published: u64,
     stop: Arc<AtomicBool>,
 }
@@ -334,20 +428,12 @@ impl Link {
     }
 
     fn send_goals(&mut self, goals: &[Vector3<f64>]) {
-        let stamp = ros::now_ns();
-        self.current_goals = goals
-            .iter()
-            .map(|g| pose_message(stamp, g.x, g.y, g.z))
-            .collect();
+        self.current_goals = goals.to_vec();
         self.republish();
     }
 
     fn republish(&mut self) {
-        for (publisher, goal) in self.goals.iter().zip(&self.current_goals) {
-            if publisher.publish(goal.clone()).is_ok() {
-                self.published += 1;
-            }
-        }
+        self.published += self.goals.publish(&self.current_goals);
     }
 
     /// Waits `wall`, reading poses and resending the goals every 100 ms.
@@ -553,6 +639,10 @@ fn summary_text(r: &ReplayReport) -> String {
         f(r.observed_normalized),
         f(r.return_ratio)
     ));
+    println(format!(
+        "  control tick (twin's cells in, goals out): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
+        r.tick_p50_ms, r.tick_p99_ms, r.ticks
+    ));
     println(format!("  report: {}", r.report_dir));
     out
 }
@@ -644,6 +734,8 @@ struct Flown {
     per_episode: Vec<EpisodeReport>,
     metrics: Vec<StepMetrics>,
     published: u64,
+    /// Milliseconds of each control tick, the twin's cells in to the goals out.
+    ticks_ms: Vec<f64>,
 }
 
 async fn fly(
@@ -659,9 +751,7 @@ async fn fly(
     let n = scenario.n_agents();
     let qos = ros::reliable(10);
     let mut link = Link {
-        goals: (0..n)
-            .map(|i| ros::publisher::<PoseStamped>(&mut node, &goal_topic(ns, i), &qos))
-            .collect::<anyhow::Result<_>>()?,
+        goals: GoalPublisher::new(&mut node, ns, n, args.goals)?,
         twin: (0..n)
             .map(|i| ros::subscription::<PoseStamped>(&mut node, &twin_pose_topic(ns, i), &qos))
             .collect::<anyhow::Result<_>>()?,
@@ -711,6 +801,13 @@ async fn fly(
     } else {
         targets.len()
     };
+    // Every feature pair so far of both swarms, kept projected (the distance at
+    // each step then costs the step's rows, not all of them again).
+    let pair_dim = 2 * scenario.feature_dim();
+    let (mut observed_rows, mut twin_rows) = (
+        RunningProjection::new(pair_dim, 0),
+        RunningProjection::new(pair_dim, 0),
+    );
     let mut flown = Flown {
         observed: Vec::new(),
         twin: Vec::new(),
@@ -718,6 +815,7 @@ async fn fly(
         per_episode: Vec::new(),
         metrics: Vec::new(),
         published: 0,
+        ticks_ms: Vec::new(),
     };
     for k in 0..episodes {
         if link.stopped() {
@@ -775,22 +873,30 @@ async fn fly(
             .collect();
         let mut off_plan = 0;
         let mut step = 0;
-        while !planner.done() && !link.stopped() {
-            let here = twin_track.last().cloned().unwrap_or_default();
-            let (cells, replaced) = safe_goals(&map, &here, &planner.plan()?);
+        let (goals, mut replaced) = next_goals(&mut planner, &world, &twin_start)?;
+        link.send_goals(&goals);
+        while !link.stopped() {
             if replaced > 0 {
                 eprintln!(
                     "replay: warning: {replaced} goal(s) were not one cell from their drone; held instead"
                 );
             }
-            let goals: Vec<Vector3<f64>> = cells.iter().map(|&c| world.goal_position(c)).collect();
-            link.send_goals(&goals);
             link.wait(period).await;
             step += 1;
+            // The control tick, from the twin's cells to the next goals sent;
+            // everything else (tracks, metrics, markers) waits until after it.
+            let seen = Instant::now();
             let twin_now =
                 cells_of(&map, &link.twin_at).context("the twin's poses left the arena")?;
             if !planner.arrived(&twin_now)? {
                 off_plan += 1;
+            }
+            let more = !planner.done();
+            if more {
+                let (goals, held) = next_goals(&mut planner, &world, &twin_now)?;
+                link.send_goals(&goals);
+                flown.ticks_ms.push(seen.elapsed().as_secs_f64() * 1e3);
+                replaced = held;
             }
             twin_track.push(twin_now);
             for (trail, p) in positions.iter_mut().zip(&link.twin_at) {
@@ -805,7 +911,9 @@ async fn fly(
                     trail.push(world.goal_position(cell));
                 }
                 observed_track.push(c);
+                observed_rows.push(&last_pair_rows(scenario, &observed_track)?)?;
             }
+            twin_rows.push(&last_pair_rows(scenario, &twin_track)?)?;
             // Earlier episodes and this one so far: the current tracks join the
             // flown ones for the measurement and leave again.
             flown.observed.push(observed_track);
@@ -819,7 +927,7 @@ async fn fly(
                         scenario,
                         flown.observed.last().map_or(&[][..], |t| t),
                     )?,
-                    feature_distance: feature_distance(scenario, &flown.observed, &flown.twin)?,
+                    feature_distance: observed_rows.distance(&twin_rows),
                     coverage_overlap: overlap(
                         &coverage(scenario, &flown.observed),
                         &coverage(scenario, &flown.twin),
@@ -837,6 +945,9 @@ async fn fly(
                 &observed_positions,
             ));
             flown.metrics.push(m);
+            if !more {
+                break;
+            }
         }
         let (twin_return, observed_return) = (
             track_return(scenario, &twin_track)?,
@@ -900,6 +1011,8 @@ fn summarise(
             .map(|e| f64::from(e.episode_return))
             .collect::<Vec<_>>(),
     );
+    let mut ticks = flown.ticks_ms.clone();
+    ticks.sort_by(f64::total_cmp);
     // A scenario without a shipped expert has no 1 on the scale.
     let expert_mean = match shipped::expert(&scenario.name) {
         Ok((expert, _)) => Some(mean(
@@ -947,6 +1060,9 @@ fn summarise(
         coverage_overlap_twin: overlap(&observed_cov, &coverage(scenario, &flown.twin)),
         coverage_overlap_random: overlap(&observed_cov, &coverage(scenario, &random_tracks)),
         goals_published: flown.published,
+        ticks: flown.ticks_ms.len(),
+        tick_p50_ms: crate::percentile(&ticks, 0.5),
+        tick_p99_ms: crate::percentile(&ticks, 0.99),
         interrupted,
         report_dir: args.out.display().to_string(),
         per_episode: flown.per_episode.clone(),
@@ -1068,6 +1184,41 @@ fn figures(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The distance replay keeps step by step is the one measured on the whole
+    /// tracks at the end.
+    #[test]
+    fn the_running_feature_distance_is_the_whole_tracks_one() {
+        let scenario = Scenario::resolve("homing").unwrap();
+        let tracks: Vec<Track> =
+            run_episodes(&scenario, &mut RandomPolicy, 3, 11, &Init::Random, true)
+                .unwrap()
+                .into_iter()
+                .filter_map(|e| e.cells)
+                .collect();
+        let (observed, twin) = (&tracks[..2], &tracks[2..]);
+        let dim = 2 * scenario.feature_dim();
+        let (mut o, mut t) = (
+            RunningProjection::new(dim, 0),
+            RunningProjection::new(dim, 0),
+        );
+        for track in observed {
+            for step in 1..=track.len() {
+                o.push(&last_pair_rows(&scenario, &track[..step]).unwrap())
+                    .unwrap();
+            }
+        }
+        for step in 1..=twin[0].len() {
+            t.push(&last_pair_rows(&scenario, &twin[0][..step]).unwrap())
+                .unwrap();
+        }
+        let whole = feature_distance(&scenario, observed, twin)
+            .unwrap()
+            .unwrap();
+        let running = o.distance(&t).unwrap();
+        assert!((whole - running).abs() < 1e-6, "{whole} vs {running}");
+        assert!(whole > 0.0);
+    }
 
     /// Over many steps, with the twin sometimes not arriving, every goal the
     /// planner makes is on the grid, one cell at most from its drone, and inside

@@ -1,6 +1,7 @@
 //! `swarmtwin twin`: the twin swarm. Drones of the motion layer take off from
 //! seeded start cells and fly to the goals that arrive on
-//! `{namespace}/cf{i}/goal_pose`; the node publishes `{namespace}/cf{i}/pose` at
+//! `{namespace}/cf{i}/goal_pose` (or all at once, as a PoseArray on
+//! `{namespace}/goals`); the node publishes `{namespace}/cf{i}/pose` at
 //! the pose rate of simulated time. A goal outside the geofence is clamped and
 //! logged, a goal with a NaN or infinite value is rejected, counted and logged,
 //! and a drone whose goals stop arriving for `--watchdog` seconds holds where it
@@ -15,7 +16,7 @@ use nalgebra::Vector3;
 use ros2_client::Gid;
 use serde::Serialize;
 use swarm_bags::pool::{pose_message, pose_topic};
-use swarm_msgs::geometry_msgs::PoseStamped;
+use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
 use swarm_sim::motion::ticks_for;
 use swarm_sim::{Cell, MotionWorld, Rng, Scenario, VecEnv};
 use tokio::sync::mpsc;
@@ -42,6 +43,12 @@ pub fn namespace(ns: &str) -> anyhow::Result<String> {
 /// `{namespace}/cf{i+1}/goal_pose`.
 pub fn goal_topic(namespace: &str, agent: usize) -> String {
     format!("{namespace}/cf{}/goal_pose", agent + 1)
+}
+
+/// `{namespace}/goals`: every drone's goal in one PoseArray, `poses[i]` for
+/// `cf{i+1}` (one message a tick instead of one per drone, for large swarms).
+pub fn swarm_goal_topic(namespace: &str) -> String {
+    format!("{namespace}/goals")
 }
 
 /// `{namespace}/cf{i+1}/pose`.
@@ -79,10 +86,48 @@ struct Goal {
     from: Gid,
 }
 
+/// What the goal listeners pass on: a goal, or a swarm goal array of the wrong
+/// length (with its length).
+enum Incoming {
+    Goal(Goal),
+    BadArray(usize),
+}
+
+async fn listen_swarm(
+    sub: ros2_client::Subscription<PoseArray>,
+    drones: usize,
+    tx: mpsc::UnboundedSender<Incoming>,
+) {
+    let stream = sub.async_stream();
+    futures::pin_mut!(stream);
+    while let Some(item) = stream.next().await {
+        let sent = match item {
+            Ok((msg, info)) if msg.poses.len() == drones => {
+                let from = info.publisher_gid();
+                msg.poses.iter().enumerate().all(|(drone, pose)| {
+                    let msg = PoseStamped {
+                        header: msg.header.clone(),
+                        pose: *pose,
+                    };
+                    tx.send(Incoming::Goal(Goal { drone, msg, from })).is_ok()
+                })
+            }
+            Ok((msg, _)) => tx.send(Incoming::BadArray(msg.poses.len())).is_ok(),
+            Err(e) => {
+                eprintln!("twin: warning: a swarm goal array did not decode: {e:?}");
+                true
+            }
+        };
+        if !sent {
+            break;
+        }
+    }
+}
+
 async fn listen(
     sub: ros2_client::Subscription<PoseStamped>,
     drone: usize,
-    tx: mpsc::UnboundedSender<Goal>,
+    tx: mpsc::UnboundedSender<Incoming>,
 ) {
     let stream = sub.async_stream();
     futures::pin_mut!(stream);
@@ -90,7 +135,7 @@ async fn listen(
         match item {
             Ok((msg, info)) => {
                 let from = info.publisher_gid();
-                if tx.send(Goal { drone, msg, from }).is_err() {
+                if tx.send(Incoming::Goal(Goal { drone, msg, from })).is_err() {
                     break;
                 }
             }
@@ -216,6 +261,18 @@ impl TwinCore {
         }
     }
 
+    /// Refuses a swarm goal array that does not hold one pose per drone.
+    pub fn bad_array(&mut self, poses: usize) {
+        self.counts.rejected += 1;
+        let c = self.counts.rejected;
+        if c <= 5 || c.is_power_of_two() {
+            eprintln!(
+                "twin: warning: rejected a swarm goal array of {poses} poses: this twin flies {} drones, one pose each, in order ({c} rejected so far)",
+                self.last_goal.len()
+            );
+        }
+    }
+
     /// Applies one goal for `drone` received at `now`.
     pub fn goal(&mut self, drone: usize, msg: &PoseStamped, now: Instant) {
         let p = msg.pose.position;
@@ -320,6 +377,9 @@ async fn serve(
             ros::subscription::<PoseStamped>(&mut node, &goal_topic(ns, i), &ros::reliable(10))?;
         tokio::spawn(listen(sub, i, tx.clone()));
     }
+    let swarm =
+        ros::subscription::<PoseArray>(&mut node, &swarm_goal_topic(ns), &ros::reliable(10))?;
+    tokio::spawn(listen_swarm(swarm, n, tx.clone()));
     drop(tx);
     let writers = Writers::default();
     if let Commander::Node(_) = &commander {
@@ -347,7 +407,7 @@ async fn serve(
     let pose_period_s = per_pose as f64 * config.dt_s();
     if !args.quiet {
         eprintln!(
-            "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose from {}, {}x real time",
+            "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose or {ns}/goals from {}, {}x real time",
             scenario.name,
             match &commander {
                 Commander::Anyone => "any node".to_string(),
@@ -384,7 +444,14 @@ async fn serve(
             break;
         }
         let now = Instant::now();
-        while let Ok(goal) = rx.try_recv() {
+        while let Ok(incoming) = rx.try_recv() {
+            let goal = match incoming {
+                Incoming::Goal(goal) => goal,
+                Incoming::BadArray(poses) => {
+                    twin.bad_array(poses);
+                    continue;
+                }
+            };
             match &commander {
                 Commander::Anyone => twin.goal(goal.drone, &goal.msg, now),
                 Commander::Node(allowed) => {
@@ -420,6 +487,19 @@ mod tests {
         assert!(namespace("/tw in").is_err());
         assert_eq!(goal_topic("/twin", 0), "/twin/cf1/goal_pose");
         assert_eq!(twin_pose_topic("", 2), "/cf3/pose");
+    }
+
+    #[test]
+    fn a_swarm_goal_array_of_the_wrong_length_is_rejected() {
+        let s = Scenario::resolve("aggregation").unwrap();
+        let starts = start_cells(&s, 1);
+        let mut twin = TwinCore::new(&s, &starts, Duration::from_millis(500)).unwrap();
+        let before: Vec<_> = twin.world.drones().iter().map(|d| d.goal).collect();
+        twin.bad_array(2);
+        assert_eq!(twin.counts.rejected, 1);
+        assert_eq!(twin.counts.goals, 0);
+        let after: Vec<_> = twin.world.drones().iter().map(|d| d.goal).collect();
+        assert_eq!(before, after, "no drone was sent anywhere");
     }
 
     #[test]

@@ -290,6 +290,8 @@ fn replay_flies_beside_the_live_swarm() {
             "1",
             "--time-scale",
             "200",
+            "--goals",
+            "swarm",
             "--out",
             s(&report_dir),
             "--json",
@@ -302,16 +304,31 @@ fn replay_flies_beside_the_live_swarm() {
     assert_eq!(report["against"], "live");
     assert_eq!(report["episodes"], 1);
     assert_eq!(report["metrics"].as_array().unwrap().len(), 50);
+    // Every tick after the first goals was timed; the goals went out as one
+    // PoseArray a tick, and the twin flew them (few steps off plan).
+    assert_eq!(report["ticks"], 49, "{report}");
+    assert!(report["tick_p99_ms"].as_f64().unwrap() > 0.0);
+    let off_plan = report["per_episode"][0]["off_plan_steps"].as_u64().unwrap();
+    assert!(off_plan < 10, "{off_plan} of 50 steps off plan: {report}");
     assert_eq!(
         report["per_episode"][0]["start"].as_array().unwrap().len(),
         3
     );
     assert!(report["feature_distance_twin"].is_number(), "{report}");
     assert!(report_dir.join("metrics.png").is_file());
-    for node in [twin, swarm] {
-        let out = interrupt(node, Duration::from_secs(10));
-        assert!(out.status.success(), "{}", stderr(&out));
-    }
+    let twin_out = interrupt(twin, Duration::from_secs(10));
+    assert!(twin_out.status.success(), "{}", stderr(&twin_out));
+    let said = stderr(&twin_out);
+    let goals: u64 = said
+        .split("stopped: ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    // 49 ticks of 3 goals, and the heartbeats between them.
+    assert!(goals >= 147, "the twin took {goals} goals: {said}");
+    let out = interrupt(swarm, Duration::from_secs(10));
+    assert!(out.status.success(), "{}", stderr(&out));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

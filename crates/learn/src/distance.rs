@@ -16,6 +16,7 @@ use crate::magail::expert_features;
 use crate::mappo::record_bytes;
 use crate::model::AgentNets;
 use crate::nets::Mlp;
+use crate::tensors::{matrix, values};
 
 /// Directions the rows are projected on.
 pub const PROJECTIONS: usize = 64;
@@ -36,21 +37,16 @@ impl FeatureReference {
     /// The reference for `rows` (`[row][dim]`, flat), with directions from `seed`.
     pub fn new(rows: &[f32], dim: usize, seed: u64) -> Result<Self, LearnError> {
         check(rows, dim)?;
-        let mut rng = Rng::stream(seed, 0x5157);
-        let mut directions = Vec::with_capacity(PROJECTIONS * dim);
-        for _ in 0..PROJECTIONS {
-            // A Gaussian vector, normalised, is uniform on the sphere.
-            let v: Vec<f32> = (0..dim).map(|_| gaussian(&mut rng)).collect();
-            let norm = v.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
-            directions.extend(v.iter().map(|x| x / norm));
+        let directions = directions(dim, seed);
+        let mut lines = project(&directions, dim, rows)?;
+        for line in &mut lines {
+            line.sort_unstable_by(f32::total_cmp);
         }
-        let mut reference = Self {
+        Ok(Self {
             dim,
+            quantiles: quantiles(&lines),
             directions,
-            quantiles: Vec::new(),
-        };
-        reference.quantiles = reference.project_quantiles(rows);
-        Ok(reference)
+        })
     }
 
     /// Length of a row.
@@ -61,36 +57,147 @@ impl FeatureReference {
     /// The sliced Wasserstein-1 distance from `rows` to the reference.
     pub fn distance(&self, rows: &[f32]) -> Result<f64, LearnError> {
         check(rows, self.dim)?;
-        let theirs = self.project_quantiles(rows);
-        let total: f64 = theirs
-            .iter()
-            .zip(&self.quantiles)
-            .map(|(a, b)| f64::from((a - b).abs()))
-            .sum();
-        Ok(total / (PROJECTIONS * QUANTILES) as f64)
-    }
-
-    fn project_quantiles(&self, rows: &[f32]) -> Vec<f32> {
-        let n = rows.len() / self.dim;
-        let mut out = Vec::with_capacity(PROJECTIONS * QUANTILES);
-        let mut line = vec![0.0f32; n];
-        for d in self.directions.chunks_exact(self.dim) {
-            for (slot, row) in line.iter_mut().zip(rows.chunks_exact(self.dim)) {
-                *slot = row.iter().zip(d).map(|(x, w)| x * w).sum();
-            }
+        let mut lines = project(&self.directions, self.dim, rows)?;
+        for line in &mut lines {
             line.sort_unstable_by(f32::total_cmp);
-            for q in 0..QUANTILES {
-                // The midpoint quantile (q + 1/2) / Q, linearly interpolated.
-                let pos = (q as f64 + 0.5) / QUANTILES as f64 * n as f64 - 0.5;
-                let pos = pos.clamp(0.0, (n - 1) as f64);
-                let (lo, frac) = (pos.floor() as usize, pos.fract() as f32);
-                let hi = (lo + 1).min(n - 1);
-                out.push(line[lo] + (line[hi] - line[lo]) * frac);
-            }
         }
-        out
+        Ok(mean_gap(&quantiles(&lines), &self.quantiles))
     }
 }
+
+/// A set of rows that grows, kept projected and sorted along each direction, so
+/// its distance to another such set costs the new rows' projections and a merge,
+/// not a pass over every row so far (what `replay` measures at every step).
+#[derive(Debug, Clone)]
+pub struct RunningProjection {
+    dim: usize,
+    directions: Vec<f32>,
+    /// `[direction]`: every row's projection, ascending.
+    lines: Vec<Vec<f32>>,
+}
+
+impl RunningProjection {
+    /// An empty set of rows of `dim` values, with the directions of a
+    /// [`FeatureReference`] made with the same `seed`.
+    pub fn new(dim: usize, seed: u64) -> Self {
+        Self {
+            dim,
+            directions: directions(dim, seed),
+            lines: vec![Vec::new(); PROJECTIONS],
+        }
+    }
+
+    /// Rows so far.
+    pub fn len(&self) -> usize {
+        self.lines.first().map_or(0, Vec::len)
+    }
+
+    /// Whether no row was pushed.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Adds `rows` (`[row][dim]`, flat).
+    pub fn push(&mut self, rows: &[f32]) -> Result<(), LearnError> {
+        if rows.is_empty() {
+            return Ok(());
+        }
+        check(rows, self.dim)?;
+        for (line, mut new) in self
+            .lines
+            .iter_mut()
+            .zip(project(&self.directions, self.dim, rows)?)
+        {
+            new.sort_unstable_by(f32::total_cmp);
+            let old = std::mem::take(line);
+            let mut merged = Vec::with_capacity(old.len() + new.len());
+            let (mut a, mut b) = (old.iter().peekable(), new.iter().peekable());
+            while let (Some(&&x), Some(&&y)) = (a.peek(), b.peek()) {
+                if x.total_cmp(&y).is_le() {
+                    merged.push(x);
+                    a.next();
+                } else {
+                    merged.push(y);
+                    b.next();
+                }
+            }
+            merged.extend(a);
+            merged.extend(b);
+            *line = merged;
+        }
+        Ok(())
+    }
+
+    /// The sliced Wasserstein-1 distance between the two sets (which must share
+    /// a row length and a seed); none while either is empty.
+    pub fn distance(&self, other: &Self) -> Option<f64> {
+        if self.is_empty() || other.is_empty() || self.dim != other.dim {
+            return None;
+        }
+        Some(mean_gap(&quantiles(&self.lines), &quantiles(&other.lines)))
+    }
+}
+
+/// [`PROJECTIONS`] seeded unit directions in `dim` dimensions, `[direction][dim]`.
+fn directions(dim: usize, seed: u64) -> Vec<f32> {
+    let mut rng = Rng::stream(seed, 0x5157);
+    let mut directions = Vec::with_capacity(PROJECTIONS * dim);
+    for _ in 0..PROJECTIONS {
+        // A Gaussian vector, normalised, is uniform on the sphere.
+        let v: Vec<f32> = (0..dim).map(|_| gaussian(&mut rng)).collect();
+        let norm = v.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
+        directions.extend(v.iter().map(|x| x / norm));
+    }
+    directions
+}
+
+/// Every row's projection on each direction, `[direction][row]`, unsorted.
+fn project(directions: &[f32], dim: usize, rows: &[f32]) -> Result<Vec<Vec<f32>>, LearnError> {
+    let n = rows.len() / dim.max(1);
+    // One matrix product, `[rows, dim] x [dim, directions]`, a block of rows at a
+    // time (a scalar dot product per row and direction cost 30 times as much at
+    // 100 agents, and a whole copy of the rows as a tensor would double their
+    // memory).
+    let device = crate::backend::inference_device();
+    let directions = matrix(directions.to_vec(), PROJECTIONS, dim, &device).transpose();
+    let mut lines: Vec<Vec<f32>> = (0..PROJECTIONS).map(|_| Vec::with_capacity(n)).collect();
+    for block in rows.chunks(BLOCK_ROWS * dim) {
+        let m = block.len() / dim;
+        let projected = values(matrix(block.to_vec(), m, dim, &device).matmul(directions.clone()))?;
+        for row in projected.chunks_exact(PROJECTIONS) {
+            for (line, &x) in lines.iter_mut().zip(row) {
+                line.push(x);
+            }
+        }
+    }
+    Ok(lines)
+}
+
+/// The [`QUANTILES`] midpoint quantiles of each ascending line, flat.
+fn quantiles(lines: &[Vec<f32>]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(lines.len() * QUANTILES);
+    for line in lines {
+        let n = line.len();
+        for q in 0..QUANTILES {
+            // The midpoint quantile (q + 1/2) / Q, linearly interpolated.
+            let pos = (q as f64 + 0.5) / QUANTILES as f64 * n as f64 - 0.5;
+            let pos = pos.clamp(0.0, n.saturating_sub(1) as f64);
+            let (lo, frac) = (pos.floor() as usize, pos.fract() as f32);
+            let hi = (lo + 1).min(n.saturating_sub(1));
+            out.push(line[lo] + (line[hi] - line[lo]) * frac);
+        }
+    }
+    out
+}
+
+/// The mean absolute gap between matching quantiles.
+fn mean_gap(a: &[f32], b: &[f32]) -> f64 {
+    let total: f64 = a.iter().zip(b).map(|(x, y)| f64::from((x - y).abs())).sum();
+    total / (PROJECTIONS * QUANTILES) as f64
+}
+
+/// Rows projected at a time.
+const BLOCK_ROWS: usize = 4096;
 
 /// The behaviour of a policy as the distance sees it: the cohesion-feature pairs
 /// `(f_t, f_{t+1})` of every agent and step of `episodes` episodes from `init`.
@@ -307,6 +414,29 @@ mod tests {
         // A shift of s along every axis moves the projection on a unit direction
         // w by s * sum(w): mean |sum(w)| for uniform w in 3-D is about 0.92 s.
         assert!((far / 2.0 - 0.92).abs() < 0.15, "{far}");
+    }
+
+    #[test]
+    fn a_running_projection_measures_what_a_reference_does() {
+        let (a, b) = (cloud(300, 0.0, 1), cloud(200, 0.7, 2));
+        let want = FeatureReference::new(&a, 3, 0)
+            .unwrap()
+            .distance(&b)
+            .unwrap();
+        let (mut ra, mut rb) = (RunningProjection::new(3, 0), RunningProjection::new(3, 0));
+        assert_eq!(ra.distance(&rb), None);
+        // In pieces of uneven size.
+        for piece in a.chunks(3 * 17) {
+            ra.push(piece).unwrap();
+        }
+        for piece in b.chunks(3 * 50) {
+            rb.push(piece).unwrap();
+        }
+        assert_eq!(ra.len(), 300);
+        let got = ra.distance(&rb).unwrap();
+        assert!((got - want).abs() < 1e-6 * (1.0 + want), "{got} vs {want}");
+        assert!(want > 0.1, "{want}");
+        assert!(ra.push(&[1.0, 2.0]).is_err(), "a ragged row");
     }
 
     #[test]

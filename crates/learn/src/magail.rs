@@ -26,8 +26,8 @@ use crate::distance::{Snapshot, SnapshotSelector};
 use crate::mappo::{
     Checkpoint, Mappo, MappoConfig, Rollout, UpdateStats, load_record, optim_bytes, record_bytes,
 };
-use crate::nets::Mlp;
-use crate::tensors::{matrix, values};
+use crate::nets::GroupedMlp;
+use crate::tensors::values;
 
 /// What a discriminator scores.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,6 +78,11 @@ pub struct MagailConfig {
     /// the learner's old mistakes stops penalising them, and the learner drifts
     /// back into them.
     pub learner_buffer: usize,
+    /// MiB that the learner rows of all discriminators together may hold; past
+    /// it each agent keeps its newest rows. Rows grow with the swarm twice over
+    /// (more agents, longer features): 100,000 rows for each of 100 agents
+    /// would be 10 GB, where at 3 agents they are 10 MB.
+    pub learner_budget_mib: usize,
     /// Snapshots are scored from this fraction of the budget on (0 to 1)...
     pub select_from: f64,
     /// ...every this many learner episodes (0: keep the final policy only)...
@@ -113,6 +118,7 @@ impl Default for MagailConfig {
             shared_discriminator: false,
             transitions: true,
             learner_buffer: 100_000,
+            learner_budget_mib: 512,
             select_from: 0.5,
             select_every: 500,
             select_episodes: 64,
@@ -151,6 +157,7 @@ impl MagailConfig {
             ("early_every", self.early_every as usize),
             ("late_every", self.late_every as usize),
             ("select_episodes", self.select_episodes),
+            ("learner_budget_mib", self.learner_budget_mib),
         ] {
             if value == 0 {
                 return bad(field, "must be at least 1");
@@ -319,10 +326,141 @@ pub fn warm_start(
     })
 }
 
-/// The discriminators and their optimizers.
+/// Threads the discriminators train on: the heads are split into this many
+/// blocks (two, for the two cores this project targets). Heads share nothing,
+/// so the split changes the wall time, never the results.
+pub const DISC_WORKERS: usize = 2;
+
+/// Discriminator heads `first..first + net.groups()`: one grouped network, so each
+/// forward or backward pass is one batched matmul per layer for all of them, and
+/// one Adam over their parameters (elementwise, so each head trains as it would
+/// alone).
+#[derive(Clone)]
+struct Block {
+    first: usize,
+    net: GroupedMlp,
+    optim: ModuleOptimizer,
+}
+
+/// The discriminators: `n` heads (one with `shared_discriminator`) in
+/// [`DISC_WORKERS`] blocks, each trained on a thread of its own.
 struct Discriminators {
-    nets: Vec<Mlp>,
-    optims: Vec<ModuleOptimizer>,
+    blocks: Vec<Block>,
+}
+
+impl Discriminators {
+    /// `heads` heads of `sizes`, drawn from `rng` in head order (as `heads`
+    /// separate networks made one after another would be).
+    fn new(heads: usize, sizes: &[usize], rng: &mut Rng, device: &burn::tensor::Device) -> Self {
+        let per_block = heads.div_ceil(DISC_WORKERS.min(heads).max(1)).max(1);
+        let blocks = (0..heads)
+            .step_by(per_block)
+            .map(|first| Block {
+                first,
+                net: GroupedMlp::new(per_block.min(heads - first), sizes, 1.0, rng, device),
+                optim: AdamConfig::new().init(),
+            })
+            .collect();
+        Self { blocks }
+    }
+
+    fn heads(&self) -> usize {
+        self.blocks.iter().map(|b| b.net.groups()).sum()
+    }
+
+    #[cfg(test)]
+    fn head(&self, k: usize) -> Result<crate::nets::Mlp, LearnError> {
+        let block = self
+            .blocks
+            .iter()
+            .find(|b| (b.first..b.first + b.net.groups()).contains(&k))
+            .ok_or_else(|| LearnError::Shape(format!("no discriminator {k}")))?;
+        block.net.head(k - block.first)
+    }
+}
+
+/// One discriminator training of `block`: `steps` Adam steps on the mini-batches
+/// `batches` (its heads', [`draw_batches`]) of rows from `expert` and `learner`
+/// (its heads' pools). Returns how many of the last batch's rows it classified
+/// correctly, and of how many.
+#[allow(clippy::too_many_arguments)]
+fn train_block(
+    block: &mut Block,
+    batches: &[(Vec<u32>, Vec<u32>)],
+    expert: &[&[f32]],
+    learner: &[&[f32]],
+    fd: usize,
+    half: usize,
+    steps: usize,
+    lr: f64,
+) -> Result<(usize, usize), LearnError> {
+    let device = training_device();
+    let heads = block.net.groups();
+    let mut last = (0, 0);
+    for step in 0..steps {
+        let mut e_rows = Vec::with_capacity(heads * half * fd);
+        let mut l_rows = Vec::with_capacity(heads * half * fd);
+        for (k, (e_idx, l_idx)) in batches.iter().enumerate() {
+            for i in step * half..(step + 1) * half {
+                let (e, l) = (e_idx[i] as usize, l_idx[i] as usize);
+                e_rows.extend_from_slice(&expert[k][e * fd..(e + 1) * fd]);
+                l_rows.extend_from_slice(&learner[k][l * fd..(l + 1) * fd]);
+            }
+        }
+        let e: Tensor<2> = block
+            .net
+            .forward(grouped(e_rows, heads, fd, &device))
+            .squeeze_dim::<2>(2);
+        let l: Tensor<2> = block
+            .net
+            .forward(grouped(l_rows, heads, fd, &device))
+            .squeeze_dim::<2>(2);
+        if step + 1 == steps {
+            let (ev, lv) = (values(e.clone())?, values(l.clone())?);
+            let correct =
+                ev.iter().filter(|&&x| x > 0.0).count() + lv.iter().filter(|&&x| x <= 0.0).count();
+            last = (correct, ev.len() + lv.len());
+        }
+        let loss = grouped_discriminator_loss(e, l);
+        let grads = GradientsParams::from_grads(loss.backward(), &block.net);
+        block.net = block.optim.step(lr, block.net.clone(), grads);
+    }
+    Ok(last)
+}
+
+/// Each head's mini-batch row indices for every step of one training:
+/// `[head][step * half + i]` into its expert and its learner rows. Drawn head by
+/// head, expert then learner for each row, so a seed gives every head the rows it
+/// would get if the heads were trained one after another.
+fn draw_batches(
+    rng: &mut Rng,
+    pools: &[(usize, usize)],
+    steps: usize,
+    half: usize,
+) -> Vec<(Vec<u32>, Vec<u32>)> {
+    pools
+        .iter()
+        .map(|&(ne, nl)| {
+            let (mut e, mut l) = (
+                Vec::with_capacity(steps * half),
+                Vec::with_capacity(steps * half),
+            );
+            for _ in 0..steps * half {
+                e.push(rng.below(ne as u32));
+                l.push(rng.below(nl as u32));
+            }
+            (e, l)
+        })
+        .collect()
+}
+
+/// `rows` (row-major, `[groups][batch][dim]`) as a tensor.
+fn grouped(rows: Vec<f32>, groups: usize, dim: usize, device: &burn::tensor::Device) -> Tensor<3> {
+    let batch = rows.len() / (groups * dim).max(1);
+    Tensor::from_data(
+        burn::tensor::TensorData::new(rows, [groups, batch, dim]),
+        device,
+    )
 }
 
 /// `log(1 + exp(x))`, stable for large |x|.
@@ -337,14 +475,27 @@ pub fn discriminator_loss(expert_logits: Tensor<1>, learner_logits: Tensor<1>) -
     softplus(expert_logits.neg()).mean() + softplus(learner_logits).mean()
 }
 
+/// [`discriminator_loss`] of each head of `[heads, batch]` logits, summed over
+/// the heads: each head's gradient is that of its own loss.
+pub fn grouped_discriminator_loss(expert: Tensor<2>, learner: Tensor<2>) -> Tensor<1> {
+    let per_head = softplus2(expert.neg()).mean_dim(1) + softplus2(learner).mean_dim(1);
+    per_head.sum()
+}
+
+fn softplus2(x: Tensor<2>) -> Tensor<2> {
+    let relu = x.clone().clamp_min(0.0);
+    relu + (x.abs().neg().exp() + 1.0).log()
+}
+
 /// Everything needed to continue an MA-GAIL run exactly where it stopped.
 #[derive(Debug, Clone)]
 pub struct MagailCheckpoint {
     /// The generator's checkpoint.
     pub generator: Checkpoint,
-    /// Each discriminator's burn record.
+    /// The discriminators' burn records, one per block of heads (one grouped
+    /// network each, [`DISC_WORKERS`] blocks).
     pub discriminators: Vec<Vec<u8>>,
-    /// Each discriminator optimizer's state.
+    /// Each block's optimizer state.
     pub disc_optims: Vec<Vec<u8>>,
     /// The learner rows each discriminator remembers.
     pub learner: Vec<Vec<f32>>,
@@ -438,10 +589,7 @@ impl Magail {
         let mut rng = Rng::stream(seed, u64::MAX - 1);
         let count = if config.shared_discriminator { 1 } else { n };
         let h = config.disc_hidden;
-        let nets = (0..count)
-            .map(|_| Mlp::new(&[fd, h, h, 1], 1.0, &mut rng, &device))
-            .collect();
-        let optims = (0..count).map(|_| AdamConfig::new().init()).collect();
+        let discriminators = Discriminators::new(count, &[fd, h, h, 1], &mut rng, &device);
         let selector = SnapshotSelector::new(scenario, demos, config.select_episodes, seed)?
             .scheduled(&config);
         let mut generator = Mappo::new(scenario, config.mappo.clone(), seed)?;
@@ -458,7 +606,7 @@ impl Magail {
             seed,
             selector,
             generator,
-            discriminators: Discriminators { nets, optims },
+            discriminators,
             expert,
             learner: vec![Vec::new(); n],
             n_agents: n,
@@ -476,15 +624,15 @@ impl Magail {
             generator: self.generator.checkpoint()?,
             discriminators: self
                 .discriminators
-                .nets
+                .blocks
                 .iter()
-                .map(record_bytes)
+                .map(|b| record_bytes(&b.net))
                 .collect::<Result<_, _>>()?,
             disc_optims: self
                 .discriminators
-                .optims
+                .blocks
                 .iter()
-                .map(optim_bytes)
+                .map(|b| optim_bytes(&b.optim))
                 .collect::<Result<_, _>>()?,
             learner: self.learner.clone(),
             best_record: best.map(|b| b.record.clone()),
@@ -514,28 +662,33 @@ impl Magail {
         let mut me = Self::new(scenario, demos, fresh, state.seed)?;
         me.config = state.config.clone();
         me.generator = Mappo::resume(scenario, &checkpoint.generator)?;
-        let count = me.discriminators.nets.len();
-        if checkpoint.discriminators.len() != count || checkpoint.disc_optims.len() != count {
+        let blocks = &mut me.discriminators.blocks;
+        if checkpoint.discriminators.len() != blocks.len()
+            || checkpoint.disc_optims.len() != blocks.len()
+        {
             return Err(LearnError::Checkpoint(format!(
-                "the checkpoint holds {} discriminators and {} optimizer states; this run has {count}",
+                "the checkpoint holds {} blocks of discriminators and {} optimizer states; this run has {}",
                 checkpoint.discriminators.len(),
-                checkpoint.disc_optims.len()
+                checkpoint.disc_optims.len(),
+                blocks.len()
             )));
         }
-        for (k, (record, optim)) in checkpoint
-            .discriminators
-            .iter()
-            .zip(&checkpoint.disc_optims)
+        for (k, (block, (record, optim))) in blocks
+            .iter_mut()
+            .zip(
+                checkpoint
+                    .discriminators
+                    .iter()
+                    .zip(&checkpoint.disc_optims),
+            )
             .enumerate()
         {
-            let net = me.discriminators.nets[k].clone();
-            me.discriminators.nets[k] = load_record(net, record, &format!("discriminator {k}"))?;
-            me.discriminators.optims[k] = AdamConfig::new()
+            let what = format!("discriminator block {k}");
+            block.net = load_record(block.net.clone(), record, &what)?;
+            block.optim = AdamConfig::new()
                 .init()
                 .from_bytes(Bytes::from_bytes_vec(optim.clone()))
-                .map_err(|e| {
-                    LearnError::Checkpoint(format!("discriminator {k} optimizer state: {e:?}"))
-                })?;
+                .map_err(|e| LearnError::Checkpoint(format!("{what} optimizer state: {e:?}")))?;
         }
         if checkpoint.learner.len() != me.n_agents {
             return Err(LearnError::Checkpoint(format!(
@@ -577,6 +730,12 @@ impl Magail {
         &self.expert[k.min(self.expert.len() - 1)][..]
     }
 
+    /// Learner rows each agent may keep under `learner_budget_mib`.
+    pub fn learner_cap_rows(&self) -> usize {
+        let bytes = self.config.learner_budget_mib.saturating_mul(1 << 20);
+        (bytes / (self.n_agents * self.input_dim * std::mem::size_of::<f32>()).max(1)).max(1)
+    }
+
     /// The snapshot closest to the demonstrations so far (the final policy is
     /// always offered when the budget is spent).
     pub fn best(&self) -> Option<&Snapshot> {
@@ -586,26 +745,6 @@ impl Magail {
     /// Whether the budget of learner episodes is spent.
     pub fn done(&self) -> bool {
         self.episodes() >= self.config.episodes
-    }
-
-    fn disc_index(&self, agent: usize) -> usize {
-        if self.config.shared_discriminator {
-            0
-        } else {
-            agent
-        }
-    }
-
-    /// Discriminator logits for `rows` input rows of agent `agent`.
-    fn logits(&self, agent: usize, rows: &[f32]) -> Result<Vec<f32>, LearnError> {
-        let net = self.discriminators.nets[self.disc_index(agent)].valid();
-        let n = rows.len() / self.input_dim;
-        values(net.forward(matrix(
-            rows.to_vec(),
-            n,
-            self.input_dim,
-            &inference_device(),
-        )))
     }
 
     /// The rewards of the last rollout: `D_k`'s logit on agent `k`'s inputs.
@@ -622,18 +761,29 @@ impl Magail {
         inputs: &[f32],
     ) -> Result<Vec<f32>, LearnError> {
         let (fd, n) = (self.input_dim, self.n_agents);
+        let heads = self.discriminators.heads();
         let mut out = vec![0.0f32; steps * lanes];
-        for agent in 0..n {
-            let mut rows = Vec::with_capacity(steps * lanes / n * fd);
-            let mut slots = Vec::new();
-            for t in 0..steps {
-                for lane in (agent..lanes).step_by(n) {
-                    let i = t * lanes + lane;
-                    rows.extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
-                    slots.push(i);
+        for block in &self.discriminators.blocks {
+            // Head `k` scores agent `k`'s rows (every agent's with one head);
+            // lanes hold the agents in turn, so each head gets as many rows.
+            let mine = block.first..block.first + block.net.groups();
+            let mut rows = Vec::with_capacity(inputs.len() / heads * mine.len());
+            let mut slots = Vec::with_capacity(steps * lanes / heads * mine.len());
+            for agents in mine.map(|k| if heads == 1 { 0..n } else { k..k + 1 }) {
+                for t in 0..steps {
+                    for lane in 0..lanes {
+                        if agents.contains(&(lane % n)) {
+                            let i = t * lanes + lane;
+                            rows.extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
+                            slots.push(i);
+                        }
+                    }
                 }
             }
-            for (slot, logit) in slots.into_iter().zip(self.logits(agent, &rows)?) {
+            let net = block.net.valid();
+            let groups = net.groups();
+            let logits = values(net.forward(grouped(rows, groups, fd, &inference_device())))?;
+            for (slot, logit) in slots.into_iter().zip(logits) {
                 out[slot] = logit;
             }
         }
@@ -641,54 +791,56 @@ impl Magail {
     }
 
     fn train_discriminators(&mut self) -> Result<f64, LearnError> {
-        let device = training_device();
         let (fd, half) = (self.input_dim, (self.config.disc_batch / 2).max(1));
-        let mut correct = 0usize;
-        let mut total = 0usize;
-        for d in 0..self.discriminators.nets.len() {
-            // With one shared discriminator it sees every agent's learner rows.
-            let agents: Vec<usize> = if self.config.shared_discriminator {
-                (0..self.n_agents).collect()
-            } else {
-                vec![d]
-            };
-            let learner: Vec<f32> = agents
+        let heads = self.discriminators.heads();
+        let (steps, lr) = (self.config.disc_steps, self.config.disc_lr);
+        // One shared discriminator sees every agent's learner rows.
+        let everyone: Vec<f32>;
+        let learner: Vec<&[f32]> = if heads == 1 && self.n_agents > 1 {
+            everyone = self.learner.concat();
+            vec![&everyone]
+        } else {
+            self.learner.iter().map(Vec::as_slice).collect()
+        };
+        let expert: Vec<&[f32]> = (0..heads).map(|k| &self.expert[k][..]).collect();
+        let pools: Vec<(usize, usize)> = expert
+            .iter()
+            .zip(&learner)
+            .map(|(e, l)| (e.len() / fd, l.len() / fd))
+            .collect();
+        let mut accuracy = f64::NAN;
+        // Every agent gathers rows at the same pace: all heads have rows or none.
+        if pools.iter().all(|&(ne, nl)| ne > 0 && nl > 0) {
+            let batches = draw_batches(&mut self.rng, &pools, steps, half);
+            let results = std::thread::scope(|scope| {
+                let jobs: Vec<_> = self
+                    .discriminators
+                    .blocks
+                    .iter_mut()
+                    .map(|block| {
+                        let mine = block.first..block.first + block.net.groups();
+                        let (b, e, l) = (
+                            &batches[mine.clone()],
+                            &expert[mine.clone()],
+                            &learner[mine],
+                        );
+                        scope.spawn(move || train_block(block, b, e, l, fd, half, steps, lr))
+                    })
+                    .collect();
+                jobs.into_iter()
+                    .map(|job| {
+                        job.join().unwrap_or_else(|_| {
+                            Err(LearnError::Backend(
+                                "a discriminator training thread panicked".into(),
+                            ))
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })?;
+            let (correct, total) = results
                 .iter()
-                .flat_map(|&a| self.learner[a].iter().copied())
-                .collect();
-            let expert = &self.expert[agents[0]];
-            let (nl, ne) = (learner.len() / fd, expert.len() / fd);
-            if nl == 0 || ne == 0 {
-                continue;
-            }
-            for step in 0..self.config.disc_steps {
-                let mut e_rows = Vec::with_capacity(half * fd);
-                let mut l_rows = Vec::with_capacity(half * fd);
-                for _ in 0..half {
-                    let i = self.rng.below(ne as u32) as usize;
-                    e_rows.extend_from_slice(&expert[i * fd..(i + 1) * fd]);
-                    let j = self.rng.below(nl as u32) as usize;
-                    l_rows.extend_from_slice(&learner[j * fd..(j + 1) * fd]);
-                }
-                let net = &self.discriminators.nets[d];
-                let e: Tensor<1> = net
-                    .forward(matrix(e_rows, half, fd, &device))
-                    .squeeze_dim::<1>(1);
-                let l: Tensor<1> = net
-                    .forward(matrix(l_rows, half, fd, &device))
-                    .squeeze_dim::<1>(1);
-                if step + 1 == self.config.disc_steps {
-                    let (ev, lv) = (values(e.clone())?, values(l.clone())?);
-                    correct += ev.iter().filter(|&&x| x > 0.0).count()
-                        + lv.iter().filter(|&&x| x <= 0.0).count();
-                    total += ev.len() + lv.len();
-                }
-                let loss = discriminator_loss(e, l);
-                let grads = GradientsParams::from_grads(loss.backward(), net);
-                let net = self.discriminators.nets[d].clone();
-                self.discriminators.nets[d] =
-                    self.discriminators.optims[d].step(self.config.disc_lr, net, grads);
-            }
+                .fold((0, 0), |(c, t), &(c2, t2)| (c + c2, t + t2));
+            accuracy = correct as f64 / total.max(1) as f64;
         }
         let keep = self.config.learner_buffer * fd;
         for rows in &mut self.learner {
@@ -696,11 +848,7 @@ impl Magail {
             rows.drain(..excess);
         }
         self.disc_updates += 1;
-        Ok(if total == 0 {
-            f64::NAN
-        } else {
-            correct as f64 / total as f64
-        })
+        Ok(accuracy)
     }
 
     /// One iteration of Algorithm 1: roll out, train the discriminators when the
@@ -722,6 +870,11 @@ impl Magail {
                 let i = t * lanes + lane;
                 self.learner[lane % n].extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
             }
+        }
+        let cap = self.learner_cap_rows() * fd;
+        for rows in &mut self.learner {
+            let excess = rows.len().saturating_sub(cap);
+            rows.drain(..excess);
         }
         let after = self.generator.episodes();
         let due = self.config.disc_update_due(before, after);
@@ -860,6 +1013,107 @@ mod tests {
         // Observations are recorded before each step: after step t is t + 1's.
         assert_eq!(rollout_inputs(&r, false, o), [11.0, 12.0]);
         assert_eq!(rollout_inputs(&r, true, o), [10.0, 11.0, 11.0, 12.0]);
+    }
+
+    /// The grouped discriminators against `n` separate networks, each trained
+    /// alone with its own Adam on the same mini-batches: the same logits.
+    #[test]
+    fn grouped_discriminators_train_as_separate_ones() {
+        let scenario = Scenario::resolve("aggregation").unwrap();
+        let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
+            &scenario,
+            &mut swarm_sim::RandomPolicy,
+            4,
+            3,
+            &swarm_sim::Init::Random,
+            true,
+        )
+        .unwrap()
+        .into_iter()
+        .filter_map(|e| e.cells)
+        .collect();
+        let config = MagailConfig {
+            first_update: 1,
+            early_every: 1,
+            disc_steps: 12,
+            disc_batch: 64,
+            disc_hidden: 32,
+            warm_start_epochs: 0,
+            select_every: 0,
+            mappo: MappoConfig {
+                n_envs: 2,
+                ..MappoConfig::default()
+            },
+            ..MagailConfig::default()
+        };
+        let mut run = Magail::new(&scenario, &demos, config.clone(), 5).unwrap();
+        let device = training_device();
+        let mut heads: Vec<crate::nets::Mlp> = (0..3)
+            .map(|k| run.discriminators.head(k).unwrap())
+            .collect();
+        let mut rng = run.rng.clone();
+        let stats = run.iterate().unwrap();
+        assert!(stats.disc_trained);
+        // The rows the training saw: the first rollout's, and every expert's.
+        let fd = run.input_dim;
+        let pools: Vec<(usize, usize)> = (0..3)
+            .map(|k| (run.expert[k].len() / fd, run.learner[k].len() / fd))
+            .collect();
+        let half = config.disc_batch / 2;
+        let batches = draw_batches(&mut rng, &pools, config.disc_steps, half);
+        for (k, head) in heads.iter_mut().enumerate() {
+            let mut optim = AdamConfig::new().init();
+            for step in 0..config.disc_steps {
+                let (mut e_rows, mut l_rows) = (Vec::new(), Vec::new());
+                for i in step * half..(step + 1) * half {
+                    let (e, l) = (batches[k].0[i] as usize, batches[k].1[i] as usize);
+                    e_rows.extend_from_slice(&run.expert[k][e * fd..(e + 1) * fd]);
+                    l_rows.extend_from_slice(&run.learner[k][l * fd..(l + 1) * fd]);
+                }
+                let e = head
+                    .forward(crate::tensors::matrix(e_rows, half, fd, &device))
+                    .squeeze_dim::<1>(1);
+                let l = head
+                    .forward(crate::tensors::matrix(l_rows, half, fd, &device))
+                    .squeeze_dim::<1>(1);
+                let grads =
+                    GradientsParams::from_grads(discriminator_loss(e, l).backward(), &*head);
+                *head = optim.step(config.disc_lr, head.clone(), grads);
+            }
+        }
+        // Score the learner's rows with both.
+        let mut worst = 0.0f32;
+        for (k, head) in heads.iter().enumerate() {
+            let rows = run.learner[k].clone();
+            let n = rows.len() / fd;
+            let want =
+                values(head.forward(crate::tensors::matrix(rows.clone(), n, fd, &device))).unwrap();
+            let got = values(
+                run.discriminators
+                    .head(k)
+                    .unwrap()
+                    .forward(crate::tensors::matrix(rows, n, fd, &device)),
+            )
+            .unwrap();
+            for (a, b) in got.iter().zip(&want) {
+                worst = worst.max((a - b).abs() / (1.0 + b.abs()));
+            }
+        }
+        // Training moved the heads (the comparison is not of untrained nets).
+        let first_row = |d: &Discriminators| {
+            let row = crate::tensors::matrix(run.learner[0][..fd].to_vec(), 1, fd, &device);
+            values(d.head(0).unwrap().forward(row)).unwrap()
+        };
+        let untrained = Magail::new(&scenario, &demos, config, 5).unwrap();
+        let (before, after) = (
+            first_row(&untrained.discriminators),
+            first_row(&run.discriminators),
+        );
+        assert!((before[0] - after[0]).abs() > 1e-3, "{before:?} {after:?}");
+        assert!(
+            worst < 1e-5,
+            "grouped and separate discriminators differ by {worst}"
+        );
     }
 
     #[test]

@@ -149,8 +149,10 @@ pub struct Rollout {
     pub lanes: usize,
     /// Observations before each step, `[t][lane][obs_dim]`.
     pub obs: Vec<f32>,
-    /// Critic inputs before each step, `[t][lane][critic_dim]`.
-    pub critic_in: Vec<f32>,
+    /// The global state before each step, `[t][env][state_dim]`: with an
+    /// agent's observation, its critic's input (kept once per environment, not
+    /// once per agent: at 100 agents that is 100 times less).
+    pub states: Vec<f32>,
     /// Cohesion features after each step, `[t][lane][feature_dim]` (what a
     /// state-only discriminator scores for that step's reward).
     pub features: Vec<f32>,
@@ -360,7 +362,6 @@ impl Mappo {
         let (n, od, sd) = (self.n_agents, self.obs_dim, self.state_dim);
         let envs = self.config.n_envs;
         let lanes = envs * n;
-        let cd = sd + od;
         let steps = self.env.episode_steps() as usize;
         let first = self.episodes as usize;
         let mut init: Vec<Rng> = (first..first + envs)
@@ -378,7 +379,7 @@ impl Mappo {
         r.initial_features.extend_from_slice(self.env.features());
         for v in [
             &mut r.obs,
-            &mut r.critic_in,
+            &mut r.states,
             &mut r.features,
             &mut r.log_probs,
             &mut r.values,
@@ -388,21 +389,27 @@ impl Mappo {
         }
         r.actions.clear();
         let mut actions = vec![0u8; lanes];
-        let mut critic_in = Vec::with_capacity(lanes * cd);
         for _ in 0..steps {
             let obs = self.env.observations();
-            critic_in.clear();
-            for e in 0..envs {
-                let state = &self.env.states()[e * sd..(e + 1) * sd];
-                for a in 0..n {
-                    critic_in.extend_from_slice(state);
-                    critic_in.extend_from_slice(&obs[(e * n + a) * od..(e * n + a + 1) * od]);
-                }
-            }
+            let states = self.env.states();
             let logits = values(actor.forward(matrix(obs.to_vec(), lanes, od, &inference)))?;
-            let v = values(critic.forward(matrix(critic_in.clone(), lanes, cd, &inference)))?;
+            let v = if shares_state(n) {
+                values(critic.forward_shared(
+                    matrix(states.to_vec(), envs, sd, &inference),
+                    matrix(obs.to_vec(), lanes, od, &inference),
+                    n,
+                ))?
+            } else {
+                let rows: Vec<usize> = (0..lanes).collect();
+                values(critic.forward(matrix(
+                    critic_rows(states, obs, sd, od, n, &rows),
+                    lanes,
+                    sd + od,
+                    &inference,
+                )))?
+            };
             r.obs.extend_from_slice(obs);
-            r.critic_in.extend_from_slice(&critic_in);
+            r.states.extend_from_slice(states);
             r.values.extend_from_slice(&v);
             for lane in 0..lanes {
                 let row = &logits[lane * N_ACTIONS..(lane + 1) * N_ACTIONS];
@@ -461,7 +468,12 @@ impl Mappo {
             minibatch_indices(batch, cfg.num_mini_batches, cfg.ppo_epochs, &mut shuffle);
 
         let device = self.device.clone();
-        let (od, cd) = (self.obs_dim, self.state_dim + self.obs_dim);
+        let dims = CriticDims {
+            state: self.state_dim,
+            obs: self.obs_dim,
+            agents: self.n_agents,
+        };
+        let od = self.obs_dim;
         let rollout = &self.rollout;
         let (actor, actor_optim) = (&mut self.actor, &mut self.actor_optim);
         let (critic, critic_optim) = (&mut self.critic, &mut self.critic_optim);
@@ -484,7 +496,7 @@ impl Mappo {
                 rollout,
                 &returns,
                 &minibatches,
-                cd,
+                dims,
                 &cfg,
                 &device,
             );
@@ -595,6 +607,45 @@ fn train_actor(
     ))
 }
 
+/// Swarms from this size on feed the critic's global state once per environment
+/// ([`Mlp::forward_shared`]); below it, the two extra tensor operations cost
+/// more than the multiplications they save (7% of PS-MAPPO's throughput at 3
+/// agents, measured with `bench train`), and each agent's row is joined as in
+/// MAPPO's code.
+pub const SHARED_STATE_MIN_AGENTS: usize = 4;
+
+fn shares_state(agents: usize) -> bool {
+    agents >= SHARED_STATE_MIN_AGENTS
+}
+
+/// Critic input rows `[state, observation]` for agent-steps `rows`: the state
+/// of row `i` is `states[i / n]` (every agent of an environment's step shares it).
+fn critic_rows(
+    states: &[f32],
+    obs: &[f32],
+    sd: usize,
+    od: usize,
+    n: usize,
+    rows: &[usize],
+) -> Vec<f32> {
+    let mut input = Vec::with_capacity(rows.len() * (sd + od));
+    for &i in rows {
+        let state = i / n;
+        input.extend_from_slice(&states[state * sd..(state + 1) * sd]);
+        input.extend_from_slice(&obs[i * od..(i + 1) * od]);
+    }
+    input
+}
+
+/// The critic's input: the global state (one per environment and step) then
+/// the agent's observation.
+#[derive(Debug, Clone, Copy)]
+struct CriticDims {
+    state: usize,
+    obs: usize,
+    agents: usize,
+}
+
 #[allow(clippy::too_many_arguments)]
 fn train_critic(
     critic: &mut Mlp,
@@ -602,30 +653,54 @@ fn train_critic(
     r: &Rollout,
     returns: &[f32],
     minibatches: &[Vec<Vec<usize>>],
-    cd: usize,
+    dims: CriticDims,
     cfg: &MappoConfig,
     device: &Device,
 ) -> Result<f32, LearnError> {
     let (mut loss_sum, mut count) = (0.0f32, 0usize);
+    let (sd, od, n) = (dims.state, dims.obs, dims.agents);
+    // One mini-batch is the whole rollout: in rollout order, each state is
+    // multiplied once for its `n` agents ([`Mlp::forward_shared`]); small swarms
+    // join each agent's rows, uploaded once for every epoch.
     let single = minibatches.first().is_some_and(|e| e.len() == 1);
+    let whole = (single && shares_state(n)).then(|| {
+        (
+            matrix(r.states.clone(), r.states.len() / sd.max(1), sd, device),
+            matrix(r.obs.clone(), r.obs.len() / od.max(1), od, device),
+            vector(r.values.clone(), device),
+            vector(returns.to_vec(), device),
+        )
+    });
     let mut cached = None;
     for epoch in minibatches {
         for rows in epoch {
-            let (cin, v_old, target) = match (&cached, single) {
-                (Some(c), true) => Clone::clone(c),
-                _ => {
-                    let t = (
-                        matrix(gather_rows(&r.critic_in, cd, rows), rows.len(), cd, device),
-                        vector(rows.iter().map(|&i| r.values[i]).collect(), device),
-                        vector(rows.iter().map(|&i| returns[i]).collect(), device),
+            let (v, v_old, target) = match (&whole, &cached) {
+                (Some((states, obs, v_old, target)), _) => (
+                    critic.forward_shared(states.clone(), obs.clone(), n),
+                    v_old.clone(),
+                    target.clone(),
+                ),
+                (None, Some((input, v_old, target))) if single => (
+                    critic.forward(Tensor::clone(input)),
+                    Tensor::clone(v_old),
+                    Tensor::clone(target),
+                ),
+                (None, _) => {
+                    let input = matrix(
+                        critic_rows(&r.states, &r.obs, sd, od, n, rows),
+                        rows.len(),
+                        sd + od,
+                        device,
                     );
+                    let v_old = vector(rows.iter().map(|&i| r.values[i]).collect(), device);
+                    let target = vector(rows.iter().map(|&i| returns[i]).collect(), device);
                     if single {
-                        cached = Some(t.clone());
+                        cached = Some((input.clone(), v_old.clone(), target.clone()));
                     }
-                    t
+                    (critic.forward(input), v_old, target)
                 }
             };
-            let v: Tensor<1> = critic.forward(cin).squeeze_dim::<1>(1);
+            let v: Tensor<1> = v.squeeze_dim::<1>(1);
             let clip = cfg.clipped_value_loss.then_some(cfg.clip as f32);
             let loss = value_loss(v, v_old, target, clip, cfg.huber_delta as f32)
                 .mul_scalar(cfg.value_loss_coef as f32);
