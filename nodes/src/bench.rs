@@ -446,38 +446,6 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         merge(&mut json, serde_json::to_value(&bag)?);
         peak(&mut json, "bag_peak_rss_mib", args.json);
     }
-    // Minutes at 100 agents.
-    if want(BenchWhich::Magail) {
-        let m = bench_magail(args.magail_episodes)?;
-        if !args.json {
-            for f in &m.magail {
-                println!(
-                    "MA-GAIL {:<18} {:>4} agents: {:>9.0} agent-steps/s ({:.1} s for {} episodes; peak memory {:.0} MiB)",
-                    f.scenario,
-                    f.agents,
-                    f.agent_steps_per_s,
-                    f.wall_s,
-                    m.magail_episodes,
-                    f.peak_rss_mib
-                );
-            }
-            println!(
-                "MA-GAIL throughput at 100 agents / at 3: {:.3}",
-                m.magail_throughput_n100_over_n3
-            );
-        }
-        merge(&mut json, serde_json::to_value(&m)?);
-        for f in &m.magail {
-            json.insert(
-                format!("magail_agent_steps_per_s_n{}", f.agents),
-                f.agent_steps_per_s.into(),
-            );
-            json.insert(
-                format!("magail_peak_rss_mib_n{}", f.agents),
-                f.peak_rss_mib.into(),
-            );
-        }
-    }
     // These two open DDS sockets (a private domain, discovery on loopback).
     if want(BenchWhich::Replay) {
         reset_peak_rss();
@@ -523,6 +491,39 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         merge(&mut json, serde_json::to_value(&obs)?);
+    }
+    // Minutes at 100 agents; last, as the memory it leaves held (the allocator
+    // keeps it) would count towards any later part's peak.
+    if want(BenchWhich::Magail) {
+        let m = bench_magail(args.magail_episodes)?;
+        if !args.json {
+            for f in &m.magail {
+                println!(
+                    "MA-GAIL {:<18} {:>4} agents: {:>9.0} agent-steps/s ({:.1} s for {} episodes; peak memory {:.0} MiB)",
+                    f.scenario,
+                    f.agents,
+                    f.agent_steps_per_s,
+                    f.wall_s,
+                    m.magail_episodes,
+                    f.peak_rss_mib
+                );
+            }
+            println!(
+                "MA-GAIL throughput at 100 agents / at 3: {:.3}",
+                m.magail_throughput_n100_over_n3
+            );
+        }
+        merge(&mut json, serde_json::to_value(&m)?);
+        for f in &m.magail {
+            json.insert(
+                format!("magail_agent_steps_per_s_n{}", f.agents),
+                f.agent_steps_per_s.into(),
+            );
+            json.insert(
+                format!("magail_peak_rss_mib_n{}", f.agents),
+                f.peak_rss_mib.into(),
+            );
+        }
     }
     if args.json {
         println!("{}", serde_json::Value::Object(json));
