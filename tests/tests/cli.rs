@@ -115,6 +115,38 @@ fn bench_env_reports_its_figures() {
     assert_eq!(v["by_scenario"].as_array().unwrap().len(), 3);
 }
 
+/// `bench replay` over loopback DDS (CI runs the tests in a loopback-only
+/// network namespace): every goal of every tick reaches the other participant,
+/// in both forms, and the figures and peak memory are there.
+#[test]
+fn bench_replay_delivers_every_goal() {
+    let out = swarmtwin(&["bench", "replay", "--json", "--ticks", "20"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let runs = v["replay"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    for run in runs {
+        let (ticks, agents) = (
+            run["ticks"].as_u64().unwrap(),
+            run["agents"].as_u64().unwrap(),
+        );
+        assert_eq!(ticks, 20);
+        assert_eq!(
+            run["goals_received"].as_u64().unwrap(),
+            ticks * agents,
+            "{run}"
+        );
+        assert!(run["tick_p99_ms"].as_f64().unwrap() >= run["tick_p50_ms"].as_f64().unwrap());
+    }
+    assert!(v["replay_tick_p99_ms_n100"].as_f64().unwrap() > 0.0);
+    assert!(v["replay_tick_p99_ms_n100_swarm_goals"].as_f64().unwrap() > 0.0);
+    assert!(v["replay_peak_rss_mib"].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        v["machine"]["cores"].as_u64().unwrap() as usize,
+        std::thread::available_parallelism().unwrap().get()
+    );
+}
+
 #[test]
 fn unknown_scenario_is_one_clear_line() {
     let err = one_line_error(&["sim", "--scenario", "flocking"]);
