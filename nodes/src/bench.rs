@@ -467,6 +467,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 );
             }
         }
+        if !args.json {
+            println!("  peak memory {:.0} MiB", r.replay_peak_rss_mib);
+        }
         merge(&mut json, serde_json::to_value(&r)?);
     }
     if want(BenchWhich::Observer) {

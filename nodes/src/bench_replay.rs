@@ -237,6 +237,6 @@ pub fn bench_replay(ticks: usize) -> anyhow::Result<ReplayBench> {
         replay_tick_p99_ms_n100_swarm_goals: p99(100, "swarm"),
         replay: figures,
         replay_peak_rss_mib: crate::bench::own_peak_rss_mib(),
-        replay_setting: "the twin's cells in, the planner's policy and move resolution, goals guarded, one reliable PoseStamped per drone published over loopback DDS to a second participant; a perfect twin, an untrained actor of the default shape, a tick every 2 ms",
+        replay_setting: "the twin's cells in, the planner's policy and move resolution, goals guarded, then published over loopback DDS to a second participant, reliable: one PoseStamped per drone (goals per-drone, replay's default) or one PoseArray (goals swarm, replay --goals swarm); a perfect twin, an untrained actor of the default shape, a tick every 2 ms",
     })
 }

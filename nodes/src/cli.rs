@@ -88,7 +88,7 @@ pub struct ObserveArgs {
 /// `swarmtwin twin`.
 #[derive(Debug, Args)]
 pub struct TwinArgs {
-    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long, default_value = "aggregation")]
     pub scenario: String,
     /// Namespace of the twin's topics.
@@ -241,7 +241,7 @@ pub enum ExperimentCommand {
 /// `swarmtwin swarm`
 #[derive(Debug, Args)]
 pub struct SwarmArgs {
-    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long, default_value = "aggregation")]
     pub scenario: String,
     /// The hidden controller: `expert` (the shipped one), `scripted`, `random` or
@@ -347,7 +347,7 @@ pub enum SimPolicy {
 /// `swarmtwin sim`
 #[derive(Debug, Args)]
 pub struct SimArgs {
-    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long)]
     pub scenario: String,
     /// Controller.
@@ -389,7 +389,7 @@ pub enum BenchWhich {
 /// `swarmtwin bench`
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// The benchmark; all of them when left out (about 10 minutes here; `observer`
+    /// The benchmark; all of them when left out (about 5 minutes here; `observer`
     /// and `replay` open DDS sockets on a private domain kept on loopback).
     #[arg(value_enum)]
     pub which: Option<BenchWhich>,
@@ -450,7 +450,7 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
 /// `swarmtwin train-expert`
 #[derive(Debug, Args)]
 pub struct TrainExpertArgs {
-    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long)]
     pub scenario: String,
     /// Stop after this many learner episodes at the latest.
@@ -497,7 +497,7 @@ pub struct EvalArgs {
     /// The model folder (card.json + actor.bpk).
     #[arg(long)]
     pub model: PathBuf,
-    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long)]
     pub scenario: String,
     /// Episodes.
@@ -564,7 +564,7 @@ pub struct BagCheckArgs {
 /// `swarmtwin demos`
 #[derive(Debug, Args)]
 pub struct DemosArgs {
-    /// Scenario: aggregation, homing, obstacle_avoidance, or a scenario .toml file.
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long)]
     pub scenario: String,
     /// `scripted`, `random`, `expert` (the shipped expert) or a model folder.

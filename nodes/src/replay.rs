@@ -114,9 +114,14 @@ pub struct ReplayReport {
     pub coverage_overlap_twin: f64,
     /// Coverage overlap, random swarm and observed swarm.
     pub coverage_overlap_random: f64,
-    /// Goal messages published.
+    /// How the goals went out (`--goals`): `per-drone` or `swarm`.
+    pub goals: &'static str,
+    /// Goals published (one per drone and tick, heartbeats included; with
+    /// `--goals swarm` an array carries one per drone).
     pub goals_published: u64,
-    /// Control ticks timed (the twin's cells in, every drone's goal published).
+    /// Control ticks timed (the twin's cells in, every drone's goal published):
+    /// every step but each episode's first, whose goals go out before the twin
+    /// has flown any step.
     pub ticks: usize,
     /// Median milliseconds of a control tick.
     pub tick_p50_ms: f64,
@@ -286,6 +291,35 @@ impl<'a> Planner<'a> {
     }
 }
 
+/// `cells` with every drone in a cell of its own: a drone whose cell an earlier
+/// drone already has (two twin drones hovering in one cell, short of their start
+/// cells) takes the nearest free cell on the grid, so a plan can start there.
+pub fn distinct_cells(map: &GridMap, cells: &[Cell]) -> Vec<Cell> {
+    let on_grid =
+        |c: Cell| c.x >= 0 && c.y >= 0 && c.x < map.width as i16 && c.y < map.height as i16;
+    let mut out: Vec<Cell> = Vec::with_capacity(cells.len());
+    for &cell in cells {
+        let free = |c: Cell, taken: &[Cell]| on_grid(c) && !taken.contains(&c);
+        let chosen = if free(cell, &out) {
+            cell
+        } else {
+            let reach = map.width.max(map.height) as i16;
+            (1..=reach)
+                .flat_map(|r| {
+                    (-r..=r).flat_map(move |dy| {
+                        (-r..=r)
+                            .filter(move |dx| dx.abs() == r || dy.abs() == r)
+                            .map(move |dx| Cell::new(cell.x + dx, cell.y + dy))
+                    })
+                })
+                .find(|&c| free(c, &out))
+                .unwrap_or(cell)
+        };
+        out.push(chosen);
+    }
+    out
+}
+
 /// The planner's next goals from where the twin stands: positions to send, and
 /// how many goals [`safe_goals`] held.
 pub fn next_goals(
@@ -402,6 +436,9 @@ struct Link {
     live_at: Vec<Option<Vector3<f64>>>,
     current_goals: Vec<Vector3<f64>>,
     published: u64,
+    /// When the current goals go out again (every 100 ms, however the waits
+    /// between are cut).
+    next_beat: Instant,
     stop: Arc<AtomicBool>,
 }
 
@@ -434,12 +471,12 @@ impl Link {
 
     fn republish(&mut self) {
         self.published += self.goals.publish(&self.current_goals);
+        self.next_beat = Instant::now() + Duration::from_millis(100);
     }
 
     /// Waits `wall`, reading poses and resending the goals every 100 ms.
     async fn wait(&mut self, wall: Duration) {
         let end = Instant::now() + wall;
-        let mut next_beat = Instant::now() + Duration::from_millis(100);
         loop {
             drain(&self.twin, &mut self.twin_at);
             drain(&self.live, &mut self.live_at);
@@ -447,12 +484,11 @@ impl Link {
             if now >= end || self.stopped() {
                 return;
             }
-            if now >= next_beat {
+            if now >= self.next_beat && !self.current_goals.is_empty() {
                 self.republish();
-                next_beat = now + Duration::from_millis(100);
             }
             let nap = end
-                .min(next_beat)
+                .min(self.next_beat)
                 .saturating_duration_since(now)
                 .min(Duration::from_millis(20));
             tokio::time::sleep(nap.max(Duration::from_micros(200))).await;
@@ -640,8 +676,8 @@ fn summary_text(r: &ReplayReport) -> String {
         f(r.return_ratio)
     ));
     println(format!(
-        "  control tick (twin's cells in, goals out): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
-        r.tick_p50_ms, r.tick_p99_ms, r.ticks
+        "  control tick (twin's cells in, goals out, {}): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
+        r.goals, r.tick_p50_ms, r.tick_p99_ms, r.ticks
     ));
     println(format!("  report: {}", r.report_dir));
     out
@@ -768,6 +804,7 @@ async fn fly(
         live_at: vec![None; n],
         current_goals: Vec::new(),
         published: 0,
+        next_beat: Instant::now(),
         stop,
     };
     let world = MotionWorld::new(scenario);
@@ -781,6 +818,13 @@ async fn fly(
     {
         if link.stopped() {
             anyhow::bail!("interrupted before the twin answered");
+        }
+        let heard = link.twin_at.iter().filter(|p| p.is_some()).count();
+        if heard > 0 && heard < n && waited.elapsed() > Duration::from_secs(5) {
+            anyhow::bail!(
+                "the twin on {ns}/cf*/pose answers for {heard} of {n} drones after 5 s: is it flying --scenario {}? (the model flies {n}); nothing was flown",
+                scenario.name
+            );
         }
         if waited.elapsed() > Duration::from_secs(30) {
             let missing = if cells_of(&map, &link.twin_at).is_none() {
@@ -845,8 +889,19 @@ async fn fly(
                 break;
             }
         }
-        let twin_start =
-            cells_of(&map, &link.twin_at).context("the twin's poses left the arena")?;
+        let stands = cells_of(&map, &link.twin_at).context("the twin's poses left the arena")?;
+        let twin_start = distinct_cells(&map, &stands);
+        if twin_start != stands {
+            let moved: Vec<String> = (0..n)
+                .filter(|&i| twin_start[i] != stands[i])
+                .map(|i| format!("cf{}", i + 1))
+                .collect();
+            eprintln!(
+                "replay: warning: episode {k}: {} {} a cell with another drone short of the start; the plan starts from the nearest free cells",
+                moved.join(", "),
+                if moved.len() == 1 { "shares" } else { "share" }
+            );
+        }
         let start_matched = twin_start == start;
         if !start_matched && !args.live {
             eprintln!(
@@ -1059,6 +1114,10 @@ fn summarise(
         feature_distance_random: feature_distance(scenario, &flown.observed, &random_tracks)?,
         coverage_overlap_twin: overlap(&observed_cov, &coverage(scenario, &flown.twin)),
         coverage_overlap_random: overlap(&observed_cov, &coverage(scenario, &random_tracks)),
+        goals: match args.goals {
+            GoalsOut::PerDrone => "per-drone",
+            GoalsOut::Swarm => "swarm",
+        },
         goals_published: flown.published,
         ticks: flown.ticks_ms.len(),
         tick_p50_ms: crate::percentile(&ticks, 0.5),
@@ -1257,6 +1316,30 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn drones_sharing_a_cell_start_from_the_nearest_free_ones() {
+        let map = MotionWorld::new(&Scenario::resolve("aggregation").unwrap())
+            .map()
+            .to_owned();
+        let cells = [
+            Cell::new(0, 0),
+            Cell::new(0, 0),
+            Cell::new(5, 5),
+            Cell::new(0, 0),
+        ];
+        let out = distinct_cells(&map, &cells);
+        assert_eq!(out[0], Cell::new(0, 0));
+        assert_eq!(out[2], Cell::new(5, 5));
+        for (i, c) in out.iter().enumerate() {
+            assert!(c.x >= 0 && c.y >= 0, "{c:?} off the grid");
+            assert!(c.x.max(c.y) <= 1 || i == 2, "{c:?} not next to (0, 0)");
+            assert!(!out[..i].contains(c), "{out:?}");
+        }
+        // Distinct cells stay as they are.
+        let apart = [Cell::new(1, 2), Cell::new(3, 4), Cell::new(9, 9)];
+        assert_eq!(distinct_cells(&map, &apart), apart);
     }
 
     #[test]

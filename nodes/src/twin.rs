@@ -298,7 +298,12 @@ impl TwinCore {
                 let c = self.counts.rejected;
                 if c <= 5 || c.is_power_of_two() {
                     eprintln!(
-                        "twin: warning: rejected a goal for {name}: {e} ({c} rejected so far)"
+                        "twin: warning: rejected a goal for {name}: {} ({c} rejected so far)",
+                        match e {
+                            swarm_sim::motion::MotionError::NonFiniteGoal { x, y, z, .. } =>
+                                format!("not finite: ({x}, {y}, {z})"),
+                            other => other.to_string(),
+                        }
                     );
                 }
             }

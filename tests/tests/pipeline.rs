@@ -332,6 +332,76 @@ fn replay_flies_beside_the_live_swarm() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Replay keeps sending the start cells (every 100 ms) until the twin is there,
+/// even when the flight to them outlasts the twin's watchdog many times over:
+/// at 10x real time a 6 s control period is 0.6 s of wall time, and the watchdog
+/// here holds a drone after 0.2 s without a goal.
+#[test]
+fn the_twin_reaches_start_cells_farther_than_its_watchdog() {
+    let dir = temp_dir("replay-start");
+    std::fs::create_dir_all(&dir).unwrap();
+    let pool = dir.join("pool");
+    let made = swarmtwin(&[
+        "demos",
+        "--scenario",
+        "aggregation",
+        "--policy",
+        "random",
+        "--count",
+        "1",
+        "--seed",
+        "5",
+        "--out",
+        s(&pool),
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let domain = test_domain(5);
+    let twin = spawn_node(
+        domain,
+        &[
+            "twin",
+            "--time-scale",
+            "10",
+            "--watchdog",
+            "0.2",
+            "--seed",
+            "8",
+        ],
+    );
+    let expert = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/experts/aggregation");
+    let report_dir = dir.join("report");
+    let replay = node_command(
+        domain,
+        &[
+            "replay",
+            "--model",
+            s(&expert),
+            "--bag",
+            s(&pool),
+            "--time-scale",
+            "10",
+            "--out",
+            s(&report_dir),
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    // The flight to the start (9 s at most at 10x), then a few steps.
+    std::thread::sleep(Duration::from_secs(14));
+    let out = interrupt(replay, Duration::from_secs(20));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(report_dir.join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["interrupted"], true);
+    let episode = &report["per_episode"][0];
+    assert_eq!(episode["start_matched"], true, "{}", stderr(&out));
+    let twin_out = interrupt(twin, Duration::from_secs(10));
+    assert!(twin_out.status.success(), "{}", stderr(&twin_out));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn the_twin_holds_within_a_second_when_replay_dies() {
     use swarm_msgs::geometry_msgs::PoseStamped;

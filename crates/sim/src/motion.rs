@@ -282,7 +282,7 @@ pub enum MotionError {
         count: usize,
     },
     /// A goal with a NaN or infinite coordinate.
-    #[error("goal for drone {drone} is not finite: ({x}, {y}, {z})")]
+    #[error("goal for drone {drone} (counted from 0) is not finite: ({x}, {y}, {z})")]
     NonFiniteGoal {
         /// The drone.
         drone: usize,

@@ -43,7 +43,7 @@ pub const LARGE: [(&str, &str); 3] = [
 pub enum ScenarioError {
     /// The name is neither a built-in scenario nor a readable file.
     #[error(
-        "unknown scenario `{name}`: expected one of aggregation, homing, obstacle_avoidance, or the path of a scenario .toml file"
+        "unknown scenario `{name}`: expected one of aggregation, homing, obstacle_avoidance (the paper's), aggregation_n10, aggregation_n30, aggregation_n100 (larger swarms), or the path of a scenario .toml file"
     )]
     Unknown {
         /// What was asked for.
