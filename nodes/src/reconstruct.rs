@@ -249,6 +249,32 @@ fn finish_card(
     card
 }
 
+/// A flag set by the first SIGINT or SIGTERM (the run then saves a checkpoint
+/// after the iteration in progress); a second one ends the process at once.
+fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let flag = std::sync::Arc::new(AtomicBool::new(false));
+    let set = flag.clone();
+    std::thread::spawn(move || {
+        let Ok(runtime) = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+        else {
+            return;
+        };
+        runtime.block_on(async {
+            crate::ros::shutdown_signal().await;
+            set.store(true, Ordering::SeqCst);
+            eprintln!(
+                "reconstruct: interrupted; saving a checkpoint after this iteration (interrupt again to stop at once, losing what the last checkpoint does not hold)"
+            );
+            crate::ros::shutdown_signal().await;
+            std::process::exit(130);
+        });
+    });
+    flag
+}
+
 /// Where and how often a run checkpoints, and what it was asked to do.
 pub struct Checkpointing<'a> {
     /// The run folder.
@@ -312,8 +338,27 @@ fn imitate(
     let ([mut truth, mut disc, mut acc, mut dist], mut last, wall_before) = parse_curve(&csv);
     let start = Instant::now();
     let mut last_checkpoint = Instant::now();
+    // Ctrl-C (or SIGTERM) in a run that checkpoints: finish the iteration, save.
+    let interrupted = checkpointing.as_ref().map(|_| interrupt_flag());
     bar.set_position(trainer.generator().episodes());
     while !trainer.done() {
+        let stop = interrupted
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst));
+        if let (true, Some(c)) = (stop, &checkpointing) {
+            bar.finish_and_clear();
+            if let Some(ckpt) = trainer.checkpoint()? {
+                let mut job = c.job.clone();
+                job["wall_s"] = serde_json::json!(wall_before + start.elapsed().as_secs_f64());
+                crate::model_io::save_magail_checkpoint(c.run, &ckpt, &csv, &job)?;
+                anyhow::bail!(
+                    "interrupted after {} of {budget} learner episodes; the checkpoint is saved: continue with `swarmtwin reconstruct --resume {}`",
+                    trainer.generator().episodes(),
+                    c.run.display()
+                );
+            }
+            anyhow::bail!("interrupted; this learner keeps no checkpoint, so start it again");
+        }
         let s = trainer.iterate()?;
         let wall = wall_before + start.elapsed().as_secs_f64();
         let (dg, ds) = s

@@ -312,6 +312,7 @@ impl TwinCore {
 
     /// Holds every drone whose goals stopped for longer than the watchdog.
     pub fn watch(&mut self, now: Instant) {
+        let mut started = Vec::new();
         for drone in 0..self.last_goal.len() {
             let Some(last) = self.last_goal[drone] else {
                 continue;
@@ -324,12 +325,33 @@ impl TwinCore {
             if self.world.set_goal(drone, hold).is_ok() {
                 self.holding[drone] = true;
                 self.counts.holds += 1;
+                started.push((drone, here));
+            }
+        }
+        // One line however many drones stop at once (a hundred when replay ends).
+        match started.as_slice() {
+            [] => {}
+            [(drone, here)] => eprintln!(
+                "twin: cf{}: no goal for {:.1} s; holding at ({:.2}, {:.2})",
+                drone + 1,
+                self.watchdog.as_secs_f64(),
+                here.x,
+                here.y
+            ),
+            many => {
+                let mut names: Vec<String> = many
+                    .iter()
+                    .take(5)
+                    .map(|(d, _)| format!("cf{}", d + 1))
+                    .collect();
+                if many.len() > 5 {
+                    names.push(format!("and {} more", many.len() - 5));
+                }
                 eprintln!(
-                    "twin: cf{}: no goal for {:.1} s; holding at ({:.2}, {:.2})",
-                    drone + 1,
-                    self.watchdog.as_secs_f64(),
-                    here.x,
-                    here.y
+                    "twin: {} drones ({}): no goal for {:.1} s; holding where they are",
+                    many.len(),
+                    names.join(", "),
+                    self.watchdog.as_secs_f64()
                 );
             }
         }

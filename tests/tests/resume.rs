@@ -7,7 +7,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use swarm_e2e::{json, one_line_error, swarmtwin_bin, temp_dir};
+use swarm_e2e::{interrupt, json, one_line_error, swarmtwin_bin, temp_dir};
 
 #[test]
 fn killed_reconstruction_resumes_to_the_same_model() {
@@ -110,6 +110,38 @@ fn killed_reconstruction_resumes_to_the_same_model() {
             .collect()
     };
     assert_eq!(curve(&cut), curve(&whole));
+
+    // Ctrl-C instead: the run saves a checkpoint after the iteration in progress,
+    // says how to continue, and continues to the same curve.
+    let stopped = dir.join("stopped");
+    let args = run(&stopped);
+    let child = Command::new(swarmtwin_bin())
+        .args(&args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !stopped.join("checkpoint").join("magail.json").exists() {
+        assert!(Instant::now() < deadline, "no checkpoint appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = interrupt(child, Duration::from_secs(60));
+    let said = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{said}");
+    assert!(
+        said.contains("interrupted after") && said.contains("--resume"),
+        "{said}"
+    );
+    assert!(!stopped.join("card.json").exists(), "{said}");
+    json(&[
+        "reconstruct",
+        "--resume",
+        stopped.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(curve(&stopped), curve(&whole));
+
     let err = one_line_error(&["reconstruct", "--resume", whole.to_str().unwrap()]);
     assert!(err.contains("nothing to resume"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
