@@ -620,15 +620,7 @@ impl Machine {
 
 /// This process's peak resident memory so far (VmHWM), MiB.
 pub(crate) fn own_peak_rss_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<f64>().ok())
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
+    crate::peak_rss_mib("self").unwrap_or(0.0)
 }
 
 /// Times MA-GAIL for `episodes` learner episodes at 3, 10, 30 and 100 agents.

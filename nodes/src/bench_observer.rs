@@ -15,8 +15,8 @@ use swarm_bags::pool::pose_message;
 use swarm_bags::{Bag, Damage};
 use swarm_msgs::geometry_msgs::PoseStamped;
 
-use crate::percentile;
 use crate::ros;
+use crate::{peak_rss_mib, percentile};
 
 /// What `bench observer` measures.
 #[derive(Debug, Serialize)]
@@ -43,13 +43,6 @@ pub struct ObserverBench {
     pub observer_seconds: f64,
     /// QoS of the robots' publishers.
     pub observer_qos: &'static str,
-}
-
-fn peak_rss_mib(pid: u32) -> Option<f64> {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
 }
 
 /// Runs the benchmark.
@@ -107,12 +100,12 @@ pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Resu
             }
         }
         if k % (rate_hz as u64).max(1) == 0 {
-            peak = peak.max(peak_rss_mib(pid).unwrap_or(0.0));
+            peak = peak.max(peak_rss_mib(&pid.to_string()).unwrap_or(0.0));
         }
     }
     let publishing_s = start.elapsed().as_secs_f64();
     std::thread::sleep(Duration::from_secs(2));
-    peak = peak.max(peak_rss_mib(pid).unwrap_or(0.0));
+    peak = peak.max(peak_rss_mib(&pid.to_string()).unwrap_or(0.0));
     let _ = Command::new("kill")
         .args(["-INT", &pid.to_string()])
         .status();

@@ -192,10 +192,7 @@ fn ticks_of(
         v.sort_by(f64::total_cmp);
     }
     Ok(ReplayFigure {
-        goals: match how {
-            GoalsOut::PerDrone => "per-drone",
-            GoalsOut::Swarm => "swarm",
-        },
+        goals: how.name(),
         scenario: scenario.name.clone(),
         agents: n,
         tick_p50_ms: percentile(&times, 0.5),

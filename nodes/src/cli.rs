@@ -171,6 +171,16 @@ pub enum GoalsOut {
     Swarm,
 }
 
+impl GoalsOut {
+    /// The name on the command line (and in reports).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PerDrone => "per-drone",
+            Self::Swarm => "swarm",
+        }
+    }
+}
+
 /// `swarmtwin demo`.
 #[derive(Debug, Args)]
 pub struct DemoArgs {

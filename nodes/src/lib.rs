@@ -99,6 +99,15 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Cli, 
     }
 }
 
+/// A process's peak resident memory (VmHWM) in MiB, from `/proc/{process}/status`
+/// (`process` is a pid or `self`); none where there is no such file.
+pub(crate) fn peak_rss_mib(process: &str) -> Option<f64> {
+    let status = std::fs::read_to_string(format!("/proc/{process}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
 /// The `q` quantile (0 to 1) of ascending `sorted`, nearest rank; NaN when empty.
 pub(crate) fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {

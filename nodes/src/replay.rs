@@ -295,11 +295,9 @@ impl<'a> Planner<'a> {
 /// drone already has (two twin drones hovering in one cell, short of their start
 /// cells) takes the nearest free cell on the grid, so a plan can start there.
 pub fn distinct_cells(map: &GridMap, cells: &[Cell]) -> Vec<Cell> {
-    let on_grid =
-        |c: Cell| c.x >= 0 && c.y >= 0 && c.x < map.width as i16 && c.y < map.height as i16;
     let mut out: Vec<Cell> = Vec::with_capacity(cells.len());
     for &cell in cells {
-        let free = |c: Cell, taken: &[Cell]| on_grid(c) && !taken.contains(&c);
+        let free = |c: Cell, taken: &[Cell]| map.contains(c) && !taken.contains(&c);
         let chosen = if free(cell, &out) {
             cell
         } else {
@@ -344,8 +342,7 @@ pub fn safe_goals(map: &GridMap, from: &[Cell], to: &[Cell]) -> (Vec<Cell>, usiz
         .iter()
         .zip(to)
         .map(|(&a, &b)| {
-            let on_grid = b.x >= 0 && b.y >= 0 && b.x < map.width as i16 && b.y < map.height as i16;
-            if on_grid && (a.x - b.x).abs() <= 1 && (a.y - b.y).abs() <= 1 {
+            if map.contains(b) && (a.x - b.x).abs() <= 1 && (a.y - b.y).abs() <= 1 {
                 b
             } else {
                 replaced += 1;
@@ -1114,10 +1111,7 @@ fn summarise(
         feature_distance_random: feature_distance(scenario, &flown.observed, &random_tracks)?,
         coverage_overlap_twin: overlap(&observed_cov, &coverage(scenario, &flown.twin)),
         coverage_overlap_random: overlap(&observed_cov, &coverage(scenario, &random_tracks)),
-        goals: match args.goals {
-            GoalsOut::PerDrone => "per-drone",
-            GoalsOut::Swarm => "swarm",
-        },
+        goals: args.goals.name(),
         goals_published: flown.published,
         ticks: flown.ticks_ms.len(),
         tick_p50_ms: crate::percentile(&ticks, 0.5),

@@ -341,7 +341,7 @@ fn the_twin_reaches_start_cells_farther_than_its_watchdog() {
     let dir = temp_dir("replay-start");
     std::fs::create_dir_all(&dir).unwrap();
     let pool = dir.join("pool");
-    let made = swarmtwin(&[
+    json(&[
         "demos",
         "--scenario",
         "aggregation",
@@ -353,8 +353,8 @@ fn the_twin_reaches_start_cells_farther_than_its_watchdog() {
         "5",
         "--out",
         s(&pool),
+        "--json",
     ]);
-    assert!(made.status.success(), "{}", stderr(&made));
     let domain = test_domain(5);
     let twin = spawn_node(
         domain,

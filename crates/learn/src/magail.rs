@@ -464,7 +464,7 @@ fn grouped(rows: Vec<f32>, groups: usize, dim: usize, device: &burn::tensor::Dev
 }
 
 /// `log(1 + exp(x))`, stable for large |x|.
-fn softplus(x: Tensor<1>) -> Tensor<1> {
+fn softplus<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     let relu = x.clone().clamp_min(0.0);
     relu + (x.abs().neg().exp() + 1.0).log()
 }
@@ -478,13 +478,8 @@ pub fn discriminator_loss(expert_logits: Tensor<1>, learner_logits: Tensor<1>) -
 /// [`discriminator_loss`] of each head of `[heads, batch]` logits, summed over
 /// the heads: each head's gradient is that of its own loss.
 pub fn grouped_discriminator_loss(expert: Tensor<2>, learner: Tensor<2>) -> Tensor<1> {
-    let per_head = softplus2(expert.neg()).mean_dim(1) + softplus2(learner).mean_dim(1);
+    let per_head = softplus(expert.neg()).mean_dim(1) + softplus(learner).mean_dim(1);
     per_head.sum()
-}
-
-fn softplus2(x: Tensor<2>) -> Tensor<2> {
-    let relu = x.clone().clamp_min(0.0);
-    relu + (x.abs().neg().exp() + 1.0).log()
 }
 
 /// Everything needed to continue an MA-GAIL run exactly where it stopped.
@@ -769,14 +764,14 @@ impl Magail {
             let mine = block.first..block.first + block.net.groups();
             let mut rows = Vec::with_capacity(inputs.len() / heads * mine.len());
             let mut slots = Vec::with_capacity(steps * lanes / heads * mine.len());
-            for agents in mine.map(|k| if heads == 1 { 0..n } else { k..k + 1 }) {
+            for k in mine {
+                // Agent `k`'s lanes are every `n`th from `k`; one head takes all.
+                let (first, stride) = if heads == 1 { (0, 1) } else { (k, n) };
                 for t in 0..steps {
-                    for lane in 0..lanes {
-                        if agents.contains(&(lane % n)) {
-                            let i = t * lanes + lane;
-                            rows.extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
-                            slots.push(i);
-                        }
+                    for lane in (first..lanes).step_by(stride) {
+                        let i = t * lanes + lane;
+                        rows.extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
+                        slots.push(i);
                     }
                 }
             }

@@ -223,6 +223,11 @@ impl GridMap {
         )
     }
 
+    /// Whether `cell` lies on the grid.
+    pub fn contains(&self, cell: Cell) -> bool {
+        cell.x >= 0 && cell.y >= 0 && cell.x < self.width as i16 && cell.y < self.height as i16
+    }
+
     /// The cell containing (x, y) metres, clamped onto the grid; `None` for a
     /// non-finite position.
     pub fn cell_of(&self, x_m: f64, y_m: f64) -> Option<Cell> {
