@@ -10,8 +10,12 @@ use swarm_msgs::std_msgs::UInt32;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args().nth(1).ok_or("usage: tiny_bag OUT_DIR")?;
     let mut writer = BagWriter::create(std::path::Path::new(&out), WriterOptions::default())?;
-    let marker = writer.add_topic::<UInt32>(pool::EPISODE_TOPIC, vec![QosProfile::latched()]);
-    let pose = writer.add_topic::<PoseStamped>(&pool::pose_topic(0), vec![QosProfile::pose()]);
+    let marker = writer.add_topic::<UInt32>(
+        swarm_msgs::topics::EPISODE_TOPIC,
+        vec![QosProfile::latched()],
+    );
+    let pose = writer
+        .add_topic::<PoseStamped>(&swarm_msgs::topics::pose_topic(0), vec![QosProfile::pose()]);
     let t0 = pool::POOL_START_NS;
     writer.write(marker, t0, t0, &UInt32 { data: 0 })?;
     for k in 0..30u64 {
@@ -20,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             pose,
             t,
             t,
-            &pool::pose_message(t, 0.15 + 0.01 * k as f64, 0.45, 0.5),
+            &swarm_msgs::topics::pose_message(t, 0.15 + 0.01 * k as f64, 0.45, 0.5),
         )?;
     }
     writer.finish()?;

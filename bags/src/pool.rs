@@ -7,7 +7,10 @@ use std::path::Path;
 
 use swarm_msgs::builtin_interfaces::Time;
 use swarm_msgs::geometry_msgs::{Point, Pose, PoseArray, PoseStamped};
-use swarm_msgs::std_msgs::{Header, UInt32};
+use swarm_msgs::std_msgs::UInt32;
+// The topic names live in `swarm_msgs::topics`; ingestion reads them from here.
+pub(crate) use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC};
+use swarm_msgs::topics::{pose_message, pose_topic, world_header};
 use swarm_sim::motion::{Trace, fly_cells};
 use swarm_sim::{Cell, GridMap, MotionWorld, Scenario};
 
@@ -18,18 +21,6 @@ use crate::writer::{BagWriter, TopicId, WriterOptions};
 
 /// 2026-01-01T00:00:00Z: where the simulated clock of a recorded pool starts.
 pub const POOL_START_NS: u64 = 1_767_225_600_000_000_000;
-
-/// The frame every pose is expressed in.
-pub const WORLD_FRAME: &str = "world";
-/// The episode-marker topic.
-pub const EPISODE_TOPIC: &str = "/arena/episode";
-/// The fixed-entity topic.
-pub const ENTITIES_TOPIC: &str = "/arena/entities";
-
-/// The pose topic of robot `i` (0-based agent index; Crazyswarm2 names from 1).
-pub fn pose_topic(agent: usize) -> String {
-    format!("/cf{}/pose", agent + 1)
-}
 
 /// A stamp from nanoseconds since the epoch.
 pub fn stamp(ns: u64) -> Time {
@@ -44,10 +35,7 @@ pub fn entities_message(scenario: &Scenario, stamp_ns: u64) -> PoseArray {
         .kind
         .height_m(scenario.motion.hover_height_m);
     PoseArray {
-        header: Header {
-            stamp: stamp(stamp_ns),
-            frame_id: WORLD_FRAME.into(),
-        },
+        header: world_header(stamp_ns),
         poses: scenario
             .entities
             .cells
@@ -60,20 +48,6 @@ pub fn entities_message(scenario: &Scenario, stamp_ns: u64) -> PoseArray {
                 }
             })
             .collect(),
-    }
-}
-
-/// A robot's pose message.
-pub fn pose_message(stamp_ns: u64, x: f64, y: f64, z: f64) -> PoseStamped {
-    PoseStamped {
-        header: Header {
-            stamp: stamp(stamp_ns),
-            frame_id: WORLD_FRAME.into(),
-        },
-        pose: Pose {
-            position: Point { x, y, z },
-            ..Pose::default()
-        },
     }
 }
 

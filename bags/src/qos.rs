@@ -76,7 +76,7 @@ impl QosProfile {
         }
     }
 
-    /// `/cf{i}/pose`: reliable, volatile, depth 10 (DESIGN.md section 5).
+    /// `/cf{i}/pose`: reliable, volatile, depth 10.
     pub fn pose() -> Self {
         Self::new(Reliability::Reliable, Durability::Volatile, 10)
     }

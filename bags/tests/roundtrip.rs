@@ -197,36 +197,37 @@ fn a_pose_topic_of_the_wrong_type_is_named() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Found by the fuzzer: a channel record whose topic string claims 3.4 GB. It is
+/// A fuzz case: a channel record whose topic string claims 3.4 GB. It is
 /// refused as malformed, without the allocation.
 #[test]
 fn a_lying_length_is_refused_without_allocating_it() {
-    let data = include_bytes!("data/oom_channel_string.mcap");
-    let mut count = 0;
-    let result = swarm_bags::reader::read_stream(
-        &data[..],
-        std::path::Path::new("oom.mcap"),
-        &mut |_| Ok(()),
-        &mut count,
-    );
-    let err = result.unwrap_err().to_string();
+    let err = stream_error(include_bytes!("data/oom_channel_string.mcap"), "oom.mcap");
     assert!(err.contains("oom.mcap"), "{err}");
 }
 
-/// Found by the fuzzer: an uncompressed chunk whose inner record runs past the
+/// A fuzz case: an uncompressed chunk whose inner record runs past the
 /// chunk's end (the mcap crate's chunk walker overflows on it). Refused as
 /// malformed.
 #[test]
 fn a_record_overrunning_its_chunk_is_refused() {
-    let data = include_bytes!("data/overflow_uncompressed_chunk.mcap");
+    let err = stream_error(
+        include_bytes!("data/overflow_uncompressed_chunk.mcap"),
+        "overflow.mcap",
+    );
+    assert!(err.contains("overflow.mcap"), "{err}");
+}
+
+/// The error reading `data` as one MCAP file named `name`.
+fn stream_error(data: &[u8], name: &str) -> String {
     let mut count = 0;
-    let result = swarm_bags::reader::read_stream(
-        &data[..],
-        std::path::Path::new("overflow.mcap"),
+    swarm_bags::reader::read_stream(
+        data,
+        std::path::Path::new(name),
         &mut |_| Ok(()),
         &mut count,
-    );
-    assert!(result.unwrap_err().to_string().contains("overflow.mcap"));
+    )
+    .unwrap_err()
+    .to_string()
 }
 
 /// A live recorder can hear a few poses before the first `/arena/episode` (it

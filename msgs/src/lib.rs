@@ -29,6 +29,7 @@ pub mod nav_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;
+pub mod topics;
 pub mod visualization_msgs;
 
 mod fixed_array;

@@ -25,14 +25,7 @@ pub fn swarmtwin_bin() -> PathBuf {
         let target_dir = profile_dir.parent().expect("target dir").to_path_buf();
         let mut build = Command::new(env!("CARGO"));
         build
-            .args([
-                "build",
-                "--quiet",
-                "-p",
-                "swarm_nodes",
-                "--bin",
-                "swarmtwin",
-            ])
+            .args(["build", "--quiet", "-p", "swarmtwin", "--bin", "swarmtwin"])
             .env("CARGO_TARGET_DIR", &target_dir)
             .current_dir(env!("CARGO_MANIFEST_DIR"));
         if release {

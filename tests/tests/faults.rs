@@ -11,13 +11,13 @@ use std::time::{Duration, Instant};
 
 use ros2_client::{Context, Node, Publisher};
 use serde_json::Value;
-use swarm_bags::pool::pose_message;
 use swarm_e2e::{
     Watched, json, node_command, path_str as s, spawn_watched, stderr, stdout, swarmtwin, temp_dir,
     test_domain, topic_summary as topic,
 };
 use swarm_msgs::geometry_msgs::PoseStamped;
-use swarm_nodes::ros;
+use swarm_msgs::topics::pose_message;
+use swarm_ros as ros;
 
 /// Publishers posing as robots, on their own DDS participant.
 struct Robots {

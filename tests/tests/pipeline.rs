@@ -423,14 +423,14 @@ fn the_twin_holds_within_a_second_when_replay_dies() {
     ]);
     let expert = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/experts/aggregation");
     let twin = swarm_e2e::spawn_watched(domain, &["twin", "--time-scale", "5"]);
-    let context = swarm_nodes::ros::context_on(domain, true).unwrap();
-    let mut node = swarm_nodes::ros::node(&context, "hold_watcher").unwrap();
+    let context = swarm_ros::context_on(domain, true).unwrap();
+    let mut node = swarm_ros::node(&context, "hold_watcher").unwrap();
     let poses: Vec<_> = (1..=3)
         .map(|i| {
-            swarm_nodes::ros::subscription::<PoseStamped>(
+            swarm_ros::subscription::<PoseStamped>(
                 &mut node,
                 &format!("/twin/cf{i}/pose"),
-                &swarm_nodes::ros::reliable(10),
+                &swarm_ros::reliable(10),
             )
             .unwrap()
         })

@@ -29,7 +29,7 @@ impl Policy for RandomPolicy {
 }
 
 /// Replaces each action of `inner` by a uniformly random one with probability
-/// `epsilon` (noisy experts, DESIGN.md section 4).
+/// `epsilon` (noisy experts).
 #[derive(Debug, Clone)]
 pub struct EpsilonPolicy<P> {
     /// The policy made noisy.

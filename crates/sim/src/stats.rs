@@ -1,4 +1,6 @@
-//! Summaries of episode returns: mean, standard deviation and quartiles.
+//! Summaries of samples (episode returns, latencies): the mean, the percentile
+//! convention every report uses (linear interpolation between order statistics,
+//! numpy's default), and the five-number summary with mean and spread.
 
 use serde::Serialize;
 
@@ -35,12 +37,7 @@ impl Summary {
         let n = sorted.len();
         let mean = sorted.iter().sum::<f64>() / n as f64;
         let var = sorted.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
-        let pct = |p: f64| {
-            let pos = p * (n - 1) as f64;
-            let lo = pos.floor() as usize;
-            let hi = pos.ceil() as usize;
-            sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-        };
+        let pct = |p: f64| percentile(&sorted, p);
         Some(Self {
             n,
             mean,
@@ -52,6 +49,29 @@ impl Summary {
             max: sorted[n - 1],
         })
     }
+}
+
+/// The mean of `values`; 0 for none (a report of nothing averages to 0).
+pub fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len().max(1) as f64
+}
+
+/// The `q` quantile (0 to 1) of ascending `sorted`, interpolating linearly
+/// between order statistics (numpy's default); NaN for none.
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let Some(last) = sorted.len().checked_sub(1) else {
+        return f64::NAN;
+    };
+    let pos = q.clamp(0.0, 1.0) * last as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// The `q` quantile of `values` in any order (see [`percentile`]).
+pub fn quantile_of(values: &[f64], q: f64) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    percentile(&sorted, q)
 }
 
 #[cfg(test)]
@@ -66,5 +86,17 @@ mod tests {
         assert!((s.std - 1.118_034).abs() < 1e-6);
         assert_eq!((s.q1, s.median, s.q3), (1.75, 2.5, 3.25));
         assert!(Summary::of(&[]).is_none());
+    }
+
+    #[test]
+    fn percentiles_interpolate_and_means_of_nothing_are_zero() {
+        let sorted = [0.0, 10.0];
+        assert_eq!(percentile(&sorted, 0.5), 5.0);
+        assert_eq!(percentile(&sorted, 0.99), 9.9);
+        assert_eq!(percentile(&[3.0], 0.99), 3.0);
+        assert!(percentile(&[], 0.5).is_nan());
+        assert_eq!(quantile_of(&[10.0, 0.0], 0.25), 2.5);
+        assert_eq!(mean(&[1.0, 2.0, 6.0]), 3.0);
+        assert_eq!(mean(&[]), 0.0);
     }
 }

@@ -1,0 +1,167 @@
+//! Splitting the stream of poses into episodes: at `/arena/episode` markers, or
+//! by the scenario's episode length when a bag has none.
+
+use swarm_sim::{GridMap, Scenario};
+
+use super::{Clock, Demonstration, EpisodeBuffer, Ingest, IngestOptions, QualityReport, robot_key};
+
+impl EpisodeBuffer {
+    /// An episode without poses yet, starting at `start_ns`.
+    fn new(episode: u32, start_ns: u64) -> Self {
+        Self {
+            episode,
+            start_ns,
+            poses: Vec::new(),
+        }
+    }
+}
+
+impl<'a> Ingest<'a> {
+    /// Nothing read yet.
+    pub(super) fn new(scenario: &'a Scenario, options: &'a IngestOptions) -> Self {
+        Self {
+            scenario,
+            options,
+            map: GridMap::of(scenario),
+            entities: scenario.entity_cells().collect(),
+            robots: Vec::new(),
+            report: QualityReport::default(),
+            current: None,
+            demos: Vec::new(),
+            last_seen: Vec::new(),
+            pending: None,
+        }
+    }
+
+    fn robot_index(&mut self, name: &str) -> usize {
+        if let Some(i) = self.robots.iter().position(|r| r == name) {
+            return i;
+        }
+        self.robots.push(name.to_string());
+        self.last_seen.push(0);
+        self.robots.len() - 1
+    }
+
+    /// The robots met so far with their index, in agent order (by the number in
+    /// their name).
+    pub(super) fn robots_in_order(&self) -> Vec<(usize, String)> {
+        let mut robots: Vec<(usize, String)> = self.robots.iter().cloned().enumerate().collect();
+        robots.sort_by_key(|(_, name)| robot_key(name));
+        robots
+    }
+
+    /// Opens the episode a marker announced, at `t` (publish clock).
+    pub(super) fn open_pending(&mut self, t: u64) {
+        if let Some(episode) = self.pending.take() {
+            self.current = Some(EpisodeBuffer::new(episode, t));
+        }
+    }
+
+    /// One pose of `robot` at `t`, metres.
+    pub(super) fn pose(&mut self, robot: &str, t: u64, x: f64, y: f64) {
+        self.open_pending(t);
+        let i = self.robot_index(robot);
+        *self
+            .report
+            .poses_per_robot
+            .entry(robot.to_string())
+            .or_default() += 1;
+        if !(x.is_finite() && y.is_finite()) {
+            self.report.non_finite += 1;
+            return;
+        }
+        let m = &self.scenario.motion;
+        if !(0.0..=m.arena_x_m).contains(&x) || !(0.0..=m.arena_y_m).contains(&y) {
+            self.report.off_arena += 1;
+            return;
+        }
+        if t < self.last_seen[i] {
+            self.report.out_of_order += 1;
+        }
+        self.last_seen[i] = self.last_seen[i].max(t);
+        let episode_len = self.episode_len_ns();
+        let current = self.current.get_or_insert_with(|| EpisodeBuffer::new(0, t));
+        if !self.report.used_markers && t >= current.start_ns + episode_len {
+            // Fixed-length episodes: this pose opens the next one (so the spacing
+            // between episodes never accumulates into drift).
+            let next = EpisodeBuffer::new(current.episode + 1, t);
+            let done = std::mem::replace(current, next);
+            self.finish(done);
+        }
+        let Some(current) = self.current.as_mut() else {
+            return;
+        };
+        if current.poses.len() <= i {
+            current.poses.resize(i + 1, Vec::new());
+        }
+        current.poses[i].push((t, x, y));
+    }
+
+    fn episode_len_ns(&self) -> u64 {
+        let m = &self.scenario.motion;
+        let s = m.takeoff_s + f64::from(self.scenario.episode.steps) * m.control_period_s;
+        (s * 1e9).round() as u64
+    }
+
+    /// An `/arena/episode` marker announcing `episode` at `t`.
+    pub(super) fn marker(&mut self, t: u64, episode: u32) {
+        let first = !self.report.used_markers;
+        self.report.used_markers = true;
+        if first && let Some(current) = self.current.as_mut() {
+            // The first marker came in after a few poses (it travels on its own
+            // topic, and a latched marker reaches a late recorder after live
+            // poses): poses spanning less than a control period are the start of
+            // the marker's episode, not an episode of their own.
+            let span = current
+                .poses
+                .iter()
+                .flatten()
+                .map(|p| p.0)
+                .max()
+                .unwrap_or(current.start_ns)
+                .saturating_sub(current.start_ns);
+            if (span as f64) < self.scenario.motion.control_period_s * 1e9 {
+                current.episode = episode;
+                return;
+            }
+        }
+        if let Some(done) = self.current.take() {
+            self.finish(done);
+        }
+        if let Some(skipped) = self.pending.replace(episode) {
+            // Two markers with nothing between them: the first episode is empty.
+            self.empty_episode(skipped);
+        }
+        if self.options.clock == Clock::Publish {
+            return;
+        }
+        self.pending = None;
+        self.current = Some(EpisodeBuffer::new(episode, t));
+    }
+
+    /// Counts an episode that a marker announced but no message followed.
+    fn empty_episode(&mut self, episode: u32) {
+        self.report.episodes_found += 1;
+        self.report
+            .missing_robots
+            .push((episode, "every robot (no message)".into()));
+    }
+
+    /// Closes the last episode and hands out what was found.
+    pub(super) fn into_results(mut self) -> (Vec<Demonstration>, QualityReport) {
+        if let Some(done) = self.current.take() {
+            self.finish(done);
+        }
+        if let Some(skipped) = self.pending.take() {
+            self.empty_episode(skipped);
+        }
+        let robots: Vec<String> = self
+            .robots_in_order()
+            .into_iter()
+            .map(|(_, name)| name)
+            .collect();
+        self.report.extra_robots = robots.len().saturating_sub(self.scenario.n_agents());
+        self.report.robots = robots;
+        (self.demos, self.report)
+    }
+}

@@ -1,0 +1,54 @@
+//! The quality report: everything odd that ingestion met.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+/// A stretch without poses from one robot.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Gap {
+    /// The robot.
+    pub robot: String,
+    /// Episode.
+    pub episode: u32,
+    /// Control step whose sample had no pose within the tolerance.
+    pub step: usize,
+}
+
+/// Everything odd that ingestion met.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct QualityReport {
+    /// Robot names found (the `*` of the pattern), in agent order.
+    pub robots: Vec<String>,
+    /// Pose messages read per robot.
+    pub poses_per_robot: BTreeMap<String, u64>,
+    /// Episodes found.
+    pub episodes_found: usize,
+    /// Episodes turned into demonstrations.
+    pub episodes_kept: usize,
+    /// Samples without a pose within the tolerance.
+    pub gaps: Vec<Gap>,
+    /// Steps where a robot moved more than one cell.
+    pub jumps: usize,
+    /// Robots with no pose at all in an episode: (episode, robot).
+    pub missing_robots: Vec<(u32, String)>,
+    /// Poses with NaN or infinite coordinates (skipped).
+    pub non_finite: u64,
+    /// Poses outside the arena (skipped; an arena offset or a wrong scenario).
+    pub off_arena: u64,
+    /// Samples where two robots stood in one cell (the episode is left out).
+    pub shared_cells: u64,
+    /// Robots beyond the scenario's agent count (the first by number are used).
+    pub extra_robots: usize,
+    /// Poses whose log time is earlier than the robot's previous one.
+    pub out_of_order: u64,
+    /// Messages that did not decode as their type (skipped).
+    pub undecodable: u64,
+    /// Stays that a blocked move would also explain (the action cannot be told
+    /// from the cells); jumps are counted apart.
+    pub ambiguous_actions: usize,
+    /// Whether `/arena/entities` disagreed with the scenario's fixed cells.
+    pub entities_mismatch: bool,
+    /// Whether episodes were split at markers (else by fixed length).
+    pub used_markers: bool,
+}

@@ -1,0 +1,440 @@
+//! `swarmtwin bag info`, `bag check` and `demos`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde::Serialize;
+use swarm_bags::{
+    Bag, Damage, IngestOptions, PoolRecorder, PoseSource, QualityReport, WriterOptions, ingest,
+};
+use swarm_sim::Scenario;
+
+use crate::Controller;
+
+/// What `swarmtwin bag info` reads.
+#[derive(Debug, Clone)]
+pub struct InfoSettings {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// Print one JSON object instead of a table.
+    pub json: bool,
+}
+
+/// What `swarmtwin bag check` checks.
+#[derive(Debug, Clone)]
+pub struct CheckSettings {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// The scenario the bag was recorded in.
+    pub scenario: String,
+    /// Where robot poses come from.
+    pub source: PoseSource,
+    /// Print one JSON object instead of a report.
+    pub json: bool,
+}
+
+/// What `swarmtwin bag recover` repairs.
+#[derive(Debug, Clone)]
+pub struct RecoverSettings {
+    /// The rosbag2 folder.
+    pub bag: PathBuf,
+    /// Write the recovered bag here instead, leaving `bag` untouched.
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of a report.
+    pub json: bool,
+}
+
+/// What `swarmtwin demos` records.
+#[derive(Debug, Clone)]
+pub struct DemosSettings {
+    /// Scenario name or file.
+    pub scenario: String,
+    /// Who flies the recorded swarm.
+    pub policy: Controller,
+    /// Episodes to record.
+    pub count: u32,
+    /// Probability of replacing each action by a random one.
+    pub epsilon: f32,
+    /// Seed of the initial states and of every random choice.
+    pub seed: u64,
+    /// The bag folder to create (must not exist).
+    pub out: PathBuf,
+    /// Split into a new .mcap file every this many MiB.
+    pub max_bag_size: Option<u64>,
+    /// Print one JSON object instead of a line.
+    pub json: bool,
+}
+
+fn seconds(ns: u64) -> f64 {
+    ns as f64 / 1e9
+}
+
+/// `swarmtwin bag info`.
+pub fn info(args: &InfoSettings) -> anyhow::Result<()> {
+    let bag = Bag::open(&args.bag)?;
+    let s = bag.summary()?;
+    let duration_ns = match (s.start_ns, s.end_ns) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0,
+    };
+    if args.json {
+        let topics: Vec<_> = s
+            .topics
+            .iter()
+            .map(|t| serde_json::json!({"topic": t.topic, "type": t.type_name, "count": t.count, "serialization_format": t.encoding}))
+            .collect();
+        let files: Vec<String> = s.files.iter().map(|f| f.display().to_string()).collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "files": files,
+                "size_bytes": s.size_bytes,
+                "storage_identifier": "mcap",
+                "duration_s": seconds(duration_ns),
+                "start_ns": s.start_ns,
+                "end_ns": s.end_ns,
+                "messages": s.messages,
+                "topics": topics,
+            })
+        );
+        return Ok(());
+    }
+    let names: Vec<String> = s
+        .files
+        .iter()
+        .map(|f| {
+            f.file_name().map_or_else(
+                || f.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        })
+        .collect();
+    println!("Files:             {}", names.join(", "));
+    println!("Bag size:          {:.1} KiB", s.size_bytes as f64 / 1024.0);
+    println!("Storage id:        mcap");
+    println!("Duration:          {:.3}s", seconds(duration_ns));
+    if let (Some(a), Some(b)) = (s.start_ns, s.end_ns) {
+        // Whole seconds and nanoseconds apart: an f64 cannot hold both exactly.
+        let exact = |ns: u64| format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
+        println!("Start:             {} (ns since epoch {a})", exact(a));
+        println!("End:               {} (ns since epoch {b})", exact(b));
+    }
+    println!("Messages:          {}", s.messages);
+    println!("Topic information:");
+    for t in &s.topics {
+        println!(
+            "  Topic: {} | Type: {} | Count: {} | Serialization Format: {}",
+            t.topic, t.type_name, t.count, t.encoding
+        );
+    }
+    Ok(())
+}
+
+/// Ingestion options for robots from `source`, whose pattern must name the
+/// robot with exactly one `*`.
+pub fn ingest_options(source: &PoseSource) -> anyhow::Result<IngestOptions> {
+    let pattern = match source {
+        PoseSource::PoseTopics(p) | PoseSource::Tf(p) | PoseSource::Odometry(p) => p,
+    };
+    if pattern.matches('*').count() != 1 {
+        anyhow::bail!(
+            "robot pattern `{pattern}` needs exactly one `*` standing for the robot's name, e.g. /cf*/pose"
+        );
+    }
+    Ok(IngestOptions {
+        source: source.clone(),
+        ..IngestOptions::default()
+    })
+}
+
+/// `swarmtwin bag recover`.
+pub fn recover(args: &RecoverSettings) -> anyhow::Result<()> {
+    let report = match &args.out {
+        Some(out) => swarm_bags::recover_into(&args.bag, out)?,
+        None => swarm_bags::recover(&args.bag)?,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    for (file, problem) in &report.damaged {
+        println!("{file}: damaged ({problem})");
+    }
+    match (&report.originals_kept_in, report.rewritten) {
+        (Some(kept), true) => println!(
+            "{}: recovered {} messages into complete files and a new metadata.yaml; the originals are in {kept}",
+            report.bag, report.messages
+        ),
+        _ => println!(
+            "{}: sound ({} files, {} messages); nothing to recover",
+            report.bag, report.files, report.messages
+        ),
+    }
+    Ok(())
+}
+
+/// What `bag check --json` prints.
+#[derive(Debug, Serialize)]
+pub struct CheckReport {
+    /// The bag.
+    pub bag: String,
+    /// Messages read (every record's CRC checked).
+    pub messages: u64,
+    /// Demonstrations that ingestion produced.
+    pub demonstrations: usize,
+    /// SHA-256 of the demonstrations' cells (JSON), to compare two bags of the
+    /// same trajectories recorded by different tools.
+    pub demonstrations_digest: String,
+    /// The quality report.
+    pub quality: QualityReport,
+}
+
+fn no_robots(bag_path: &Path, options: &IngestOptions) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: no robot poses found (looked for {}); name the robots' topics with --topics, --tf or --odom",
+        bag_path.display(),
+        match &options.source {
+            PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
+            PoseSource::Tf(p) => format!("/tf child frames {p}"),
+            PoseSource::Odometry(p) => format!("Odometry topics {p}"),
+        }
+    )
+}
+
+/// The demonstrations of `bags` for `scenario`, refusing a bag without robots,
+/// without a complete episode, or recorded around other fixed entities.
+pub fn load_demonstrations(
+    bags: &[PathBuf],
+    scenario: &Scenario,
+    source: &PoseSource,
+) -> anyhow::Result<Vec<Vec<Vec<swarm_sim::Cell>>>> {
+    let options = ingest_options(source)?;
+    let mut demos = Vec::new();
+    for path in bags {
+        let bag = Bag::open(path)?;
+        let (found, quality) = ingest(&bag, scenario, &options)
+            .with_context(|| format!("ingesting {}", path.display()))?;
+        if quality.robots.is_empty() {
+            return Err(no_robots(path, &options));
+        }
+        if quality.entities_mismatch {
+            anyhow::bail!(
+                "{}: its /arena/entities are not the fixed cells of scenario `{}`; was it recorded in another scenario? (see `swarmtwin bag check`)",
+                path.display(),
+                scenario.name
+            );
+        }
+        if found.is_empty() {
+            anyhow::bail!(
+                "{}: no complete demonstration ({} episodes found, {} gaps, {} off the arena, {} shared cells); see `swarmtwin bag check`",
+                path.display(),
+                quality.episodes_found,
+                quality.gaps.len(),
+                quality.off_arena,
+                quality.shared_cells
+            );
+        }
+        demos.extend(found.into_iter().map(|d| d.cells));
+    }
+    Ok(demos)
+}
+
+/// Checks a bag: every record readable, and ingestion's quality report.
+pub fn check_bag(
+    bag_path: &Path,
+    scenario: &Scenario,
+    source: &PoseSource,
+) -> anyhow::Result<CheckReport> {
+    let bag = Bag::open(bag_path)?;
+    let messages = bag.read(Damage::Refuse, |_| Ok(()))?.messages;
+    let options = ingest_options(source)?;
+    let (demos, quality) = ingest(&bag, scenario, &options)?;
+    if quality.robots.is_empty() {
+        return Err(no_robots(bag_path, &options));
+    }
+    Ok(CheckReport {
+        bag: bag_path.display().to_string(),
+        messages,
+        demonstrations: demos.len(),
+        demonstrations_digest: swarm_learn::model::content_hash(
+            serde_json::to_string(&demos.iter().map(|d| &d.cells).collect::<Vec<_>>())?.as_bytes(),
+        ),
+        quality,
+    })
+}
+
+/// `swarmtwin bag check`.
+pub fn check(args: &CheckSettings) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let r = check_bag(&args.bag, &scenario, &args.source)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    let q = &r.quality;
+    println!(
+        "{}: {} messages, every record readable and its CRC sound",
+        r.bag, r.messages
+    );
+    println!(
+        "robots: {}",
+        q.poses_per_robot
+            .iter()
+            .map(|(robot, n)| format!("{robot} ({n} poses)"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "episodes: {} found ({}), {} complete demonstrations",
+        q.episodes_found,
+        if q.used_markers {
+            "split at /arena/episode"
+        } else {
+            "fixed length, no markers"
+        },
+        q.episodes_kept
+    );
+    println!(
+        "gaps: {}  jumps: {}  missing robots: {}  extra robots: {}  off the arena: {}  shared cells: {}  non-finite poses: {}  out-of-order stamps: {}  undecodable: {}  ambiguous actions: {}{}",
+        q.gaps.len(),
+        q.jumps,
+        q.missing_robots.len(),
+        q.extra_robots,
+        q.off_arena,
+        q.shared_cells,
+        q.non_finite,
+        q.out_of_order,
+        q.undecodable,
+        q.ambiguous_actions,
+        if q.entities_mismatch {
+            "  /arena/entities differs from the scenario!"
+        } else {
+            ""
+        }
+    );
+    if q.ambiguous_actions > 0 {
+        println!(
+            "(ambiguous actions are stays that a blocked move would explain as well: normal for a swarm that clusters; not an error)"
+        );
+    }
+    for g in q.gaps.iter().take(10) {
+        println!(
+            "  gap: robot {} episode {} step {}",
+            g.robot, g.episode, g.step
+        );
+    }
+    Ok(())
+}
+
+/// What `demos --json` prints.
+#[derive(Debug, Serialize)]
+pub struct DemosReport {
+    /// The bag.
+    pub out: String,
+    /// Scenario.
+    pub scenario: String,
+    /// Policy.
+    pub policy: String,
+    /// Episodes.
+    pub episodes: usize,
+    /// Messages written.
+    pub messages: u64,
+    /// Mean true return of the recorded episodes.
+    pub mean_return: f64,
+    /// Files.
+    pub files: Vec<String>,
+}
+
+/// `swarmtwin demos`.
+/// Records `episodes` (with their cells) as a pool bag at `out`, exactly as the
+/// observer records a swarm.
+pub fn write_pool(
+    out: &Path,
+    scenario: &Scenario,
+    episodes: &[swarm_sim::Episode],
+    max_bag_size_bytes: Option<u64>,
+    quiet: bool,
+) -> anyhow::Result<swarm_bags::metadata::Metadata> {
+    let options = WriterOptions {
+        max_bag_size_bytes,
+        // Offline: nothing is lost in a crash, so chunks close by size.
+        flush_every_ns: None,
+        ..WriterOptions::default()
+    };
+    let mut recorder =
+        PoolRecorder::create(out, scenario, options, swarm_bags::pool::POOL_START_NS)?;
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(episodes.len() as u64)
+    };
+    bar.set_prefix(format!("demos {}", scenario.name));
+    for (k, ep) in episodes.iter().enumerate() {
+        let cells = ep
+            .cells
+            .as_ref()
+            .context("episode cells were not recorded")?;
+        recorder.record(k as u32, cells)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(recorder.finish()?)
+}
+
+/// `swarmtwin demos`.
+pub fn demos(args: &DemosSettings) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    if args.out.exists() {
+        anyhow::bail!(
+            "{} already exists; choose another --out (nothing was overwritten)",
+            args.out.display()
+        );
+    }
+    let model = args.policy.model(&scenario)?;
+    let inner = args.policy.policy(&scenario, model.as_ref())?;
+    let episodes = crate::sim::noisy_episodes(
+        &scenario,
+        inner,
+        args.epsilon,
+        args.count as usize,
+        args.seed,
+        true,
+    )
+    .context("rolling out the policy")?;
+    let meta = write_pool(
+        &args.out,
+        &scenario,
+        &episodes,
+        args.max_bag_size.map(|mb| mb * 1024 * 1024),
+        false,
+    )?;
+    let info = meta.rosbag2_bagfile_information;
+    let report = DemosReport {
+        out: args.out.display().to_string(),
+        scenario: scenario.name.clone(),
+        policy: args.policy.name(),
+        episodes: episodes.len(),
+        messages: info.message_count,
+        mean_return: episodes
+            .iter()
+            .map(|e| f64::from(e.episode_return))
+            .sum::<f64>()
+            / episodes.len().max(1) as f64,
+        files: info.relative_file_paths,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!(
+            "wrote {} episodes of the {} swarm in {} (epsilon {}, mean true return {:.3}): {} messages in {}",
+            report.episodes,
+            report.policy,
+            report.scenario,
+            args.epsilon,
+            report.mean_return,
+            report.messages,
+            report.out
+        );
+    }
+    Ok(())
+}

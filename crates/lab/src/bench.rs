@@ -1,0 +1,480 @@
+//! `swarmtwin bench`: throughput figures, printed (and as JSON for scripts).
+//!
+//! The benchmarks of the pure parts (the control layer, the motion layer,
+//! PS-MAPPO, bags, MA-GAIL); each figure states its setting next to it. Timing
+//! lives here, in the lab, because the simulation and learning crates never read
+//! a clock. The benchmarks over DDS live with their nodes.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use serde::Serialize;
+use swarm_sim::episode::init_stream;
+use swarm_sim::motion::ticks_for;
+use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, VecEnv};
+
+/// Control-layer throughput in one scenario.
+#[derive(Debug, Serialize)]
+pub struct EnvFigure {
+    /// Scenario.
+    pub scenario: String,
+    /// Agent-steps per second (environments x agents x steps / wall seconds), with
+    /// observations, features and rewards computed and resets included.
+    pub agent_steps_per_s: f64,
+}
+
+/// What `bench env` measures.
+#[derive(Debug, Serialize)]
+pub struct EnvBench {
+    /// The slowest scenario's agent-steps per second.
+    pub agent_steps_per_s: f64,
+    /// Each scenario of the paper.
+    pub by_scenario: Vec<EnvFigure>,
+    /// The larger swarms (`aggregation_n10`, `_n30`, `_n100`: observations of the
+    /// 6 nearest entities), each with `3 * envs / n` environments side by side.
+    pub larger: Vec<EnvFigure>,
+    /// Environments stepped side by side.
+    pub envs: u32,
+    /// Threads used.
+    pub threads: u32,
+    /// How actions were chosen: drawn beforehand, so the figure is the
+    /// environment's own cost.
+    pub actions: &'static str,
+    /// Simulated seconds per wall second for 3 drones in the motion layer.
+    pub motion_realtime_factor: f64,
+    /// Drones in the motion benchmark.
+    pub motion_drones: usize,
+    /// Physics rate of the motion benchmark, Hz.
+    pub motion_physics_rate_hz: f64,
+}
+
+/// Steps `scenario` for about `seconds` and returns agent-steps per second.
+pub fn env_throughput(scenario: &Scenario, envs: usize, seconds: f64) -> anyhow::Result<f64> {
+    let n = scenario.n_agents();
+    let mut env = VecEnv::new(scenario, envs);
+    let mut rngs: Vec<Rng> = (0..envs).map(|k| init_stream(1, k)).collect();
+    // 64 steps of random actions, drawn before the clock starts.
+    let mut rng = Rng::new(2);
+    let table: Vec<u8> = (0..64 * envs * n)
+        .map(|_| rng.below(N_ACTIONS as u32) as u8)
+        .collect();
+    let budget = Duration::from_secs_f64(seconds);
+    env.reset_random(&mut rngs);
+    let start = Instant::now();
+    let mut steps: u64 = 0;
+    while start.elapsed() < budget {
+        for _ in 0..50 {
+            if env.done() {
+                env.reset_random(&mut rngs);
+            }
+            let k = (steps % 64) as usize;
+            env.step(&table[k * envs * n..(k + 1) * envs * n])
+                .context("stepping the benchmark environments")?;
+            steps += 1;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    Ok((steps * (envs * n) as u64) as f64 / wall)
+}
+
+/// Flies 3 drones between random cells for about `seconds` of wall time and
+/// returns simulated seconds per wall second.
+pub fn motion_realtime_factor(scenario: &Scenario, seconds: f64) -> anyhow::Result<f64> {
+    let mut world = MotionWorld::new(scenario);
+    let starts = [Cell::new(1, 1), Cell::new(5, 5), Cell::new(8, 2)];
+    world
+        .reset(&starts)
+        .context("placing the benchmark drones")?;
+    let period = ticks_for(world.config(), world.config().control_period_s).max(1);
+    let (w, h) = (
+        u32::from(scenario.grid.width),
+        u32::from(scenario.grid.height),
+    );
+    let mut rng = Rng::new(5);
+    let budget = Duration::from_secs_f64(seconds);
+    let start = Instant::now();
+    let mut ticks: u64 = 0;
+    while start.elapsed() < budget {
+        for i in 0..starts.len() {
+            let goal = Cell::new(rng.below(w) as i16, rng.below(h) as i16);
+            world.set_goal_cell(i, goal).context("setting a goal")?;
+        }
+        world.advance(period);
+        ticks += period;
+    }
+    let simulated = ticks as f64 * world.config().dt_s();
+    Ok(simulated / start.elapsed().as_secs_f64())
+}
+
+/// What `bench train` measures.
+#[derive(Debug, Serialize)]
+pub struct TrainBench {
+    /// Agent-steps of experience consumed per wall second, rollout and update
+    /// included.
+    pub train_agent_steps_per_s: f64,
+    /// Share of the time spent rolling out (the rest is the PPO update).
+    pub train_rollout_share: f64,
+    /// Wall milliseconds per update (15 epochs over one rollout).
+    pub train_update_ms: f64,
+    /// Scenario.
+    pub train_scenario: String,
+    /// Environments per rollout.
+    pub train_n_envs: usize,
+    /// Agent-steps per rollout.
+    pub train_batch: usize,
+    /// PPO epochs per update.
+    pub train_ppo_epochs: usize,
+    /// Updates timed.
+    pub train_updates: u32,
+    /// The burn backend.
+    pub train_backend: &'static str,
+    /// Microseconds per actor forward pass on 96 observations (one rollout step
+    /// of 32 environments x 3 agents), upload and read-back included.
+    pub inference_us_batch96: f64,
+}
+
+/// Times PS-MAPPO with the default config on aggregation: one warm-up update, then
+/// `updates` timed ones.
+pub fn bench_train(updates: u32) -> anyhow::Result<TrainBench> {
+    let scenario = Scenario::resolve("aggregation")?;
+    let config = swarm_learn::MappoConfig::default();
+    let mut mappo = swarm_learn::Mappo::new(&scenario, config.clone(), 0)?;
+    let once = |mappo: &mut swarm_learn::Mappo| -> anyhow::Result<(Duration, Duration, usize)> {
+        let t0 = Instant::now();
+        let rewards = mappo.collect()?.true_rewards.clone();
+        let t1 = Instant::now();
+        mappo.update(&rewards)?;
+        Ok((t1 - t0, t1.elapsed(), rewards.len()))
+    };
+    once(&mut mappo)?;
+    let (mut rollout, mut update, mut steps) = (Duration::ZERO, Duration::ZERO, 0usize);
+    for _ in 0..updates {
+        let (r, u, n) = once(&mut mappo)?;
+        rollout += r;
+        update += u;
+        steps += n;
+    }
+    let total = (rollout + update).as_secs_f64();
+    let inference_us_batch96 = actor_forward_us(&mappo, scenario.obs_dim(), 96, 2000)?;
+    Ok(TrainBench {
+        train_agent_steps_per_s: steps as f64 / total,
+        train_rollout_share: rollout.as_secs_f64() / total,
+        train_update_ms: update.as_secs_f64() * 1e3 / f64::from(updates),
+        train_scenario: scenario.name.clone(),
+        train_n_envs: config.n_envs,
+        train_batch: steps / updates as usize,
+        train_ppo_epochs: config.ppo_epochs,
+        train_updates: updates,
+        train_backend: swarm_learn::backend::BACKEND_NAME,
+        inference_us_batch96,
+    })
+}
+
+/// Mean microseconds of `calls` actor forward passes on `rows` observations.
+fn actor_forward_us(
+    mappo: &swarm_learn::Mappo,
+    obs_dim: usize,
+    rows: usize,
+    calls: u32,
+) -> anyhow::Result<f64> {
+    use swarm_learn::tensors::{matrix, values};
+    let actor = mappo.policy();
+    let device = swarm_learn::backend::inference_device();
+    let obs: Vec<f32> = (0..rows * obs_dim).map(|i| (i % 10) as f32 / 9.0).collect();
+    let start = Instant::now();
+    for _ in 0..calls {
+        let logits = values(actor.forward(matrix(obs.clone(), rows, obs_dim, &device)))?;
+        std::hint::black_box(logits);
+    }
+    Ok(start.elapsed().as_secs_f64() * 1e6 / f64::from(calls))
+}
+
+/// What `bench bag` measures.
+#[derive(Debug, Serialize)]
+pub struct BagBench {
+    /// PoseStamped messages written per second (CDR encoding, zstd chunks of
+    /// 1 MiB, indexes and summary included).
+    pub bag_write_msgs_per_s: f64,
+    /// Messages read, CRC-checked and decoded as PoseStamped per second.
+    pub bag_read_msgs_per_s: f64,
+    /// Messages in the write/read benchmark.
+    pub bag_messages: u64,
+    /// Seconds to ingest a pool of `bag_pool_episodes` episodes into demonstrations.
+    pub bag_ingest_pool_s: f64,
+    /// Episodes in that pool (scripted swarm, 20 Hz poses of 3 robots).
+    pub bag_pool_episodes: u32,
+    /// Messages in that pool.
+    pub bag_pool_messages: u64,
+    /// Bytes of that pool on disk.
+    pub bag_pool_bytes: u64,
+}
+
+/// Writes, reads and ingests bags in a scratch folder.
+pub fn bench_bag(pool_episodes: u32) -> anyhow::Result<BagBench> {
+    use swarm_bags::{
+        Bag, BagWriter, Damage, IngestOptions, PoolRecorder, QosProfile, WriterOptions, ingest,
+    };
+    use swarm_msgs::geometry_msgs::PoseStamped;
+    /// Removes the scratch folder however the benchmark ends.
+    struct Scratch(std::path::PathBuf);
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+    let guard =
+        Scratch(std::env::temp_dir().join(format!("swarmtwin-bench-bag-{}", std::process::id())));
+    let scratch = guard.0.clone();
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).with_context(|| format!("creating {}", scratch.display()))?;
+    let options = WriterOptions {
+        flush_every_ns: None,
+        ..WriterOptions::default()
+    };
+    let n: u64 = 2_000_000;
+    let dir = scratch.join("write");
+    let start = Instant::now();
+    let mut writer = BagWriter::create(&dir, options.clone())?;
+    let topics: Vec<_> = (0..3)
+        .map(|i| {
+            writer.add_topic::<PoseStamped>(
+                &swarm_msgs::topics::pose_topic(i),
+                vec![QosProfile::pose()],
+            )
+        })
+        .collect();
+    let mut msg = swarm_msgs::topics::pose_message(0, 0.0, 0.0, 0.5);
+    for k in 0..n {
+        let ns = swarm_bags::pool::POOL_START_NS + k * 16_666_667;
+        msg.header.stamp = swarm_msgs::builtin_interfaces::Time::from_nanos(ns);
+        msg.pose.position.x = (k % 300) as f64 * 0.01;
+        writer.write(topics[(k % 3) as usize], ns, ns, &msg)?;
+    }
+    writer.finish()?;
+    let write_s = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let bag = Bag::open(&dir)?;
+    let mut sum = 0.0;
+    let report = bag.read(Damage::Refuse, |m| {
+        let p: PoseStamped =
+            swarm_msgs::decode(m.data).map_err(|e| swarm_bags::BagError::Usage(e.to_string()))?;
+        sum += p.pose.position.x;
+        Ok(())
+    })?;
+    std::hint::black_box(sum);
+    let read_s = start.elapsed().as_secs_f64();
+
+    let scenario = Scenario::resolve("homing")?;
+    let episodes = swarm_sim::run_episodes(
+        &scenario,
+        &mut swarm_sim::scripted_for(&scenario),
+        pool_episodes as usize,
+        0,
+        &swarm_sim::Init::Random,
+        true,
+    )?;
+    let pool_dir = scratch.join("pool");
+    let mut recorder = PoolRecorder::create(
+        &pool_dir,
+        &scenario,
+        options,
+        swarm_bags::pool::POOL_START_NS,
+    )?;
+    for (k, ep) in episodes.iter().enumerate() {
+        recorder.record(k as u32, ep.cells.as_deref().unwrap_or_default())?;
+    }
+    let meta = recorder.finish()?;
+    let pool_bag = Bag::open(&pool_dir)?;
+    let pool_bytes = pool_bag
+        .files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    let start = Instant::now();
+    let (demos, _) = ingest(&pool_bag, &scenario, &IngestOptions::default())?;
+    let ingest_s = start.elapsed().as_secs_f64();
+    anyhow::ensure!(
+        demos.len() == pool_episodes as usize,
+        "ingested {} of {pool_episodes} episodes",
+        demos.len()
+    );
+    drop(guard);
+    Ok(BagBench {
+        bag_write_msgs_per_s: n as f64 / write_s,
+        bag_read_msgs_per_s: report.messages as f64 / read_s,
+        bag_messages: n,
+        bag_ingest_pool_s: ingest_s,
+        bag_pool_episodes: pool_episodes,
+        bag_pool_messages: meta.rosbag2_bagfile_information.message_count,
+        bag_pool_bytes: pool_bytes,
+    })
+}
+
+/// Runs `bench env`.
+pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
+    let mut by_scenario = Vec::new();
+    for scenario in Scenario::builtins()? {
+        let rate = env_throughput(&scenario, envs as usize, seconds)?;
+        by_scenario.push(EnvFigure {
+            scenario: scenario.name.clone(),
+            agent_steps_per_s: rate,
+        });
+    }
+    let slowest = by_scenario
+        .iter()
+        .map(|f| f.agent_steps_per_s)
+        .fold(f64::INFINITY, f64::min);
+    // The larger swarms: as many agents in all as the paper's set steps.
+    let mut larger = Vec::new();
+    for scenario in Scenario::large()? {
+        let side = (envs as usize * 3 / scenario.n_agents()).max(1);
+        let rate = env_throughput(&scenario, side, seconds)?;
+        larger.push(EnvFigure {
+            scenario: scenario.name.clone(),
+            agent_steps_per_s: rate,
+        });
+    }
+    let scenario = Scenario::resolve("aggregation")?;
+    let factor = motion_realtime_factor(&scenario, seconds)?;
+    Ok(EnvBench {
+        agent_steps_per_s: slowest,
+        by_scenario,
+        larger,
+        envs,
+        threads: 1,
+        actions: "uniform random, drawn before timing",
+        motion_realtime_factor: factor,
+        motion_drones: 3,
+        motion_physics_rate_hz: scenario.motion.physics_rate_hz,
+    })
+}
+
+/// MA-GAIL throughput at one swarm size.
+#[derive(Debug, Serialize)]
+pub struct MagailFigure {
+    /// Scenario.
+    pub scenario: String,
+    /// Agents (and discriminators).
+    pub agents: usize,
+    /// Learner agent-steps per wall second, rollouts, discriminator trainings and
+    /// generator updates included.
+    pub agent_steps_per_s: f64,
+    /// Wall seconds of the run.
+    pub wall_s: f64,
+    /// This run's peak resident memory, MiB.
+    pub peak_rss_mib: f64,
+}
+
+/// What `bench magail` measures.
+#[derive(Debug, Serialize)]
+pub struct MagailBench {
+    /// `aggregation` (3 agents) and the larger swarms, in order of size.
+    pub magail: Vec<MagailFigure>,
+    /// Agent-steps per second at 100 agents over that at 3.
+    pub magail_throughput_n100_over_n3: f64,
+    /// Learner episodes per run.
+    pub magail_episodes: u64,
+    /// How: the default preset without the BC warm start (so the figure is the
+    /// adversarial loop's), on 8 random-swarm demonstrations; one discriminator
+    /// head per agent, the heads grouped into two networks trained side by side.
+    pub magail_setting: &'static str,
+}
+
+/// The machine the figures come from.
+#[derive(Debug, Serialize)]
+pub struct Machine {
+    /// CPU model.
+    pub cpu: String,
+    /// Cores this process may use.
+    pub cores: usize,
+    /// Physical memory, GiB.
+    pub memory_gib: f64,
+    /// Operating system and architecture.
+    pub os: String,
+}
+
+impl Machine {
+    /// This machine, from `/proc` where there is one.
+    pub fn here() -> Self {
+        let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+        let cpu = cpuinfo
+            .lines()
+            .find(|l| l.starts_with("model name"))
+            .and_then(|l| l.split(':').nth(1))
+            .map_or_else(|| "unknown".to_string(), |m| m.trim().to_string());
+        let memory_gib = std::fs::read_to_string("/proc/meminfo")
+            .ok()
+            .and_then(|m| {
+                m.lines()
+                    .find(|l| l.starts_with("MemTotal:"))
+                    .and_then(|l| l.split_whitespace().nth(1))
+                    .and_then(|kb| kb.parse::<f64>().ok())
+            })
+            .map_or(0.0, |kb| kb / 1048576.0);
+        Self {
+            cpu,
+            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            memory_gib,
+            os: format!("{} {}", std::env::consts::OS, std::env::consts::ARCH),
+        }
+    }
+}
+
+/// This process's peak resident memory so far (VmHWM), MiB.
+pub fn own_peak_rss_mib() -> f64 {
+    swarm_proc::peak_rss_mib("self").unwrap_or(0.0)
+}
+
+/// Times MA-GAIL for `episodes` learner episodes at 3, 10, 30 and 100 agents.
+pub fn bench_magail(episodes: u64) -> anyhow::Result<MagailBench> {
+    let mut scenarios = vec![Scenario::resolve("aggregation")?];
+    scenarios.extend(Scenario::large()?);
+    let mut figures = Vec::new();
+    for scenario in &scenarios {
+        let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
+            scenario,
+            &mut swarm_sim::RandomPolicy,
+            8,
+            3,
+            &swarm_sim::Init::Random,
+            true,
+        )?
+        .into_iter()
+        .filter_map(|e| e.cells)
+        .collect();
+        let config = swarm_learn::magail::MagailConfig {
+            episodes,
+            warm_start_epochs: 0,
+            ..swarm_learn::magail::MagailConfig::default()
+        };
+        swarm_proc::reset_peak_rss();
+        let start = Instant::now();
+        let mut run = swarm_learn::magail::Magail::new(scenario, &demos, config, 1)?;
+        while !run.done() {
+            run.iterate()?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let steps = run.episodes() * u64::from(scenario.episode.steps) * scenario.n_agents() as u64;
+        figures.push(MagailFigure {
+            scenario: scenario.name.clone(),
+            agents: scenario.n_agents(),
+            agent_steps_per_s: steps as f64 / wall,
+            wall_s: wall,
+            peak_rss_mib: own_peak_rss_mib(),
+        });
+    }
+    let rate = |n: usize| {
+        figures
+            .iter()
+            .find(|f| f.agents == n)
+            .map_or(f64::NAN, |f| f.agent_steps_per_s)
+    };
+    Ok(MagailBench {
+        magail_throughput_n100_over_n3: rate(100) / rate(3),
+        magail: figures,
+        magail_episodes: episodes,
+        magail_setting: "default preset (learner memory 512 MiB), no warm start, 8 random-swarm demonstrations; n discriminator heads as grouped networks in 2 blocks on 2 threads",
+    })
+}

@@ -1,0 +1,154 @@
+//! `swarmtwin sim`: a scripted or random swarm in the control layer, and its true
+//! episode return.
+
+use anyhow::Context;
+use serde::Serialize;
+use swarm_sim::{EpsilonPolicy, Init, Policy, Scenario, Summary, run_episodes};
+
+use crate::Controller;
+
+/// What `swarmtwin sim` runs.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Scenario name or file.
+    pub scenario: String,
+    /// Who flies the swarm.
+    pub policy: Controller,
+    /// Episodes to run.
+    pub episodes: u32,
+    /// Seed of the initial states and of every random choice.
+    pub seed: u64,
+    /// Probability of replacing each action by a random one.
+    pub epsilon: f32,
+    /// Print one JSON object instead of a table.
+    pub json: bool,
+}
+
+/// Mean, spread and quartiles of episode returns, as every command reports them.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ReturnStats {
+    /// Mean true episode return (per-agent sums averaged over agents).
+    pub mean_return: f64,
+    /// Standard deviation of the episode returns.
+    pub std_return: f64,
+    /// Smallest return.
+    pub min_return: f64,
+    /// 25th percentile.
+    pub q1_return: f64,
+    /// Median.
+    pub median_return: f64,
+    /// 75th percentile.
+    pub q3_return: f64,
+    /// Largest return.
+    pub max_return: f64,
+}
+
+impl ReturnStats {
+    /// The statistics of `returns`; an error for none.
+    pub fn of(returns: &[f64]) -> anyhow::Result<Self> {
+        let s = Summary::of(returns).context("no episodes were run")?;
+        Ok(Self {
+            mean_return: s.mean,
+            std_return: s.std,
+            min_return: s.min,
+            q1_return: s.q1,
+            median_return: s.median,
+            q3_return: s.q3,
+            max_return: s.max,
+        })
+    }
+
+    /// One line for humans.
+    pub fn line(&self) -> String {
+        format!(
+            "true episode return: mean {:.3}  std {:.3}  min {:.3}  q1 {:.3}  median {:.3}  q3 {:.3}  max {:.3}",
+            self.mean_return,
+            self.std_return,
+            self.min_return,
+            self.q1_return,
+            self.median_return,
+            self.q3_return,
+            self.max_return
+        )
+    }
+}
+
+/// What `sim --json` prints.
+#[derive(Debug, Serialize)]
+pub struct SimReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// `scripted` or `random` (or the controller's name).
+    pub policy: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Action noise.
+    pub epsilon: f32,
+    /// Where episodes started.
+    pub init: &'static str,
+    /// Mean, spread and quartiles of the episode returns.
+    #[serde(flatten)]
+    pub stats: ReturnStats,
+    /// Every episode's return, in episode order.
+    pub returns: Vec<f64>,
+}
+
+/// `count` random-start episodes of `inner` with action noise `epsilon`.
+pub fn noisy_episodes<'a>(
+    scenario: &Scenario,
+    inner: Box<dyn Policy + 'a>,
+    epsilon: f32,
+    count: usize,
+    seed: u64,
+    record: bool,
+) -> Result<Vec<swarm_sim::Episode>, swarm_sim::EnvError> {
+    let mut policy = EpsilonPolicy { inner, epsilon };
+    run_episodes(scenario, &mut policy, count, seed, &Init::Random, record)
+}
+
+/// Runs the episodes and summarises them.
+pub fn simulate(args: &Settings) -> anyhow::Result<SimReport> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let model = args.policy.model(&scenario)?;
+    let inner = args.policy.policy(&scenario, model.as_ref())?;
+    let episodes = noisy_episodes(
+        &scenario,
+        inner,
+        args.epsilon,
+        args.episodes as usize,
+        args.seed,
+        false,
+    )
+    .context("running episodes")?;
+    let returns: Vec<f64> = episodes
+        .iter()
+        .map(|e| f64::from(e.episode_return))
+        .collect();
+    Ok(SimReport {
+        scenario: scenario.name.clone(),
+        policy: args.policy.name(),
+        episodes: returns.len(),
+        seed: args.seed,
+        epsilon: args.epsilon,
+        init: "random",
+        stats: ReturnStats::of(&returns)?,
+        returns,
+    })
+}
+
+/// `swarmtwin sim`.
+pub fn run(args: &Settings) -> anyhow::Result<()> {
+    let r = simulate(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!(
+        "{} swarm in {}: {} episodes from random starts, seed {}, epsilon {}",
+        r.policy, r.scenario, r.episodes, r.seed, r.epsilon
+    );
+    println!("{}", r.stats.line());
+    Ok(())
+}

@@ -1,0 +1,139 @@
+//! `swarmtwin bench observer`: the observer as a lab runs it, a separate process
+//! recording robots over DDS. This process publishes `--robots` PoseStamped
+//! topics at `--rate-hz` each for `--observer-seconds` (stamped with the wall
+//! clock at publication), on a private DDS domain kept on loopback; then it stops
+//! the observer, reads the bag, and reports messages per second, the share lost,
+//! the publish-to-write latency (log time minus stamp) and the observer's peak
+//! memory.
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use serde::Serialize;
+use swarm_bags::{Bag, Damage};
+use swarm_msgs::geometry_msgs::PoseStamped;
+
+use swarm_msgs::topics::pose_message;
+use swarm_proc::peak_rss_mib;
+use swarm_ros as ros;
+use swarm_sim::stats::percentile;
+
+/// What `bench observer` measures.
+#[derive(Debug, Serialize)]
+pub struct ObserverBench {
+    /// Messages the observer wrote per wall second of publishing.
+    pub observer_msgs_per_s: f64,
+    /// `1 - written / published`.
+    pub observer_drop_ratio: f64,
+    /// 99th percentile of log time minus header stamp (publication), ms.
+    pub observer_latency_p99_ms: f64,
+    /// Median of the same, ms.
+    pub observer_latency_p50_ms: f64,
+    /// The observer's peak resident memory (VmHWM), MiB.
+    pub observer_peak_rss_mib: f64,
+    /// Messages published.
+    pub observer_published: u64,
+    /// Messages in the bag.
+    pub observer_written: u64,
+    /// Robots (topics).
+    pub observer_robots: usize,
+    /// Poses per second per robot.
+    pub observer_rate_hz: f64,
+    /// Seconds of publishing.
+    pub observer_seconds: f64,
+    /// QoS of the robots' publishers.
+    pub observer_qos: &'static str,
+}
+
+/// Runs the benchmark.
+pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Result<ObserverBench> {
+    let scratch =
+        std::env::temp_dir().join(format!("swarmtwin-bench-observer-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    let bag_dir = scratch.join("bag");
+    let domain = 200 + (std::process::id() % 30) as u16;
+    let exe = std::env::current_exe().context("finding the swarmtwin executable")?;
+    let mut observer = Command::new(exe)
+        .args(["observe", "--out"])
+        .arg(&bag_dir)
+        .args(["--topics", "/bench/cf*/pose", "--quiet", "--json"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .context("starting the observer")?;
+    let pid = observer.id();
+    let context = ros::context_on(domain, true)?;
+    let mut node = ros::node(&context, "swarmtwin_bench_robots")?;
+    let pubs = (0..robots)
+        .map(|i| {
+            ros::publisher::<PoseStamped>(
+                &mut node,
+                &format!("/bench/cf{}/pose", i + 1),
+                &ros::reliable(10),
+            )
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    // Discovery and matching, before the clock starts.
+    std::thread::sleep(Duration::from_secs(4));
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let ticks = (seconds * rate_hz).round() as u64;
+    let mut published = 0u64;
+    let mut peak = 0.0f64;
+    let start = Instant::now();
+    for k in 0..ticks {
+        let due = start + period * k as u32;
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        for (i, p) in pubs.iter().enumerate() {
+            let msg = pose_message(
+                ros::now_ns(),
+                0.01 * i as f64,
+                0.001 * (k % 1000) as f64,
+                0.5,
+            );
+            if p.publish(msg).is_ok() {
+                published += 1;
+            }
+        }
+        if k % (rate_hz as u64).max(1) == 0 {
+            peak = peak.max(peak_rss_mib(&pid.to_string()).unwrap_or(0.0));
+        }
+    }
+    let publishing_s = start.elapsed().as_secs_f64();
+    std::thread::sleep(Duration::from_secs(2));
+    peak = peak.max(peak_rss_mib(&pid.to_string()).unwrap_or(0.0));
+    let _ = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status();
+    let status = observer.wait().context("waiting for the observer")?;
+    if !status.success() {
+        anyhow::bail!("the benchmark's observer failed ({status})");
+    }
+    let bag = Bag::open(&bag_dir)?;
+    let mut latencies = Vec::with_capacity(published as usize);
+    bag.read(Damage::Refuse, |m| {
+        latencies.push(m.log_time_ns.saturating_sub(m.publish_time_ns) as f64 / 1e6);
+        Ok(())
+    })?;
+    let written = latencies.len() as u64;
+    latencies.sort_by(f64::total_cmp);
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(ObserverBench {
+        observer_msgs_per_s: written as f64 / publishing_s,
+        observer_drop_ratio: 1.0 - written as f64 / published.max(1) as f64,
+        observer_latency_p99_ms: percentile(&latencies, 0.99),
+        observer_latency_p50_ms: percentile(&latencies, 0.5),
+        observer_peak_rss_mib: peak,
+        observer_published: published,
+        observer_written: written,
+        observer_robots: robots,
+        observer_rate_hz: rate_hz,
+        observer_seconds: seconds,
+        observer_qos: "reliable, volatile, keep last 10 (the robots'); the observer matches it",
+    })
+}

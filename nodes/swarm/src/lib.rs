@@ -1,0 +1,130 @@
+//! `swarmtwin swarm`: the black-box swarm. A hidden controller (a shipped expert,
+//! a model folder or a scripted controller) flies the motion layer; the node
+//! publishes what a motion-capture system would see of it, and nothing else:
+//! `/cf{i}/pose` at 20 Hz of simulated time, `/arena/entities` and, at each
+//! episode's start, `/arena/episode`.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use swarm_bags::pool::entities_message;
+use swarm_lab::Controller;
+use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
+use swarm_msgs::std_msgs::UInt32;
+use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, pose_message, pose_topic};
+use swarm_ros as ros;
+use swarm_sim::motion::fly_cells;
+use swarm_sim::{MotionWorld, Scenario};
+
+/// What `swarmtwin swarm` flies.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Scenario name or file.
+    pub scenario: String,
+    /// The hidden controller.
+    pub controller: Controller,
+    /// Episodes to fly.
+    pub episodes: u64,
+    /// Simulated seconds per wall second.
+    pub time_scale: f64,
+    /// Probability of replacing each action by a random one.
+    pub epsilon: f64,
+    /// Seed of the initial states and of every random choice.
+    pub seed: u64,
+    /// Stop after this many wall seconds.
+    pub duration_s: Option<f64>,
+    /// Wall seconds to wait before the first episode.
+    pub delay_s: f64,
+    /// No progress lines on stderr.
+    pub quiet: bool,
+}
+
+/// Runs the swarm node until its episodes are flown, `--duration` passes, or
+/// SIGINT/SIGTERM.
+pub fn run(args: &Settings) -> anyhow::Result<()> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let model = args.controller.model(&scenario)?;
+    let inner = args.controller.policy(&scenario, model.as_ref())?;
+    let episodes = swarm_lab::sim::noisy_episodes(
+        &scenario,
+        inner,
+        args.epsilon as f32,
+        args.episodes as usize,
+        args.seed,
+        true,
+    )?;
+    let runtime = ros::runtime()?;
+    runtime.block_on(fly(&scenario, &episodes, args))
+}
+
+async fn fly(
+    scenario: &Scenario,
+    episodes: &[swarm_sim::Episode],
+    args: &Settings,
+) -> anyhow::Result<()> {
+    let context = ros::context()?;
+    let mut node = ros::node(&context, "swarmtwin_swarm")?;
+    let n = scenario.n_agents();
+    let poses: Vec<_> = (0..n)
+        .map(|i| ros::publisher::<PoseStamped>(&mut node, &pose_topic(i), &ros::reliable(10)))
+        .collect::<anyhow::Result<_>>()?;
+    let entities = ros::publisher::<PoseArray>(&mut node, ENTITIES_TOPIC, &ros::latched())?;
+    let marker = ros::publisher::<UInt32>(&mut node, EPISODE_TOPIC, &ros::latched())?;
+    let scale = args.time_scale;
+    let stop = ros::shutdown_signal();
+    tokio::pin!(stop);
+    if args.delay_s > 0.0 {
+        tokio::select! {
+            () = tokio::time::sleep(Duration::from_secs_f64(args.delay_s)) => {}
+            () = &mut stop => return Ok(()),
+        }
+    }
+    let wall0 = Instant::now();
+    let stamp0 = ros::now_ns();
+    let deadline = args.duration_s.map(Duration::from_secs_f64);
+    let mut world = MotionWorld::new(scenario);
+    let mut sim_offset_s = 0.0;
+    let mut published = 0u64;
+    'episodes: for (k, ep) in episodes.iter().enumerate() {
+        let cells = ep
+            .cells
+            .as_ref()
+            .context("episode cells were not recorded")?;
+        let trace = fly_cells(&mut world, cells)?;
+        let stamp = |sim_s: f64| stamp0 + ((sim_offset_s + sim_s) * 1e9) as u64;
+        let _ = marker.publish(UInt32 { data: k as u32 });
+        let _ = entities.publish(entities_message(scenario, stamp(0.0)));
+        for (sample, &t) in trace.times_s.iter().enumerate() {
+            let due = Duration::from_secs_f64((sim_offset_s + t) / scale);
+            tokio::select! {
+                () = tokio::time::sleep_until(tokio::time::Instant::from_std(wall0 + due)) => {}
+                () = &mut stop => break 'episodes,
+            }
+            if deadline.is_some_and(|d| wall0.elapsed() >= d) {
+                break 'episodes;
+            }
+            for (drone, publisher) in poses.iter().enumerate() {
+                let p = trace.positions[sample * n + drone];
+                // A full send window (no reader keeping up) drops this sample
+                // rather than stalling the swarm: real robots do not wait either.
+                if publisher
+                    .publish(pose_message(stamp(t), p.x, p.y, p.z))
+                    .is_ok()
+                {
+                    published += 1;
+                }
+            }
+        }
+        sim_offset_s += trace.times_s.last().copied().unwrap_or(0.0) + 1.0 / 20.0;
+        if !args.quiet {
+            eprintln!(
+                "swarm {}: episode {} of {} flown ({published} poses published, {:.0} s of simulated time)",
+                scenario.name,
+                k + 1,
+                episodes.len(),
+                sim_offset_s
+            );
+        }
+    }
+    Ok(())
+}
