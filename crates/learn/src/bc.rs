@@ -10,10 +10,10 @@ use burn::tensor::activation::log_softmax;
 use serde::{Deserialize, Serialize};
 use swarm_sim::{Cell, N_ACTIONS, Rng, Scenario, VecEnv};
 
-use crate::LearnError;
 use crate::backend::training_device;
 use crate::nets::Mlp;
-use crate::tensors::{indices, matrix, scalar};
+use crate::tensors::{gather_rows, indices, matrix, scalar};
+use crate::{LearnError, require_at_least_one, require_positive};
 
 /// BC settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,26 +46,13 @@ impl Default for BcConfig {
 impl BcConfig {
     /// Checks the settings; the error names the field.
     pub fn validate(&self) -> Result<(), LearnError> {
-        let bad = |field: &str, problem: &str| {
-            Err(LearnError::Config {
-                field: field.into(),
-                problem: problem.into(),
-            })
-        };
-        if !(self.lr.is_finite() && self.lr > 0.0) {
-            return bad("lr", "must be a positive number");
-        }
-        for (field, value) in [
+        require_positive("lr", self.lr)?;
+        require_at_least_one(&[
             ("hidden", self.hidden),
             ("layers", self.layers),
             ("epochs", self.epochs),
             ("batch", self.batch),
-        ] {
-            if value == 0 {
-                return bad(field, "must be at least 1");
-            }
-        }
-        Ok(())
+        ])
     }
 }
 
@@ -157,10 +144,7 @@ pub fn fit(
         }
         let (mut sum, mut batches) = (0.0f32, 0usize);
         for rows in order.chunks(config.batch.max(1)) {
-            let mut x = Vec::with_capacity(rows.len() * od);
-            for &r in rows {
-                x.extend_from_slice(&obs[r * od..(r + 1) * od]);
-            }
+            let x = gather_rows(obs, od, rows);
             let a: Vec<u8> = rows.iter().map(|&r| actions[r]).collect();
             let logp = log_softmax(net.forward(matrix(x, rows.len(), od, &device)), 1);
             let loss = logp.gather(1, indices(&a, &device)).mean().neg();

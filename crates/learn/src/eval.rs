@@ -87,7 +87,7 @@ impl<'a> NeuralPolicy<'a> {
 
     /// The policy as the model's card says it flies (`greedy` or `sample`).
     pub fn as_carded(model: &'a PolicyModel) -> Self {
-        Self::of_model(model, model.card.action_selection == SAMPLE)
+        Self::of_model(model, samples(model))
     }
 
     /// `model`'s policy, sampling actions when `stochastic`.
@@ -109,6 +109,11 @@ impl<'a> NeuralPolicy<'a> {
             error: None,
         }
     }
+}
+
+/// Whether `model`'s card says it flies with sampled actions.
+fn samples(model: &PolicyModel) -> bool {
+    model.card.action_selection == SAMPLE
 }
 
 /// Card value: take the most likely action.
@@ -165,8 +170,7 @@ pub fn evaluate_model(
     seed: u64,
     init: &Init,
 ) -> Result<Vec<Episode>, LearnError> {
-    let stochastic = model.card.action_selection == SAMPLE;
-    evaluate_with(model, scenario, episodes, seed, init, stochastic)
+    evaluate_with(model, scenario, episodes, seed, init, samples(model))
 }
 
 /// Episodes of `model` with greedy actions, whatever its card says.

@@ -53,3 +53,31 @@ pub enum LearnError {
     #[error(transparent)]
     Env(#[from] swarm_sim::EnvError),
 }
+
+impl LearnError {
+    /// A [`LearnError::Config`]: `field` is `problem`.
+    pub(crate) fn config(field: &str, problem: impl Into<String>) -> Self {
+        Self::Config {
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+}
+
+/// Refuses the first of `fields`, `(name, value)` in the order given, that is 0.
+pub(crate) fn require_at_least_one(fields: &[(&str, usize)]) -> Result<(), LearnError> {
+    match fields.iter().find(|&&(_, value)| value == 0) {
+        Some(&(field, _)) => Err(LearnError::config(field, "must be at least 1")),
+        None => Ok(()),
+    }
+}
+
+/// Refuses a learning rate (or any such setting) `value` of `field` that is not
+/// a positive number.
+pub(crate) fn require_positive(field: &str, value: f64) -> Result<(), LearnError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(LearnError::config(field, "must be a positive number"))
+    }
+}

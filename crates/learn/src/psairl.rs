@@ -18,8 +18,10 @@ use swarm_sim::{Cell, Rng, Scenario, VecEnv};
 use crate::LearnError;
 use crate::backend::{inference_device, training_device};
 use crate::distance::{Snapshot, SnapshotSelector};
-use crate::magail::MagailConfig;
-use crate::magail::{Imitator, IterationStats, warm_start};
+use crate::magail::{
+    Imitator, IterationStats, MagailConfig, classified, discriminator_loss, generator_and_selector,
+    mean, update_and_select,
+};
 use crate::mappo::Mappo;
 use crate::nets::Mlp;
 use crate::tensors::{matrix, values, vector};
@@ -122,19 +124,7 @@ impl PsAirl {
             g: Mlp::new(&[od, h, h, 1], 1.0, &mut rng, &device),
             h: Mlp::new(&[od, h, h, 1], 1.0, &mut rng, &device),
         };
-        let base = &config.base;
-        let selector =
-            SnapshotSelector::new(scenario, demos, base.select_episodes, seed)?.scheduled(base);
-        let mut generator = Mappo::new(scenario, config.base.mappo.clone(), seed)?;
-        if base.warm_start_epochs > 0 {
-            warm_start(
-                &mut generator,
-                scenario,
-                demos,
-                base.warm_start_epochs,
-                seed,
-            )?;
-        }
+        let (generator, selector) = generator_and_selector(scenario, demos, &config.base, seed)?;
         Ok(Self {
             selector,
             generator,
@@ -232,12 +222,10 @@ impl PsAirl {
             let le = fe - vector(elp, &device);
             let ll = fl - vector(llp, &device);
             if step + 1 == steps {
-                let (ev, lv) = (values(le.clone())?, values(ll.clone())?);
-                let right = ev.iter().filter(|&&x| x > 0.0).count()
-                    + lv.iter().filter(|&&x| x <= 0.0).count();
-                accuracy = right as f64 / (ev.len() + lv.len()) as f64;
+                let (right, total) = classified(&values(le.clone())?, &values(ll.clone())?);
+                accuracy = right as f64 / total as f64;
             }
-            let loss = crate::magail::discriminator_loss(le, ll);
+            let loss = discriminator_loss(le, ll);
             let grads = GradientsParams::from_grads(loss.backward(), &self.net);
             self.net = self
                 .optim
@@ -250,35 +238,23 @@ impl PsAirl {
     pub fn iterate(&mut self) -> Result<IterationStats, LearnError> {
         let before = self.generator.episodes();
         let r = self.generator.collect()?;
-        let true_return = r.episode_returns.iter().map(|&v| f64::from(v)).sum::<f64>()
-            / r.episode_returns.len().max(1) as f64;
+        let true_return = mean(&r.episode_returns);
         let learner = learner_transitions(r, self.obs_dim);
         let after = self.generator.episodes();
-        let due = self.config.base.disc_update_due(before, after);
-        let disc_accuracy = if due {
-            self.train_discriminator(&learner)?
+        let disc_accuracy = if self.config.base.disc_update_due(before, after) {
+            Some(self.train_discriminator(&learner)?)
         } else {
-            f64::NAN
+            None
         };
         let rewards = self.rewards()?;
-        let disc_reward =
-            rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
-        let update = self.generator.update(&rewards)?;
-        let policy = self.generator.policy();
-        let selection = self.selector.tick(
-            std::slice::from_ref(&policy),
-            after,
-            after >= self.config.base.episodes,
-        )?;
-        Ok(IterationStats {
-            episodes: after,
+        update_and_select(
+            &mut self.generator,
+            &mut self.selector,
+            &rewards,
+            self.config.base.episodes,
             true_return,
-            disc_reward,
-            disc_trained: due,
             disc_accuracy,
-            update,
-            selection,
-        })
+        )
     }
 }
 

@@ -1,4 +1,5 @@
-//! Moving data between our flat `Vec<f32>` buffers and burn tensors.
+//! Our flat `Vec<f32>` buffers: moving them to and from burn tensors, and
+//! gathering their rows.
 
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
@@ -20,6 +21,15 @@ pub fn indices(data: &[u8], device: &Device) -> Tensor<2, Int> {
     let n = data.len();
     let v: Vec<i32> = data.iter().map(|&a| i32::from(a)).collect();
     Tensor::from_data(TensorData::new(v, [n, 1]), device)
+}
+
+/// Rows `rows` of `data` (row-major, rows of `dim`), one after another.
+pub(crate) fn gather_rows(data: &[f32], dim: usize, rows: &[usize]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(rows.len() * dim);
+    for &r in rows {
+        out.extend_from_slice(&data[r * dim..(r + 1) * dim]);
+    }
+    out
 }
 
 /// A float tensor's values, row-major.

@@ -4,14 +4,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use swarm_learn::magail::{Magail, MagailConfig};
-use swarm_sim::{Init, RandomPolicy, Scenario, run_episodes, scripted_for};
+use swarm_sim::{Cell, Init, RandomPolicy, Scenario, run_episodes, scripted_for};
 
-#[test]
-fn smoke_run_beats_random_on_homing() {
-    let scenario = Scenario::resolve("homing").unwrap();
-    let demos: Vec<_> = run_episodes(
-        &scenario,
-        &mut scripted_for(&scenario),
+/// 200 episodes of the scenario's scripted swarm, as cells `[episode][step][agent]`.
+fn scripted_demos(scenario: &Scenario) -> Vec<Vec<Vec<Cell>>> {
+    run_episodes(
+        scenario,
+        &mut scripted_for(scenario),
         200,
         1,
         &Init::Random,
@@ -20,7 +19,13 @@ fn smoke_run_beats_random_on_homing() {
     .unwrap()
     .into_iter()
     .map(|e| e.cells.unwrap())
-    .collect();
+    .collect()
+}
+
+#[test]
+fn smoke_run_beats_random_on_homing() {
+    let scenario = Scenario::resolve("homing").unwrap();
+    let demos = scripted_demos(&scenario);
     let config = MagailConfig {
         episodes: 1_600,
         // From a random policy: the adversarial part alone must learn.
@@ -59,18 +64,7 @@ fn smoke_run_beats_random_on_homing() {
 fn psairl_smoke_run_beats_random_on_homing() {
     use swarm_learn::psairl::{PsAirl, PsAirlConfig};
     let scenario = Scenario::resolve("homing").unwrap();
-    let demos: Vec<_> = run_episodes(
-        &scenario,
-        &mut scripted_for(&scenario),
-        200,
-        1,
-        &Init::Random,
-        true,
-    )
-    .unwrap()
-    .into_iter()
-    .map(|e| e.cells.unwrap())
-    .collect();
+    let demos = scripted_demos(&scenario);
     let config = PsAirlConfig {
         base: MagailConfig {
             episodes: 1_600,
