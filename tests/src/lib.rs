@@ -94,15 +94,11 @@ pub fn test_domain(base: u16) -> u16 {
     100 + (base * 13 + (std::process::id() % 97) as u16) % 130
 }
 
-/// A `swarmtwin` command on DDS domain `domain`, discovery kept on loopback.
+/// A `swarmtwin` command on DDS domain `domain`, discovery kept on loopback
+/// (as `demo` starts its nodes), stdout and stderr piped.
 pub fn node_command(domain: u16, args: &[&str]) -> Command {
-    let mut cmd = Command::new(swarmtwin_bin());
-    cmd.args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    let mut cmd = swarm_proc::node_command(&swarmtwin_bin(), domain, args);
+    cmd.stderr(Stdio::piped());
     cmd
 }
 
@@ -116,17 +112,10 @@ pub fn spawn_node(domain: u16, args: &[&str]) -> Child {
 /// Sends SIGINT (as ctrl-c does) and collects the node's output; kills it after
 /// `wait`.
 pub fn interrupt(child: Child, wait: Duration) -> Output {
-    let pid = child.id().to_string();
-    let status = Command::new("kill").args(["-INT", &pid]).status();
-    assert!(status.is_ok_and(|s| s.success()), "kill -INT {pid}");
-    let until = Instant::now() + wait;
     let mut child = child;
-    while child.try_wait().expect("polling a node").is_none() {
-        if Instant::now() > until {
-            let _ = child.kill();
-            panic!("node {pid} ignored SIGINT for {wait:?}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
+    let name = format!("node {}", child.id());
+    if let Err(e) = swarm_proc::interrupt(&name, &mut child, wait) {
+        panic!("{e}");
     }
     child
         .wait_with_output()

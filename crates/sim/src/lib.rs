@@ -24,6 +24,7 @@ pub mod rng;
 pub mod scenario;
 pub mod scripted;
 pub mod stats;
+pub mod tracks;
 
 pub use env::{ACTION_DELTAS, Cell, EnvError, N_ACTIONS, VecEnv};
 pub use episode::{Episode, Init, run_episodes};
@@ -33,3 +34,4 @@ pub use rng::Rng;
 pub use scenario::{EntityKind, RewardSpec, Scenario, ScenarioError};
 pub use scripted::scripted_for;
 pub use stats::Summary;
+pub use tracks::Track;
