@@ -7,10 +7,43 @@ use swarm_proc::reset_peak_rss;
 
 use crate::args::{BenchArgs, BenchWhich};
 
+/// The JSON object `bench --json` prints.
+type Json = serde_json::Map<String, serde_json::Value>;
+
 /// `swarmtwin bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let want = |b: BenchWhich| args.which.is_none_or(|w| w == b);
-    let mut json = serde_json::Map::new();
+    let mut json = Json::new();
+    machine(args, &mut json)?;
+    if want(BenchWhich::Env) {
+        env(args, &mut json)?;
+    }
+    if want(BenchWhich::Train) {
+        train(args, &mut json)?;
+    }
+    if want(BenchWhich::Bag) {
+        bag(args, &mut json)?;
+    }
+    // These two open DDS sockets (a private domain, discovery on loopback).
+    if want(BenchWhich::Replay) {
+        replay(args, &mut json)?;
+    }
+    if want(BenchWhich::Observer) {
+        observer(args, &mut json)?;
+    }
+    // Minutes at 100 agents; last, as the memory it leaves held (the allocator
+    // keeps it) would count towards any later part's peak.
+    if want(BenchWhich::Magail) {
+        magail(args, &mut json)?;
+    }
+    if args.json {
+        println!("{}", serde_json::Value::Object(json));
+    }
+    Ok(())
+}
+
+/// The machine the figures come from.
+fn machine(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
     let machine = Machine::here();
     if !args.json {
         println!(
@@ -22,175 +55,189 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         );
     }
     json.insert("machine".into(), serde_json::to_value(&machine)?);
-    // Each part's own peak memory: the high-water mark is reset before it.
-    let peak = |json: &mut serde_json::Map<String, serde_json::Value>, key: &str, quiet: bool| {
-        let mib = own_peak_rss_mib();
-        if !quiet {
-            println!("  peak memory {mib:.0} MiB");
-        }
-        json.insert(key.into(), mib.into());
-    };
-    if want(BenchWhich::Env) {
-        reset_peak_rss();
-        let env = bench_env(args.envs, args.seconds)?;
-        if !args.json {
-            println!(
-                "control layer, 1 thread, {} environments, actions drawn beforehand:",
-                env.envs
-            );
-            for f in &env.by_scenario {
-                println!(
-                    "  {:<20} {:>8.2} M agent-steps/s",
-                    f.scenario,
-                    f.agent_steps_per_s / 1e6
-                );
-            }
-            println!(
-                "  slowest              {:>8.2} M agent-steps/s",
-                env.agent_steps_per_s / 1e6
-            );
-            for f in &env.larger {
-                println!(
-                    "  {:<20} {:>8.2} M agent-steps/s",
-                    f.scenario,
-                    f.agent_steps_per_s / 1e6
-                );
-            }
-            println!(
-                "motion layer, {} drones at {} Hz physics: {:.0}x real time",
-                env.motion_drones, env.motion_physics_rate_hz, env.motion_realtime_factor
-            );
-        }
-        merge(&mut json, serde_json::to_value(&env)?);
-        peak(&mut json, "env_peak_rss_mib", args.json);
+    Ok(())
+}
+
+/// Each part's own peak memory (the high-water mark is reset before it), as
+/// `key`.
+fn peak(json: &mut Json, key: &str, quiet: bool) {
+    let mib = own_peak_rss_mib();
+    if !quiet {
+        println!("  peak memory {mib:.0} MiB");
     }
-    if want(BenchWhich::Train) {
-        reset_peak_rss();
-        let train = bench_train(args.updates)?;
-        if !args.json {
+    json.insert(key.into(), mib.into());
+}
+
+/// The control layer's throughput and the motion layer's real-time factor.
+fn env(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    reset_peak_rss();
+    let env = bench_env(args.envs, args.seconds)?;
+    if !args.json {
+        println!(
+            "control layer, 1 thread, {} environments, actions drawn beforehand:",
+            env.envs
+        );
+        for f in &env.by_scenario {
             println!(
-                "PS-MAPPO on {} ({} envs, {} agent-steps per update, {} epochs, {}): {:.0} agent-steps/s, {:.0} ms per update, {:.0}% of the time in rollouts; actor forward on 96 rows {:.1} us",
-                train.train_scenario,
-                train.train_n_envs,
-                train.train_batch,
-                train.train_ppo_epochs,
-                train.train_backend,
-                train.train_agent_steps_per_s,
-                train.train_update_ms,
-                100.0 * train.train_rollout_share,
-                train.inference_us_batch96
+                "  {:<20} {:>8.2} M agent-steps/s",
+                f.scenario,
+                f.agent_steps_per_s / 1e6
             );
         }
-        merge(&mut json, serde_json::to_value(&train)?);
-        peak(&mut json, "train_peak_rss_mib", args.json);
-    }
-    if want(BenchWhich::Bag) {
-        reset_peak_rss();
-        let bag = bench_bag(args.pool_episodes)?;
-        if !args.json {
+        println!(
+            "  slowest              {:>8.2} M agent-steps/s",
+            env.agent_steps_per_s / 1e6
+        );
+        for f in &env.larger {
             println!(
-                "bags: write {:.2} M PoseStamped/s, read + decode {:.2} M/s ({} messages); ingest {} episodes ({} messages, {:.0} MiB) in {:.2} s",
-                bag.bag_write_msgs_per_s / 1e6,
-                bag.bag_read_msgs_per_s / 1e6,
-                bag.bag_messages,
-                bag.bag_pool_episodes,
-                bag.bag_pool_messages,
-                bag.bag_pool_bytes as f64 / 1048576.0,
-                bag.bag_ingest_pool_s
+                "  {:<20} {:>8.2} M agent-steps/s",
+                f.scenario,
+                f.agent_steps_per_s / 1e6
             );
         }
-        merge(&mut json, serde_json::to_value(&bag)?);
-        peak(&mut json, "bag_peak_rss_mib", args.json);
+        println!(
+            "motion layer, {} drones at {} Hz physics: {:.0}x real time",
+            env.motion_drones, env.motion_physics_rate_hz, env.motion_realtime_factor
+        );
     }
-    // These two open DDS sockets (a private domain, discovery on loopback).
-    if want(BenchWhich::Replay) {
-        reset_peak_rss();
-        let r = swarm_replay::bench::bench_replay(args.ticks as usize)?;
-        if !args.json {
-            for f in &r.replay {
-                println!(
-                    "replay tick {:<18} {:>4} agents, goals {:<9}: p50 {:.3} ms, p99 {:.3} ms (planner p99 {:.3} ms, publishing p99 {:.3} ms; {} ticks, {} of {} goals received)",
-                    f.scenario,
-                    f.agents,
-                    f.goals,
-                    f.tick_p50_ms,
-                    f.tick_p99_ms,
-                    f.plan_p99_ms,
-                    f.publish_p99_ms,
-                    f.ticks,
-                    f.goals_received,
-                    f.ticks * f.agents
-                );
-            }
-        }
-        if !args.json {
-            println!("  peak memory {:.0} MiB", r.replay_peak_rss_mib);
-        }
-        merge(&mut json, serde_json::to_value(&r)?);
+    merge(json, serde_json::to_value(&env)?);
+    peak(json, "env_peak_rss_mib", args.json);
+    Ok(())
+}
+
+/// PS-MAPPO training throughput.
+fn train(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    reset_peak_rss();
+    let train = bench_train(args.updates)?;
+    if !args.json {
+        println!(
+            "PS-MAPPO on {} ({} envs, {} agent-steps per update, {} epochs, {}): {:.0} agent-steps/s, {:.0} ms per update, {:.0}% of the time in rollouts; actor forward on 96 rows {:.1} us",
+            train.train_scenario,
+            train.train_n_envs,
+            train.train_batch,
+            train.train_ppo_epochs,
+            train.train_backend,
+            train.train_agent_steps_per_s,
+            train.train_update_ms,
+            100.0 * train.train_rollout_share,
+            train.inference_us_batch96
+        );
     }
-    if want(BenchWhich::Observer) {
-        let obs = swarm_observer::bench::bench_observer(
-            args.robots as usize,
-            args.rate_hz,
-            args.observer_seconds,
-        )?;
-        if !args.json {
+    merge(json, serde_json::to_value(&train)?);
+    peak(json, "train_peak_rss_mib", args.json);
+    Ok(())
+}
+
+/// Bag writing, reading and ingestion.
+fn bag(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    reset_peak_rss();
+    let bag = bench_bag(args.pool_episodes)?;
+    if !args.json {
+        println!(
+            "bags: write {:.2} M PoseStamped/s, read + decode {:.2} M/s ({} messages); ingest {} episodes ({} messages, {:.0} MiB) in {:.2} s",
+            bag.bag_write_msgs_per_s / 1e6,
+            bag.bag_read_msgs_per_s / 1e6,
+            bag.bag_messages,
+            bag.bag_pool_episodes,
+            bag.bag_pool_messages,
+            bag.bag_pool_bytes as f64 / 1048576.0,
+            bag.bag_ingest_pool_s
+        );
+    }
+    merge(json, serde_json::to_value(&bag)?);
+    peak(json, "bag_peak_rss_mib", args.json);
+    Ok(())
+}
+
+/// The replay node's control tick over loopback DDS.
+fn replay(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    reset_peak_rss();
+    let r = swarm_replay::bench::bench_replay(args.ticks as usize)?;
+    if !args.json {
+        for f in &r.replay {
             println!(
-                "observer: {} robots x {} Hz for {} s over loopback DDS: {:.0} msgs/s written, {} of {} lost (ratio {:.2e}), latency p50 {:.2} ms p99 {:.2} ms, peak memory {:.0} MiB",
-                obs.observer_robots,
-                obs.observer_rate_hz,
-                obs.observer_seconds,
-                obs.observer_msgs_per_s,
-                obs.observer_published - obs.observer_written.min(obs.observer_published),
-                obs.observer_published,
-                obs.observer_drop_ratio,
-                obs.observer_latency_p50_ms,
-                obs.observer_latency_p99_ms,
-                obs.observer_peak_rss_mib
+                "replay tick {:<18} {:>4} agents, goals {:<9}: p50 {:.3} ms, p99 {:.3} ms (planner p99 {:.3} ms, publishing p99 {:.3} ms; {} ticks, {} of {} goals received)",
+                f.scenario,
+                f.agents,
+                f.goals,
+                f.tick_p50_ms,
+                f.tick_p99_ms,
+                f.plan_p99_ms,
+                f.publish_p99_ms,
+                f.ticks,
+                f.goals_received,
+                f.ticks * f.agents
             );
         }
-        merge(&mut json, serde_json::to_value(&obs)?);
     }
-    // Minutes at 100 agents; last, as the memory it leaves held (the allocator
-    // keeps it) would count towards any later part's peak.
-    if want(BenchWhich::Magail) {
-        let m = bench_magail(args.magail_episodes)?;
-        if !args.json {
-            for f in &m.magail {
-                println!(
-                    "MA-GAIL {:<18} {:>4} agents: {:>9.0} agent-steps/s ({:.1} s for {} episodes; peak memory {:.0} MiB)",
-                    f.scenario,
-                    f.agents,
-                    f.agent_steps_per_s,
-                    f.wall_s,
-                    m.magail_episodes,
-                    f.peak_rss_mib
-                );
-            }
-            println!(
-                "MA-GAIL throughput at 100 agents / at 3: {:.3}",
-                m.magail_throughput_n100_over_n3
-            );
-        }
-        merge(&mut json, serde_json::to_value(&m)?);
+    if !args.json {
+        println!("  peak memory {:.0} MiB", r.replay_peak_rss_mib);
+    }
+    merge(json, serde_json::to_value(&r)?);
+    Ok(())
+}
+
+/// The observer over loopback DDS.
+fn observer(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    let obs = swarm_observer::bench::bench_observer(
+        args.robots as usize,
+        args.rate_hz,
+        args.observer_seconds,
+    )?;
+    if !args.json {
+        println!(
+            "observer: {} robots x {} Hz for {} s over loopback DDS: {:.0} msgs/s written, {} of {} lost (ratio {:.2e}), latency p50 {:.2} ms p99 {:.2} ms, peak memory {:.0} MiB",
+            obs.observer_robots,
+            obs.observer_rate_hz,
+            obs.observer_seconds,
+            obs.observer_msgs_per_s,
+            obs.observer_published - obs.observer_written.min(obs.observer_published),
+            obs.observer_published,
+            obs.observer_drop_ratio,
+            obs.observer_latency_p50_ms,
+            obs.observer_latency_p99_ms,
+            obs.observer_peak_rss_mib
+        );
+    }
+    merge(json, serde_json::to_value(&obs)?);
+    Ok(())
+}
+
+/// MA-GAIL throughput by swarm size.
+fn magail(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    let m = bench_magail(args.magail_episodes)?;
+    if !args.json {
         for f in &m.magail {
-            json.insert(
-                format!("magail_agent_steps_per_s_n{}", f.agents),
-                f.agent_steps_per_s.into(),
-            );
-            json.insert(
-                format!("magail_peak_rss_mib_n{}", f.agents),
-                f.peak_rss_mib.into(),
+            println!(
+                "MA-GAIL {:<18} {:>4} agents: {:>9.0} agent-steps/s ({:.1} s for {} episodes; peak memory {:.0} MiB)",
+                f.scenario,
+                f.agents,
+                f.agent_steps_per_s,
+                f.wall_s,
+                m.magail_episodes,
+                f.peak_rss_mib
             );
         }
+        println!(
+            "MA-GAIL throughput at 100 agents / at 3: {:.3}",
+            m.magail_throughput_n100_over_n3
+        );
     }
-    if args.json {
-        println!("{}", serde_json::Value::Object(json));
+    merge(json, serde_json::to_value(&m)?);
+    for f in &m.magail {
+        json.insert(
+            format!("magail_agent_steps_per_s_n{}", f.agents),
+            f.agent_steps_per_s.into(),
+        );
+        json.insert(
+            format!("magail_peak_rss_mib_n{}", f.agents),
+            f.peak_rss_mib.into(),
+        );
     }
     Ok(())
 }
 
-fn merge(into: &mut serde_json::Map<String, serde_json::Value>, value: serde_json::Value) {
+fn merge(into: &mut Json, value: serde_json::Value) {
     if let serde_json::Value::Object(map) = value {
         into.extend(map);
     }

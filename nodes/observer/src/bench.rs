@@ -6,16 +6,17 @@
 //! the publish-to-write latency (log time minus stamp) and the observer's peak
 //! memory.
 
-use std::process::{Command, Stdio};
+use std::ffi::OsStr;
+use std::path::Path;
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use serde::Serialize;
 use swarm_bags::{Bag, Damage};
 use swarm_msgs::geometry_msgs::PoseStamped;
-
 use swarm_msgs::topics::pose_message;
-use swarm_proc::peak_rss_mib;
+use swarm_proc::{Node, node_command, peak_rss_mib};
 use swarm_ros as ros;
 use swarm_sim::stats::percentile;
 
@@ -53,19 +54,8 @@ pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Resu
     let _ = std::fs::remove_dir_all(&scratch);
     let bag_dir = scratch.join("bag");
     let domain = 200 + (std::process::id() % 30) as u16;
-    let exe = std::env::current_exe().context("finding the swarmtwin executable")?;
-    let mut observer = Command::new(exe)
-        .args(["observe", "--out"])
-        .arg(&bag_dir)
-        .args(["--topics", "/bench/cf*/pose", "--quiet", "--json"])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .context("starting the observer")?;
-    let pid = observer.id();
+    let observer = start_observer(&bag_dir, domain)?;
+    let pid = observer.id().to_string();
     let context = ros::context_on(domain, true)?;
     let mut node = ros::node(&context, "swarmtwin_bench_robots")?;
     let pubs = (0..robots)
@@ -79,6 +69,64 @@ pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Resu
         .collect::<anyhow::Result<Vec<_>>>()?;
     // Discovery and matching, before the clock starts.
     std::thread::sleep(Duration::from_secs(4));
+    let run = publish(&pubs, rate_hz, seconds, &pid);
+    std::thread::sleep(Duration::from_secs(2));
+    let peak = run.peak_rss_mib.max(peak_rss_mib(&pid).unwrap_or(0.0));
+    stop_observer(observer)?;
+    let latencies = latencies_ms(&bag_dir, run.published)?;
+    let written = latencies.len() as u64;
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(ObserverBench {
+        observer_msgs_per_s: written as f64 / run.publishing_s,
+        observer_drop_ratio: 1.0 - written as f64 / run.published.max(1) as f64,
+        observer_latency_p99_ms: percentile(&latencies, 0.99),
+        observer_latency_p50_ms: percentile(&latencies, 0.5),
+        observer_peak_rss_mib: peak,
+        observer_published: run.published,
+        observer_written: written,
+        observer_robots: robots,
+        observer_rate_hz: rate_hz,
+        observer_seconds: seconds,
+        observer_qos: "reliable, volatile, keep last 10 (the robots'); the observer matches it",
+    })
+}
+
+/// Starts this executable as the observer of the robots' topics on `domain`,
+/// recording to `bag_dir`, its output discarded.
+fn start_observer(bag_dir: &Path, domain: u16) -> anyhow::Result<Node> {
+    let exe = std::env::current_exe().context("finding the swarmtwin executable")?;
+    let args = [
+        OsStr::new("observe"),
+        OsStr::new("--out"),
+        bag_dir.as_os_str(),
+        OsStr::new("--topics"),
+        OsStr::new("/bench/cf*/pose"),
+        OsStr::new("--quiet"),
+        OsStr::new("--json"),
+    ];
+    let mut cmd = node_command(&exe, domain, &args);
+    cmd.stdout(Stdio::null()).stderr(Stdio::null());
+    Node::spawn("the benchmark's observer", &mut cmd).context("starting the observer")
+}
+
+/// What publishing measured.
+struct Published {
+    /// Messages published.
+    published: u64,
+    /// The observer's peak memory seen while publishing, MiB.
+    peak_rss_mib: f64,
+    /// Wall seconds of publishing.
+    publishing_s: f64,
+}
+
+/// Publishes one pose on each of `pubs` at `rate_hz` for `seconds`, stamped with
+/// the wall clock, reading the peak memory of process `pid` once a second.
+fn publish(
+    pubs: &[ros2_client::Publisher<PoseStamped>],
+    rate_hz: f64,
+    seconds: f64,
+    pid: &str,
+) -> Published {
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let ticks = (seconds * rate_hz).round() as u64;
     let mut published = 0u64;
@@ -101,39 +149,35 @@ pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Resu
             }
         }
         if k % (rate_hz as u64).max(1) == 0 {
-            peak = peak.max(peak_rss_mib(&pid.to_string()).unwrap_or(0.0));
+            peak = peak.max(peak_rss_mib(pid).unwrap_or(0.0));
         }
     }
-    let publishing_s = start.elapsed().as_secs_f64();
-    std::thread::sleep(Duration::from_secs(2));
-    peak = peak.max(peak_rss_mib(&pid.to_string()).unwrap_or(0.0));
-    let _ = Command::new("kill")
-        .args(["-INT", &pid.to_string()])
-        .status();
-    let status = observer.wait().context("waiting for the observer")?;
+    Published {
+        published,
+        peak_rss_mib: peak,
+        publishing_s: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// Stops the observer as ctrl-c would, so that it finishes its bag.
+fn stop_observer(observer: Node) -> anyhow::Result<()> {
+    let status = observer
+        .interrupt(Duration::from_secs(60))
+        .context("waiting for the observer")?;
     if !status.success() {
         anyhow::bail!("the benchmark's observer failed ({status})");
     }
-    let bag = Bag::open(&bag_dir)?;
+    Ok(())
+}
+
+/// Log time minus publish time of every message in the bag at `dir`, ms, sorted.
+fn latencies_ms(dir: &Path, published: u64) -> anyhow::Result<Vec<f64>> {
+    let bag = Bag::open(dir)?;
     let mut latencies = Vec::with_capacity(published as usize);
     bag.read(Damage::Refuse, |m| {
         latencies.push(m.log_time_ns.saturating_sub(m.publish_time_ns) as f64 / 1e6);
         Ok(())
     })?;
-    let written = latencies.len() as u64;
     latencies.sort_by(f64::total_cmp);
-    let _ = std::fs::remove_dir_all(&scratch);
-    Ok(ObserverBench {
-        observer_msgs_per_s: written as f64 / publishing_s,
-        observer_drop_ratio: 1.0 - written as f64 / published.max(1) as f64,
-        observer_latency_p99_ms: percentile(&latencies, 0.99),
-        observer_latency_p50_ms: percentile(&latencies, 0.5),
-        observer_peak_rss_mib: peak,
-        observer_published: published,
-        observer_written: written,
-        observer_robots: robots,
-        observer_rate_hz: rate_hz,
-        observer_seconds: seconds,
-        observer_qos: "reliable, volatile, keep last 10 (the robots'); the observer matches it",
-    })
+    Ok(latencies)
 }

@@ -6,22 +6,27 @@
 //! logged, a goal with a NaN or infinite value is rejected, counted and logged,
 //! and a drone whose goals stop arriving for `--watchdog` seconds holds where it
 //! is until the next one.
+//!
+//! The goal handling is the core (`core`, no DDS); this module is the node
+//! around it: the goal listeners, who wrote each goal, and the pose loop.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt as _;
-use nalgebra::Vector3;
-use ros2_client::Gid;
-use serde::Serialize;
+use ros2_client::{Gid, Node, Publisher};
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
+use swarm_sim::Scenario;
 use swarm_sim::motion::ticks_for;
-use swarm_sim::{Cell, MotionWorld, Rng, Scenario, VecEnv};
 use tokio::sync::mpsc;
 
 use swarm_msgs::topics::{goal_topic, namespace, pose_message, swarm_goal_topic, twin_pose_topic};
 use swarm_ros as ros;
+
+mod core;
+
+pub use crate::core::{Commander, TwinCore, TwinCounts, start_cells};
 
 /// What `swarmtwin twin` flies.
 #[derive(Debug, Clone)]
@@ -42,30 +47,6 @@ pub struct Settings {
     pub duration_s: Option<f64>,
     /// No progress lines on stderr.
     pub quiet: bool,
-}
-
-/// Distinct free start cells drawn with `seed`, as the control layer draws them.
-pub fn start_cells(scenario: &Scenario, seed: u64) -> Vec<Cell> {
-    let mut env = VecEnv::new(scenario, 1);
-    env.reset_random(&mut [Rng::new(seed)]);
-    (0..env.n_agents()).map(|a| env.cell(0, a)).collect()
-}
-
-/// What the twin counted, printed when it stops.
-#[derive(Debug, Default, Clone, Serialize)]
-pub struct TwinCounts {
-    /// Goals accepted (inside the geofence or clamped into it).
-    pub goals: u64,
-    /// Goals moved inside the geofence.
-    pub clamped: u64,
-    /// Goals refused: a NaN or infinite value.
-    pub rejected: u64,
-    /// Goals dropped: not from the commanding node.
-    pub unauthorised: u64,
-    /// Times a drone started holding because goals stopped.
-    pub holds: u64,
-    /// Poses published.
-    pub poses: u64,
 }
 
 struct Goal {
@@ -177,180 +158,6 @@ impl Writers {
     }
 }
 
-/// Who may command the twin.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Commander {
-    /// Goals from every publisher.
-    Anyone,
-    /// Goals only from writers of the node with this fully qualified name.
-    Node(String),
-}
-
-impl Commander {
-    /// `any`, or a node name (`swarmtwin_replay` and `/swarmtwin_replay` are one).
-    pub fn parse(text: &str) -> anyhow::Result<Self> {
-        if text == "any" {
-            return Ok(Self::Anyone);
-        }
-        let name = if text.starts_with('/') {
-            text.to_string()
-        } else {
-            format!("/{text}")
-        };
-        let ok = name.len() > 1
-            && name
-                .bytes()
-                .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'/'));
-        if !ok {
-            anyhow::bail!(
-                "--commander `{text}` is not a node name (e.g. /swarmtwin_replay) or `any`"
-            );
-        }
-        Ok(Self::Node(name))
-    }
-}
-
-/// The twin's state between pose periods: goals applied, watchdog, counters.
-pub struct TwinCore {
-    /// The motion layer.
-    pub world: MotionWorld,
-    last_goal: Vec<Option<Instant>>,
-    holding: Vec<bool>,
-    watchdog: Duration,
-    /// Counters.
-    pub counts: TwinCounts,
-}
-
-impl TwinCore {
-    /// A twin over `scenario` with drones taking off from `starts`.
-    pub fn new(scenario: &Scenario, starts: &[Cell], watchdog: Duration) -> anyhow::Result<Self> {
-        let mut world = MotionWorld::new(scenario);
-        world.reset(starts)?;
-        let n = starts.len();
-        Ok(Self {
-            world,
-            last_goal: vec![None; n],
-            holding: vec![false; n],
-            watchdog,
-            counts: TwinCounts::default(),
-        })
-    }
-
-    /// Drops a goal from a node that may not command the twin.
-    pub fn unauthorised(&mut self, drone: usize, from: Option<&str>, allowed: &str) {
-        self.counts.unauthorised += 1;
-        let c = self.counts.unauthorised;
-        if c <= 5 || c.is_power_of_two() {
-            eprintln!(
-                "twin: warning: ignored a goal for cf{} from {}: only {allowed} commands this twin (--commander) ({c} ignored so far)",
-                drone + 1,
-                from.unwrap_or("a node discovery has not named yet")
-            );
-        }
-    }
-
-    /// Refuses a swarm goal array that does not hold one pose per drone.
-    pub fn bad_array(&mut self, poses: usize) {
-        self.counts.rejected += 1;
-        let c = self.counts.rejected;
-        if c <= 5 || c.is_power_of_two() {
-            eprintln!(
-                "twin: warning: rejected a swarm goal array of {poses} poses: this twin flies {} drones, one pose each, in order ({c} rejected so far)",
-                self.last_goal.len()
-            );
-        }
-    }
-
-    /// Applies one goal for `drone` received at `now`.
-    pub fn goal(&mut self, drone: usize, msg: &PoseStamped, now: Instant) {
-        let p = msg.pose.position;
-        let name = format!("cf{}", drone + 1);
-        match self.world.set_goal(drone, Vector3::new(p.x, p.y, p.z)) {
-            Ok(outcome) => {
-                self.counts.goals += 1;
-                if outcome.clamped {
-                    self.counts.clamped += 1;
-                    let c = self.counts.clamped;
-                    if c <= 5 || c.is_power_of_two() {
-                        eprintln!(
-                            "twin: warning: goal ({:.2}, {:.2}, {:.2}) for {name} lies outside the geofence; clamped to ({:.2}, {:.2}, {:.2}) ({c} clamped so far)",
-                            p.x, p.y, p.z, outcome.goal.x, outcome.goal.y, outcome.goal.z
-                        );
-                    }
-                }
-                self.last_goal[drone] = Some(now);
-                self.holding[drone] = false;
-            }
-            Err(e) => {
-                self.counts.rejected += 1;
-                let c = self.counts.rejected;
-                if c <= 5 || c.is_power_of_two() {
-                    eprintln!(
-                        "twin: warning: rejected a goal for {name}: {} ({c} rejected so far)",
-                        match e {
-                            swarm_sim::motion::MotionError::NonFiniteGoal { x, y, z, .. } =>
-                                format!("not finite: ({x}, {y}, {z})"),
-                            other => other.to_string(),
-                        }
-                    );
-                }
-            }
-        }
-    }
-
-    /// Holds every drone whose goals stopped for longer than the watchdog.
-    pub fn watch(&mut self, now: Instant) {
-        let mut started = Vec::new();
-        for drone in 0..self.last_goal.len() {
-            let Some(last) = self.last_goal[drone] else {
-                continue;
-            };
-            if self.holding[drone] || now.duration_since(last) < self.watchdog {
-                continue;
-            }
-            let here = self.world.drones()[drone].position;
-            let hold = Vector3::new(here.x, here.y, self.world.drones()[drone].goal.z);
-            if self.world.set_goal(drone, hold).is_ok() {
-                self.holding[drone] = true;
-                self.counts.holds += 1;
-                started.push((drone, here));
-            }
-        }
-        // One line however many drones stop at once (a hundred when replay ends).
-        match started.as_slice() {
-            [] => {}
-            [(drone, here)] => eprintln!(
-                "twin: cf{}: no goal for {:.1} s; holding at ({:.2}, {:.2})",
-                drone + 1,
-                self.watchdog.as_secs_f64(),
-                here.x,
-                here.y
-            ),
-            many => {
-                let mut names: Vec<String> = many
-                    .iter()
-                    .take(5)
-                    .map(|(d, _)| format!("cf{}", d + 1))
-                    .collect();
-                if many.len() > 5 {
-                    names.push(format!("and {} more", many.len() - 5));
-                }
-                eprintln!(
-                    "twin: {} drones ({}): no goal for {:.1} s; holding where they are",
-                    many.len(),
-                    names.join(", "),
-                    self.watchdog.as_secs_f64()
-                );
-            }
-        }
-    }
-
-    /// Whether `drone` is holding for lack of goals.
-    pub fn holding(&self, drone: usize) -> bool {
-        self.holding[drone]
-    }
-}
-
 /// `swarmtwin twin`.
 pub fn run(args: &Settings) -> anyhow::Result<()> {
     let scenario = Scenario::resolve(&args.scenario)?;
@@ -372,32 +179,35 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
     Ok(())
 }
 
-async fn serve(
-    scenario: &Scenario,
-    ns: &str,
-    commander: Commander,
-    args: &Settings,
-) -> anyhow::Result<TwinCounts> {
-    let context = ros::context()?;
-    let mut node = ros::node(&context, "swarmtwin_twin")?;
-    let n = scenario.n_agents();
+/// The twin's topics: a pose publisher per drone and the goals from both goal
+/// listeners.
+struct Topics {
+    poses: Vec<Publisher<PoseStamped>>,
+    goals: mpsc::UnboundedReceiver<Incoming>,
+}
+
+/// Publishes each drone's pose on `{ns}/cf{i}/pose` and listens for its goals on
+/// `{ns}/cf{i}/goal_pose` and for the swarm's on `{ns}/goals`.
+fn open_topics(node: &mut Node, ns: &str, n: usize) -> anyhow::Result<Topics> {
     let poses: Vec<_> = (0..n)
-        .map(|i| {
-            ros::publisher::<PoseStamped>(&mut node, &twin_pose_topic(ns, i), &ros::reliable(10))
-        })
+        .map(|i| ros::publisher::<PoseStamped>(node, &twin_pose_topic(ns, i), &ros::reliable(10)))
         .collect::<anyhow::Result<_>>()?;
-    let (tx, mut rx) = mpsc::unbounded_channel();
+    let (tx, goals) = mpsc::unbounded_channel();
     for i in 0..n {
-        let sub =
-            ros::subscription::<PoseStamped>(&mut node, &goal_topic(ns, i), &ros::reliable(10))?;
+        let sub = ros::subscription::<PoseStamped>(node, &goal_topic(ns, i), &ros::reliable(10))?;
         tokio::spawn(listen(sub, i, tx.clone()));
     }
-    let swarm =
-        ros::subscription::<PoseArray>(&mut node, &swarm_goal_topic(ns), &ros::reliable(10))?;
+    let swarm = ros::subscription::<PoseArray>(node, &swarm_goal_topic(ns), &ros::reliable(10))?;
     tokio::spawn(listen_swarm(swarm, n, tx.clone()));
     drop(tx);
+    Ok(Topics { poses, goals })
+}
+
+/// Who wrote each goal, learned from discovery while one node commands (no
+/// lookups otherwise).
+fn learn_writers(node: &mut Node, commander: &Commander) -> anyhow::Result<Writers> {
     let writers = Writers::default();
-    if let Commander::Node(_) = &commander {
+    if let Commander::Node(_) = commander {
         let spinner = node
             .spinner()
             .map_err(|e| anyhow::anyhow!("starting the node's spinner: {e:?}"))?;
@@ -415,11 +225,22 @@ async fn serve(
             });
         }
     }
+    Ok(writers)
+}
+
+async fn serve(
+    scenario: &Scenario,
+    ns: &str,
+    commander: Commander,
+    args: &Settings,
+) -> anyhow::Result<TwinCounts> {
+    let context = ros::context()?;
+    let mut node = ros::node(&context, "swarmtwin_twin")?;
+    let n = scenario.n_agents();
+    let topics = open_topics(&mut node, ns, n)?;
+    let writers = learn_writers(&mut node, &commander)?;
     let starts = start_cells(scenario, args.seed);
-    let mut twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
-    let config = twin.world.config().clone();
-    let per_pose = ticks_for(&config, 1.0 / config.pose_rate_hz).max(1);
-    let pose_period_s = per_pose as f64 * config.dt_s();
+    let twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
     if !args.quiet {
         eprintln!(
             "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose or {ns}/goals from {}, {}x real time",
@@ -431,105 +252,87 @@ async fn serve(
             args.time_scale
         );
     }
-    let stop = ros::shutdown_signal();
-    tokio::pin!(stop);
-    let wall0 = Instant::now();
-    let stamp0 = ros::now_ns();
-    let deadline = args.duration_s.map(Duration::from_secs_f64);
-    let mut sample = 0u64;
-    loop {
-        let sim_s = sample as f64 * pose_period_s;
-        for (drone, publisher) in poses.iter().enumerate() {
-            let p = twin.world.drones()[drone].position;
-            let stamp = stamp0 + (sim_s * 1e9) as u64;
+    let flight = Flight {
+        twin,
+        topics,
+        commander,
+        writers,
+    };
+    Ok(flight.fly(args).await)
+}
+
+/// The pose loop's state: the core, the topics and who may command.
+struct Flight {
+    twin: TwinCore,
+    topics: Topics,
+    commander: Commander,
+    writers: Writers,
+}
+
+impl Flight {
+    /// Publishes the poses every pose period of simulated time (paced by
+    /// `--time-scale`), applies the goals that arrived and advances the world,
+    /// until SIGINT, SIGTERM or `--duration`.
+    async fn fly(mut self, args: &Settings) -> TwinCounts {
+        let config = self.twin.world.config().clone();
+        let per_pose = ticks_for(&config, 1.0 / config.pose_rate_hz).max(1);
+        let pose_period_s = per_pose as f64 * config.dt_s();
+        let stop = ros::shutdown_signal();
+        tokio::pin!(stop);
+        let wall0 = Instant::now();
+        let stamp0 = ros::now_ns();
+        let deadline = args.duration_s.map(Duration::from_secs_f64);
+        let mut sample = 0u64;
+        loop {
+            let sim_s = sample as f64 * pose_period_s;
+            self.publish_poses(stamp0 + (sim_s * 1e9) as u64);
+            sample += 1;
+            let due =
+                wall0 + Duration::from_secs_f64(sample as f64 * pose_period_s / args.time_scale);
+            tokio::select! {
+                () = tokio::time::sleep_until(tokio::time::Instant::from_std(due)) => {}
+                () = &mut stop => break,
+            }
+            if deadline.is_some_and(|d| wall0.elapsed() >= d) {
+                break;
+            }
+            let now = Instant::now();
+            self.take_goals(now);
+            self.twin.watch(now);
+            self.twin.world.advance(per_pose);
+        }
+        self.twin.counts
+    }
+
+    /// Publishes every drone's position stamped `stamp` (ns).
+    fn publish_poses(&mut self, stamp: u64) {
+        for (drone, publisher) in self.topics.poses.iter().enumerate() {
+            let p = self.twin.world.drones()[drone].position;
             if publisher
                 .publish(pose_message(stamp, p.x, p.y, p.z))
                 .is_ok()
             {
-                twin.counts.poses += 1;
+                self.twin.counts.poses += 1;
             }
         }
-        sample += 1;
-        let due = wall0 + Duration::from_secs_f64(sample as f64 * pose_period_s / args.time_scale);
-        tokio::select! {
-            () = tokio::time::sleep_until(tokio::time::Instant::from_std(due)) => {}
-            () = &mut stop => break,
-        }
-        if deadline.is_some_and(|d| wall0.elapsed() >= d) {
-            break;
-        }
-        let now = Instant::now();
-        while let Ok(incoming) = rx.try_recv() {
-            let goal = match incoming {
-                Incoming::Goal(goal) => goal,
-                Incoming::BadArray(poses) => {
-                    twin.bad_array(poses);
-                    continue;
+    }
+
+    /// Applies (or drops) every goal that arrived since the last period.
+    fn take_goals(&mut self, now: Instant) {
+        while let Ok(incoming) = self.topics.goals.try_recv() {
+            match incoming {
+                Incoming::Goal(goal) => {
+                    let writers = &self.writers;
+                    self.twin.command(
+                        &self.commander,
+                        goal.drone,
+                        &goal.msg,
+                        || writers.name_of(&goal.from),
+                        now,
+                    );
                 }
-            };
-            match &commander {
-                Commander::Anyone => twin.goal(goal.drone, &goal.msg, now),
-                Commander::Node(allowed) => {
-                    let from = writers.name_of(&goal.from);
-                    if from.as_deref() == Some(allowed.as_str()) {
-                        twin.goal(goal.drone, &goal.msg, now);
-                    } else {
-                        twin.unauthorised(goal.drone, from.as_deref(), allowed);
-                    }
-                }
+                Incoming::BadArray(poses) => self.twin.bad_array(poses),
             }
         }
-        twin.watch(now);
-        twin.world.advance(per_pose);
-    }
-    Ok(twin.counts)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn scenario() -> Scenario {
-        Scenario::resolve("aggregation").unwrap()
-    }
-
-    #[test]
-    fn a_swarm_goal_array_of_the_wrong_length_is_rejected() {
-        let s = Scenario::resolve("aggregation").unwrap();
-        let starts = start_cells(&s, 1);
-        let mut twin = TwinCore::new(&s, &starts, Duration::from_millis(500)).unwrap();
-        let before: Vec<_> = twin.world.drones().iter().map(|d| d.goal).collect();
-        twin.bad_array(2);
-        assert_eq!(twin.counts.rejected, 1);
-        assert_eq!(twin.counts.goals, 0);
-        let after: Vec<_> = twin.world.drones().iter().map(|d| d.goal).collect();
-        assert_eq!(before, after, "no drone was sent anywhere");
-    }
-
-    #[test]
-    fn goals_are_clamped_rejected_and_held() {
-        let s = scenario();
-        let starts = start_cells(&s, 3);
-        let mut twin = TwinCore::new(&s, &starts, Duration::from_millis(500)).unwrap();
-        let t0 = Instant::now();
-        let mut far = pose_message(0, 50.0, 1.0, 0.5);
-        twin.goal(0, &far, t0);
-        assert_eq!(twin.counts.clamped, 1);
-        assert!(twin.world.drones()[0].goal.x < s.motion.arena_x_m);
-        far.pose.position.y = f64::NAN;
-        twin.goal(1, &far, t0);
-        assert_eq!(twin.counts.rejected, 1);
-        assert!(twin.world.drones()[1].goal.iter().all(|v| v.is_finite()));
-        // Goals keep arriving for drone 0 until 0.4 s, then stop.
-        twin.watch(t0 + Duration::from_millis(400));
-        assert!(!twin.holding(0));
-        twin.world.advance(200);
-        twin.watch(t0 + Duration::from_millis(600));
-        assert!(twin.holding(0));
-        let d = &twin.world.drones()[0];
-        assert!((d.goal.x - d.position.x).abs() < 1e-9, "holds where it is");
-        assert_eq!(twin.counts.holds, 1);
-        // Drone 1 never had a goal: it is not held by the watchdog.
-        assert!(!twin.holding(1));
     }
 }

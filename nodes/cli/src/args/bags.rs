@@ -1,0 +1,104 @@
+//! The flags of the bag commands: `bag info`, `bag check`, `bag recover`, and
+//! `demos`, which writes a demonstration pool as a bag; where robot poses come
+//! from in a bag.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use super::validators::unit_interval;
+
+/// `swarmtwin bag ...`
+#[derive(Debug, Subcommand)]
+pub enum BagCommand {
+    /// Topics, types, counts and duration of a bag
+    Info(BagInfoArgs),
+    /// Validate a bag and report gaps, jumps, dropped robots and bad values
+    Check(BagCheckArgs),
+    /// Repair a bag whose recorder died: complete files and a fresh
+    /// metadata.yaml from every intact record (the originals are kept)
+    Recover(BagRecoverArgs),
+}
+
+/// `swarmtwin bag info`
+#[derive(Debug, Args)]
+pub struct BagInfoArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `swarmtwin bag check`
+#[derive(Debug, Args)]
+pub struct BagCheckArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// The scenario the bag was recorded in (grid, episode length, entities).
+    #[arg(long)]
+    pub scenario: String,
+    /// Where robot poses come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
+    /// Print one JSON object on stdout instead of a report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `swarmtwin bag recover`
+#[derive(Debug, Args)]
+pub struct BagRecoverArgs {
+    /// The rosbag2 folder.
+    pub bag: PathBuf,
+    /// Write the recovered bag here instead, leaving BAG untouched (for a full
+    /// disk, say).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout instead of a report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Where robot poses come from in a bag.
+#[derive(Debug, Args, Clone)]
+pub struct PoseSourceArgs {
+    /// PoseStamped topics of the robots; `*` names the robot.
+    #[arg(long, default_value = "/cf*/pose")]
+    pub topics: String,
+    /// Read robots from `/tf` instead: child frames matching this pattern (e.g. `cf*`).
+    #[arg(long, conflicts_with = "odom")]
+    pub tf: Option<String>,
+    /// Read robots from Odometry topics matching this pattern (e.g. `/cf*/odom`).
+    #[arg(long)]
+    pub odom: Option<String>,
+}
+
+/// `swarmtwin demos`
+#[derive(Debug, Args)]
+pub struct DemosArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
+    #[arg(long)]
+    pub scenario: String,
+    /// `scripted`, `random`, `expert` (the shipped expert) or a model folder.
+    #[arg(long, default_value = "expert")]
+    pub policy: String,
+    /// Episodes to record.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub count: u32,
+    /// Probability of replacing each action by a random one.
+    #[arg(long, default_value_t = 0.0, value_parser = unit_interval)]
+    pub epsilon: f32,
+    /// Seed of the initial states and of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The bag folder to create (must not exist).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Split into a new .mcap file every this many MiB (1 to 1048576).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_048_576))]
+    pub max_bag_size: Option<u64>,
+    /// Print one JSON object on stdout instead of a line.
+    #[arg(long)]
+    pub json: bool,
+}

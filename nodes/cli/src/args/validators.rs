@@ -1,0 +1,123 @@
+//! The value parsers of the flags: a number parsed and kept when it lies within
+//! the flag's bounds, with an error that names the bounds.
+
+use std::fmt::Display;
+use std::str::FromStr;
+
+/// Parses `text` as a number and keeps it when `within` holds; else the error
+/// is the number followed by `outside`. A `text` that is no number is "not
+/// `a_number`".
+fn number<T: FromStr + Display>(
+    text: &str,
+    a_number: &str,
+    within: impl FnOnce(&T) -> bool,
+    outside: &str,
+) -> Result<T, String> {
+    let v: T = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not {a_number}"))?;
+    if within(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} {outside}"))
+    }
+}
+
+/// Seconds in [0, 86400].
+pub(super) fn non_negative_seconds(text: &str) -> Result<f64, String> {
+    number(
+        text,
+        "a number of seconds",
+        |v: &f64| v.is_finite() && (0.0..=86_400.0).contains(v),
+        "is not in [0, 86400] seconds",
+    )
+}
+
+/// Simulated seconds per wall second, in [0.01, 10000].
+pub(super) fn time_scale(text: &str) -> Result<f64, String> {
+    number(
+        text,
+        "a number",
+        |v: &f64| v.is_finite() && (0.01..=10_000.0).contains(v),
+        "is not in [0.01, 10000]",
+    )
+}
+
+/// A probability, in [0, 1].
+pub(super) fn probability(text: &str) -> Result<f64, String> {
+    number(
+        text,
+        "a number",
+        |v: &f64| (0.0..=1.0).contains(v),
+        "is not a probability in [0, 1]",
+    )
+}
+
+/// Any positive finite number (of seconds, or of MB).
+pub(super) fn positive_seconds_any(text: &str) -> Result<f64, String> {
+    number(
+        text,
+        "a number",
+        |v: &f64| v.is_finite() && *v > 0.0,
+        "is not a positive number of seconds",
+    )
+}
+
+/// A probability as `f32`, in [0, 1].
+pub(super) fn unit_interval(text: &str) -> Result<f32, String> {
+    number(
+        text,
+        "a number",
+        |v: &f32| (0.0..=1.0).contains(v),
+        "is outside [0, 1]",
+    )
+}
+
+/// Seconds in (0, 3600] (or a positive rate up to 3600).
+pub(super) fn positive_seconds(text: &str) -> Result<f64, String> {
+    number(
+        text,
+        "a number",
+        |v: &f64| v.is_finite() && *v > 0.0 && *v <= 3600.0,
+        "is not in (0, 3600] seconds",
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_bounds() {
+        assert_eq!(non_negative_seconds("0"), Ok(0.0));
+        assert_eq!(
+            non_negative_seconds("x").unwrap_err(),
+            "`x` is not a number of seconds"
+        );
+        assert_eq!(
+            non_negative_seconds("-1").unwrap_err(),
+            "-1 is not in [0, 86400] seconds"
+        );
+        assert_eq!(time_scale("0").unwrap_err(), "0 is not in [0.01, 10000]");
+        assert_eq!(
+            time_scale("inf").unwrap_err(),
+            "inf is not in [0.01, 10000]"
+        );
+        assert_eq!(
+            probability("NaN").unwrap_err(),
+            "NaN is not a probability in [0, 1]"
+        );
+        assert_eq!(unit_interval("1.5").unwrap_err(), "1.5 is outside [0, 1]");
+        assert_eq!(unit_interval("0.25"), Ok(0.25));
+        assert_eq!(
+            positive_seconds_any("0").unwrap_err(),
+            "0 is not a positive number of seconds"
+        );
+        assert_eq!(positive_seconds_any("1e9"), Ok(1e9));
+        assert_eq!(
+            positive_seconds("3600.5").unwrap_err(),
+            "3600.5 is not in (0, 3600] seconds"
+        );
+        assert_eq!(positive_seconds("y").unwrap_err(), "`y` is not a number");
+    }
+}
