@@ -207,7 +207,7 @@ pub fn load_demonstrations(
     bags: &[PathBuf],
     scenario: &Scenario,
     source: &PoseSource,
-) -> anyhow::Result<Vec<Vec<Vec<swarm_sim::Cell>>>> {
+) -> anyhow::Result<Vec<swarm_sim::Track>> {
     let options = ingest_options(source)?;
     let mut demos = Vec::new();
     for path in bags {

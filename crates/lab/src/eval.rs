@@ -5,7 +5,8 @@ use serde::Serialize;
 use swarm_learn::distance::{FeatureReference, demonstration_rows};
 use swarm_learn::eval::{NeuralPolicy, normalized};
 use swarm_learn::model::PolicyModel;
-use swarm_sim::{Episode, Init, Policy, RandomPolicy, Scenario, run_episodes};
+use swarm_sim::stats::mean;
+use swarm_sim::{Episode, Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
 
 use std::path::PathBuf;
 
@@ -13,7 +14,7 @@ use swarm_bags::PoseSource;
 
 use crate::model_io::load_model;
 use crate::shipped;
-use crate::sim::ReturnStats;
+use crate::sim::{ReturnStats, episode_returns as returns};
 
 /// Where evaluation episodes start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,27 +89,22 @@ pub struct EvalReport {
     pub feature_distance: Option<Distances>,
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len().max(1) as f64
+/// The demonstrations of `--bag`, if given.
+fn bag_demos(args: &Settings, scenario: &Scenario) -> anyhow::Result<Option<Vec<Track>>> {
+    let Some(bag) = &args.bag else {
+        return Ok(None);
+    };
+    let source = PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
+    Ok(Some(crate::bags_cmd::load_demonstrations(
+        std::slice::from_ref(bag),
+        scenario,
+        &source,
+    )?))
 }
 
-/// Evaluates as `args` says.
-pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
-    let scenario = Scenario::resolve(&args.scenario)?;
-    let model = load_model(&args.model)?;
-    model.check(&scenario)?;
-    let demos = match &args.bag {
-        Some(bag) => {
-            let source = PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
-            Some(crate::bags_cmd::load_demonstrations(
-                std::slice::from_ref(bag),
-                &scenario,
-                &source,
-            )?)
-        }
-        None => None,
-    };
-    let init = match (args.init, &demos) {
+/// Where the episodes start: random cells, or the initial states of `demos`.
+fn init_of(init: InitFrom, demos: Option<&Vec<Track>>) -> anyhow::Result<Init> {
+    Ok(match (init, demos) {
         (InitFrom::Random, _) => Init::Random,
         (InitFrom::Dataset, None) => {
             anyhow::bail!("--init dataset takes its initial states from a bag: add --bag DIR")
@@ -116,17 +112,32 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
         (InitFrom::Dataset, Some(demos)) => {
             Init::Dataset(demos.iter().filter_map(|d| d.first().cloned()).collect())
         }
-    };
+    })
+}
+
+/// The expert to normalise against and its name: `--expert` or the shipped one.
+fn expert_of(args: &Settings, scenario: &Scenario) -> anyhow::Result<(PolicyModel, String)> {
     let (expert, expert_name) = match &args.expert {
         Some(dir) => (load_model(dir)?, dir.display().to_string()),
         None => shipped::expert(&scenario.name)?,
     };
-    if let Err(e) = expert.check(&scenario) {
+    if let Err(e) = expert.check(scenario) {
         anyhow::bail!(
             "the expert to normalise against ({expert_name}) does not fit {}: {e}; pass one that does with --expert DIR",
             args.scenario
         );
     }
+    Ok((expert, expert_name))
+}
+
+/// Evaluates as `args` says.
+pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let model = load_model(&args.model)?;
+    model.check(&scenario)?;
+    let demos = bag_demos(args, &scenario)?;
+    let init = init_of(args.init, demos.as_ref())?;
+    let (expert, expert_name) = expert_of(args, &scenario)?;
     let episodes = args.episodes as usize;
     // Each swarm flies once; with a bag its cells are kept for the distance too.
     let record = demos.is_some();
@@ -146,8 +157,6 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
     };
     let (ours_eps, theirs_eps) = (fly_model(&model)?, fly_model(&expert)?);
     let random_eps = fly(&mut RandomPolicy)?;
-    let returns =
-        |eps: &[Episode]| -> Vec<f64> { eps.iter().map(|e| f64::from(e.episode_return)).collect() };
     let (ours, theirs, random) = (
         returns(&ours_eps),
         returns(&theirs_eps),
@@ -184,14 +193,13 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
 /// episodes it flew (model, expert, random; cells recorded).
 fn distances(
     scenario: &Scenario,
-    demos: &[Vec<Vec<swarm_sim::Cell>>],
+    demos: &[Track],
     flown: [&[Episode]; 3],
 ) -> anyhow::Result<Distances> {
     let rows = demonstration_rows(scenario, demos)?;
     let reference = FeatureReference::new(&rows, 2 * scenario.feature_dim(), 0)?;
     let of = |eps: &[Episode]| -> anyhow::Result<f64> {
-        let tracks: Vec<Vec<Vec<swarm_sim::Cell>>> =
-            eps.iter().filter_map(|e| e.cells.clone()).collect();
+        let tracks: Vec<Track> = eps.iter().filter_map(|e| e.cells.clone()).collect();
         Ok(reference.distance(&demonstration_rows(scenario, &tracks)?)?)
     };
     Ok(Distances {

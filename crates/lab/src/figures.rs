@@ -7,7 +7,7 @@ use anyhow::Context;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use swarm_sim::{EntityKind, Scenario};
+use swarm_sim::{EntityKind, Scenario, Summary};
 
 use crate::plot::register_font;
 
@@ -19,19 +19,11 @@ fn finish(path: &Path, result: DrawResult<()>) -> anyhow::Result<()> {
         .with_context(|| format!("drawing {}", path.display()))
 }
 
-/// Quartiles of `v` (sorted copy): min, q1, median, q3, max.
+/// Quartiles of the finite values of `v`: min, q1, median, q3, max (NaNs
+/// for none), as [`Summary`] computes them.
 pub fn five_numbers(v: &[f64]) -> [f64; 5] {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return [f64::NAN; 5];
-    }
-    s.sort_by(f64::total_cmp);
-    let q = |p: f64| {
-        let pos = p * (s.len() - 1) as f64;
-        let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-        s[lo] + (s[hi] - s[lo]) * (pos - lo as f64)
-    };
-    [s[0], q(0.25), q(0.5), q(0.75), s[s.len() - 1]]
+    let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    Summary::of(&finite).map_or([f64::NAN; 5], |s| [s.min, s.q1, s.median, s.q3, s.max])
 }
 
 /// One panel of box plots: a title and `(label, values)` boxes.
@@ -409,5 +401,14 @@ mod tests {
         let q = five_numbers(&[0.0, 10.0]);
         assert_eq!(q, [0.0, 2.5, 5.0, 7.5, 10.0]);
         assert!(five_numbers(&[]).iter().all(|x| x.is_nan()));
+        assert_eq!(
+            five_numbers(&[1.0, f64::NAN, 3.0, f64::INFINITY]),
+            [1.0, 1.5, 2.0, 2.5, 3.0]
+        );
+        assert!(
+            five_numbers(&[f64::NAN, f64::NEG_INFINITY])
+                .iter()
+                .all(|x| x.is_nan())
+        );
     }
 }

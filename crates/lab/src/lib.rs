@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod figures;
 pub mod model_io;
 pub mod plot;
+mod progress;
 pub mod reconstruct;
 pub mod shipped;
 pub mod sim;

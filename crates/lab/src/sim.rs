@@ -108,6 +108,14 @@ pub fn noisy_episodes<'a>(
     run_episodes(scenario, &mut policy, count, seed, &Init::Random, record)
 }
 
+/// Every episode's true return, in episode order.
+pub fn episode_returns(episodes: &[swarm_sim::Episode]) -> Vec<f64> {
+    episodes
+        .iter()
+        .map(|e| f64::from(e.episode_return))
+        .collect()
+}
+
 /// Runs the episodes and summarises them.
 pub fn simulate(args: &Settings) -> anyhow::Result<SimReport> {
     let scenario = Scenario::resolve(&args.scenario)?;
@@ -122,10 +130,7 @@ pub fn simulate(args: &Settings) -> anyhow::Result<SimReport> {
         false,
     )
     .context("running episodes")?;
-    let returns: Vec<f64> = episodes
-        .iter()
-        .map(|e| f64::from(e.episode_return))
-        .collect();
+    let returns = episode_returns(&episodes);
     Ok(SimReport {
         scenario: scenario.name.clone(),
         policy: args.policy.name(),

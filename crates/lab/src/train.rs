@@ -6,15 +6,16 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use swarm_learn::eval::choose_action_selection;
 use swarm_learn::model::{ModelCard, PolicyModel, TrainingCard};
 use swarm_learn::{Mappo, MappoConfig};
+use swarm_sim::stats::mean;
 use swarm_sim::{N_ACTIONS, Scenario};
 
 use crate::model_io::{load_checkpoint, save_checkpoint, save_model};
 use crate::plot::{Series, line_chart};
+use crate::progress::bar;
 
 /// What `swarmtwin train-expert` trains.
 #[derive(Debug, Clone)]
@@ -146,6 +147,19 @@ fn improve(best: &mut f64, best_at: &mut u64, row: &CurveRow) {
     }
 }
 
+/// The mean of the last [`SMOOTHING`] returns: those of `rows` before, then
+/// `latest`.
+fn smoothed(rows: &[CurveRow], latest: f64) -> f64 {
+    let window: Vec<f64> = rows
+        .iter()
+        .rev()
+        .take(SMOOTHING - 1)
+        .map(|r| r.mean_return)
+        .chain([latest])
+        .collect();
+    mean(&window)
+}
+
 /// What `train-expert` reports.
 #[derive(Debug, Serialize)]
 pub struct TrainReport {
@@ -187,9 +201,12 @@ fn load_config(path: Option<&Path>) -> anyhow::Result<MappoConfig> {
     Ok(config)
 }
 
-/// Trains an expert as `args` says and writes the model folder.
-pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
-    let scenario = Scenario::resolve(&args.scenario)?;
+/// The run `args` asks for: its folder, and the trainer with its curve so far
+/// (restored from the checkpoint when resuming, else fresh).
+fn open_run(
+    args: &Settings,
+    scenario: &Scenario,
+) -> anyhow::Result<(PathBuf, Mappo, Vec<CurveRow>)> {
     let out = match (&args.out, &args.resume) {
         (Some(out), _) => out.clone(),
         (None, Some(resume)) => resume.clone(),
@@ -197,10 +214,10 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
             bail!("say where the model goes with --out DIR (or continue a run with --resume DIR)")
         }
     };
-    let (mut mappo, mut rows) = match &args.resume {
+    let (mappo, rows) = match &args.resume {
         Some(run) => {
             let (checkpoint, curve) = load_checkpoint(run)?;
-            let mappo = Mappo::resume(&scenario, &checkpoint)
+            let mappo = Mappo::resume(scenario, &checkpoint)
                 .with_context(|| format!("resuming from {}", run.display()))?;
             (mappo, parse_curve(&curve)?)
         }
@@ -213,22 +230,41 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
                 );
             }
             let config = load_config(args.config.as_deref())?;
-            (Mappo::new(&scenario, config, args.seed)?, Vec::new())
+            (Mappo::new(scenario, config, args.seed)?, Vec::new())
         }
     };
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let seed = mappo.checkpoint()?.state.seed;
+    Ok((out, mappo, rows))
+}
+
+/// How one session of training went.
+struct Session {
+    /// Why it stopped: `plateau` or `episodes`.
+    stopped: &'static str,
+    /// Its wall seconds.
+    wall_s: f64,
+    /// Of those, the time spent rolling out.
+    rollout_time: Duration,
+    /// Agent-steps of experience consumed.
+    agent_steps: u64,
+}
+
+/// Trains `mappo` until the plateau rule or the episode budget stops it,
+/// appending to `rows` and checkpointing into `out` as `args` says.
+fn train_session(
+    args: &Settings,
+    scenario: &Scenario,
+    mappo: &mut Mappo,
+    rows: &mut Vec<CurveRow>,
+    out: &Path,
+) -> anyhow::Result<Session> {
     let max_episodes = args.episodes;
     let wall_before = rows.last().map_or(0.0, |r| r.wall_s);
-
-    let bar = ProgressBar::new(max_episodes);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} episodes, {per_sec}, {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = bar(
+        max_episodes,
+        format!("train-expert {}", scenario.name),
+        "episodes",
+        false,
     );
-    bar.set_prefix(format!("train-expert {}", scenario.name));
     bar.set_position(mappo.episodes());
 
     let session = Instant::now();
@@ -237,7 +273,7 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
     // Replay the plateau rule over the restored curve, so a resumed run stops
     // where the uninterrupted one would.
     let (mut best, mut best_at) = (f64::NEG_INFINITY, 0u64);
-    for r in &rows {
+    for r in rows.iter() {
         improve(&mut best, &mut best_at, r);
     }
     let stopped = loop {
@@ -247,20 +283,16 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
         let t0 = Instant::now();
         let rollout = mappo.collect()?;
         let rewards = rollout.true_rewards.clone();
-        let returns = &rollout.episode_returns;
-        let mean_return =
-            returns.iter().map(|&r| f64::from(r)).sum::<f64>() / returns.len().max(1) as f64;
+        let returns: Vec<f64> = rollout
+            .episode_returns
+            .iter()
+            .map(|&r| f64::from(r))
+            .collect();
+        let mean_return = mean(&returns);
         agent_steps += rewards.len() as u64;
         rollout_time += t0.elapsed();
         let stats = mappo.update(&rewards)?;
-        let window: Vec<f64> = rows
-            .iter()
-            .rev()
-            .take(SMOOTHING - 1)
-            .map(|r| r.mean_return)
-            .chain([mean_return])
-            .collect();
-        let smoothed = window.iter().sum::<f64>() / window.len() as f64;
+        let smoothed = smoothed(rows, mean_return);
         rows.push(CurveRow {
             episodes: mappo.episodes(),
             wall_s: wall_before + session.elapsed().as_secs_f64(),
@@ -280,21 +312,38 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
             break "plateau";
         }
         if last_checkpoint.elapsed() >= Duration::from_secs_f64(args.checkpoint_every_s) {
-            save_checkpoint(&out, &mappo.checkpoint()?, &curve_csv(&rows))?;
+            save_checkpoint(out, &mappo.checkpoint()?, &curve_csv(rows))?;
             last_checkpoint = Instant::now();
         }
     };
     bar.finish_and_clear();
-    let session_s = session.elapsed().as_secs_f64();
-    save_checkpoint(&out, &mappo.checkpoint()?, &curve_csv(&rows))?;
+    Ok(Session {
+        stopped,
+        wall_s: session.elapsed().as_secs_f64(),
+        rollout_time,
+        agent_steps,
+    })
+}
+
+/// How the expert chooses actions, and its validation returns greedy and sampled.
+type Selection = (&'static str, f64, f64);
+
+/// Cards the trained expert (its actions greedy or sampled, whichever does
+/// better on validation episodes) and writes the model folder with its curve.
+fn save_expert(
+    out: &Path,
+    scenario: &Scenario,
+    mappo: &Mappo,
+    rows: &[CurveRow],
+    seed: u64,
+) -> anyhow::Result<Selection> {
     let final_return = rows.last().map_or(f64::NAN, |r| r.smoothed_return);
     let wall_time_s = rows.last().map_or(0.0, |r| r.wall_s);
-
     let record = mappo.actor_record()?;
     let config = serde_json::to_value(mappo.config())?;
     let mut card = ModelCard::new(
         "ps-mappo",
-        &scenario,
+        scenario,
         vec![
             scenario.obs_dim(),
             mappo.config().hidden,
@@ -314,15 +363,15 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
     // Greedy or sampled actions: whichever does better on validation episodes
     // (a seed stream no report uses).
     let model = PolicyModel::from_actor(card.clone(), mappo.policy());
-    let (selection, greedy_return, sampled_return) = choose_action_selection(
+    let selection = choose_action_selection(
         &model,
-        &scenario,
+        scenario,
         VALIDATION_EPISODES,
         VALIDATION_SEED ^ seed,
     )?;
-    card.action_selection = selection.into();
-    save_model(&out, &card, &record)?;
-    std::fs::write(out.join("training_curve.csv"), curve_csv(&rows))
+    card.action_selection = selection.0.into();
+    save_model(out, &card, &record)?;
+    std::fs::write(out.join("training_curve.csv"), curve_csv(rows))
         .with_context(|| format!("writing {}", out.join("training_curve.csv").display()))?;
     let points = |f: fn(&CurveRow) -> f64| rows.iter().map(|r| (r.episodes as f64, f(r))).collect();
     line_chart(
@@ -341,16 +390,29 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
             },
         ],
     )?;
+    Ok(selection)
+}
+
+/// Trains an expert as `args` says and writes the model folder.
+pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let (out, mut mappo, mut rows) = open_run(args, &scenario)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let seed = mappo.checkpoint()?.state.seed;
+    let session = train_session(args, &scenario, &mut mappo, &mut rows, &out)?;
+    save_checkpoint(&out, &mappo.checkpoint()?, &curve_csv(&rows))?;
+    let (selection, greedy_return, sampled_return) =
+        save_expert(&out, &scenario, &mappo, &rows, seed)?;
     Ok(TrainReport {
         scenario: scenario.name.clone(),
         seed,
         episodes: mappo.episodes(),
-        wall_time_s,
-        final_return,
+        wall_time_s: rows.last().map_or(0.0, |r| r.wall_s),
+        final_return: rows.last().map_or(f64::NAN, |r| r.smoothed_return),
         time_to_95pct_s: time_to_95(&rows),
-        stopped,
-        train_agent_steps_per_s: agent_steps as f64 / session_s.max(1e-9),
-        rollout_share: rollout_time.as_secs_f64() / session_s.max(1e-9),
+        stopped: session.stopped,
+        train_agent_steps_per_s: session.agent_steps as f64 / session.wall_s.max(1e-9),
+        rollout_share: session.rollout_time.as_secs_f64() / session.wall_s.max(1e-9),
         action_selection: selection.into(),
         validation_greedy_return: greedy_return,
         validation_sampled_return: sampled_return,

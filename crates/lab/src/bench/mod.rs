@@ -4,6 +4,11 @@
 //! PS-MAPPO, bags, MA-GAIL); each figure states its setting next to it. Timing
 //! lives here, in the lab, because the simulation and learning crates never read
 //! a clock. The benchmarks over DDS live with their nodes.
+//!
+//! This module holds the control-layer, motion-layer, PS-MAPPO and MA-GAIL
+//! benchmarks and the machine they ran on; `bag` holds the bag benchmark.
+
+mod bag;
 
 use std::time::{Duration, Instant};
 
@@ -11,7 +16,9 @@ use anyhow::Context;
 use serde::Serialize;
 use swarm_sim::episode::init_stream;
 use swarm_sim::motion::ticks_for;
-use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, VecEnv};
+use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, Track, VecEnv};
+
+pub use bag::{BagBench, bench_bag};
 
 /// Control-layer throughput in one scenario.
 #[derive(Debug, Serialize)]
@@ -189,129 +196,6 @@ fn actor_forward_us(
     Ok(start.elapsed().as_secs_f64() * 1e6 / f64::from(calls))
 }
 
-/// What `bench bag` measures.
-#[derive(Debug, Serialize)]
-pub struct BagBench {
-    /// PoseStamped messages written per second (CDR encoding, zstd chunks of
-    /// 1 MiB, indexes and summary included).
-    pub bag_write_msgs_per_s: f64,
-    /// Messages read, CRC-checked and decoded as PoseStamped per second.
-    pub bag_read_msgs_per_s: f64,
-    /// Messages in the write/read benchmark.
-    pub bag_messages: u64,
-    /// Seconds to ingest a pool of `bag_pool_episodes` episodes into demonstrations.
-    pub bag_ingest_pool_s: f64,
-    /// Episodes in that pool (scripted swarm, 20 Hz poses of 3 robots).
-    pub bag_pool_episodes: u32,
-    /// Messages in that pool.
-    pub bag_pool_messages: u64,
-    /// Bytes of that pool on disk.
-    pub bag_pool_bytes: u64,
-}
-
-/// Writes, reads and ingests bags in a scratch folder.
-pub fn bench_bag(pool_episodes: u32) -> anyhow::Result<BagBench> {
-    use swarm_bags::{
-        Bag, BagWriter, Damage, IngestOptions, PoolRecorder, QosProfile, WriterOptions, ingest,
-    };
-    use swarm_msgs::geometry_msgs::PoseStamped;
-    /// Removes the scratch folder however the benchmark ends.
-    struct Scratch(std::path::PathBuf);
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-    let guard =
-        Scratch(std::env::temp_dir().join(format!("swarmtwin-bench-bag-{}", std::process::id())));
-    let scratch = guard.0.clone();
-    let _ = std::fs::remove_dir_all(&scratch);
-    std::fs::create_dir_all(&scratch).with_context(|| format!("creating {}", scratch.display()))?;
-    let options = WriterOptions {
-        flush_every_ns: None,
-        ..WriterOptions::default()
-    };
-    let n: u64 = 2_000_000;
-    let dir = scratch.join("write");
-    let start = Instant::now();
-    let mut writer = BagWriter::create(&dir, options.clone())?;
-    let topics: Vec<_> = (0..3)
-        .map(|i| {
-            writer.add_topic::<PoseStamped>(
-                &swarm_msgs::topics::pose_topic(i),
-                vec![QosProfile::pose()],
-            )
-        })
-        .collect();
-    let mut msg = swarm_msgs::topics::pose_message(0, 0.0, 0.0, 0.5);
-    for k in 0..n {
-        let ns = swarm_bags::pool::POOL_START_NS + k * 16_666_667;
-        msg.header.stamp = swarm_msgs::builtin_interfaces::Time::from_nanos(ns);
-        msg.pose.position.x = (k % 300) as f64 * 0.01;
-        writer.write(topics[(k % 3) as usize], ns, ns, &msg)?;
-    }
-    writer.finish()?;
-    let write_s = start.elapsed().as_secs_f64();
-
-    let start = Instant::now();
-    let bag = Bag::open(&dir)?;
-    let mut sum = 0.0;
-    let report = bag.read(Damage::Refuse, |m| {
-        let p: PoseStamped =
-            swarm_msgs::decode(m.data).map_err(|e| swarm_bags::BagError::Usage(e.to_string()))?;
-        sum += p.pose.position.x;
-        Ok(())
-    })?;
-    std::hint::black_box(sum);
-    let read_s = start.elapsed().as_secs_f64();
-
-    let scenario = Scenario::resolve("homing")?;
-    let episodes = swarm_sim::run_episodes(
-        &scenario,
-        &mut swarm_sim::scripted_for(&scenario),
-        pool_episodes as usize,
-        0,
-        &swarm_sim::Init::Random,
-        true,
-    )?;
-    let pool_dir = scratch.join("pool");
-    let mut recorder = PoolRecorder::create(
-        &pool_dir,
-        &scenario,
-        options,
-        swarm_bags::pool::POOL_START_NS,
-    )?;
-    for (k, ep) in episodes.iter().enumerate() {
-        recorder.record(k as u32, ep.cells.as_deref().unwrap_or_default())?;
-    }
-    let meta = recorder.finish()?;
-    let pool_bag = Bag::open(&pool_dir)?;
-    let pool_bytes = pool_bag
-        .files
-        .iter()
-        .filter_map(|f| std::fs::metadata(f).ok())
-        .map(|m| m.len())
-        .sum();
-    let start = Instant::now();
-    let (demos, _) = ingest(&pool_bag, &scenario, &IngestOptions::default())?;
-    let ingest_s = start.elapsed().as_secs_f64();
-    anyhow::ensure!(
-        demos.len() == pool_episodes as usize,
-        "ingested {} of {pool_episodes} episodes",
-        demos.len()
-    );
-    drop(guard);
-    Ok(BagBench {
-        bag_write_msgs_per_s: n as f64 / write_s,
-        bag_read_msgs_per_s: report.messages as f64 / read_s,
-        bag_messages: n,
-        bag_ingest_pool_s: ingest_s,
-        bag_pool_episodes: pool_episodes,
-        bag_pool_messages: meta.rosbag2_bagfile_information.message_count,
-        bag_pool_bytes: pool_bytes,
-    })
-}
-
 /// Runs `bench env`.
 pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
     let mut by_scenario = Vec::new();
@@ -433,7 +317,7 @@ pub fn bench_magail(episodes: u64) -> anyhow::Result<MagailBench> {
     scenarios.extend(Scenario::large()?);
     let mut figures = Vec::new();
     for scenario in &scenarios {
-        let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
+        let demos: Vec<Track> = swarm_sim::run_episodes(
             scenario,
             &mut swarm_sim::RandomPolicy,
             8,

@@ -1,0 +1,240 @@
+//! `swarmtwin reconstruct`: bags in, a reconstructed policy out (MA-GAIL, or the
+//! paper's baselines BC and PS-AIRL).
+//!
+//! This module holds the command's settings and report and the fresh run;
+//! `recipe` says what trains, `trained` dispatches it and writes the model
+//! folder, `imitate` is the adversarial learners' loop with its `curve`,
+//! `clone` is BC, and `job` holds checkpoints and `--resume`.
+
+mod clone;
+mod curve;
+mod imitate;
+mod job;
+mod recipe;
+mod trained;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, bail};
+use serde::Serialize;
+use swarm_bags::PoseSource;
+use swarm_sim::{Scenario, Track};
+
+use crate::bags_cmd::load_demonstrations;
+use crate::model_io::CARD;
+
+pub use job::{Checkpointing, ResumeJob};
+pub use recipe::{Algo, DEFAULT_EPISODES, Preset, Recipe};
+pub use trained::{CurvePlot, Trained, demos_digest, save_trained, train};
+
+use job::resume;
+use trained::train_checkpointed;
+
+/// What `reconstruct --json` prints.
+#[derive(Debug, Serialize)]
+pub struct ReconstructReport {
+    /// Scenario.
+    pub scenario: String,
+    /// Algorithm.
+    pub algo: &'static str,
+    /// Demonstrations used.
+    pub demos: usize,
+    /// Learner episodes (0 for BC, which never flies while it learns).
+    pub episodes: u64,
+    /// Wall time, seconds.
+    pub wall_time_s: f64,
+    /// True return of the last rollouts (the scenario's reward, never trained
+    /// on); NaN for BC.
+    pub final_true_return: f64,
+    /// Learner episodes of the snapshot kept (the one whose swarm flew closest
+    /// to the demonstrations).
+    pub selected_episode: u64,
+    /// Its behaviour distance to the demonstrations.
+    pub selected_distance: f64,
+    /// How it chooses actions (`greedy` or `sample`).
+    pub action_selection: String,
+    /// The model folder.
+    pub out: String,
+}
+
+/// Installs a handler for SIGINT and SIGTERM and returns the flag it sets; a
+/// checkpointing run calls it when it starts, then saves and stops once the
+/// flag is up.
+pub type InterruptHandler = fn() -> Arc<AtomicBool>;
+
+/// What `swarmtwin reconstruct` learns from, and how.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Bags to learn from.
+    pub bags: Vec<PathBuf>,
+    /// The scenario the bags were recorded in (not for a resumed run).
+    pub scenario: Option<String>,
+    /// Algorithm.
+    pub algo: Algo,
+    /// Demonstrations to use (the first N complete episodes).
+    pub demos: u64,
+    /// Learner episodes (MA-GAIL, PS-AIRL).
+    pub episodes: u64,
+    /// Seed.
+    pub seed: u64,
+    /// The model folder to write (not for a resumed run).
+    pub out: Option<PathBuf>,
+    /// Continue the MA-GAIL run in this folder from its last checkpoint.
+    pub resume: Option<PathBuf>,
+    /// Seconds between checkpoints (MA-GAIL).
+    pub checkpoint_every_s: f64,
+    /// Settings MA-GAIL and PS-AIRL start from.
+    pub preset: Preset,
+    /// Algorithm settings (TOML) over the preset.
+    pub config: Option<PathBuf>,
+    /// Where robot poses come from in the bags.
+    pub source: PoseSource,
+    /// Called when a checkpointing run starts (none: ctrl-c stops at once).
+    pub interrupt: Option<InterruptHandler>,
+    /// Print one JSON object instead of a line.
+    pub json: bool,
+}
+
+/// Runs a reconstruction.
+pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
+    if let Some(run) = &args.resume {
+        return resume(run, args);
+    }
+    let (Some(name), Some(out)) = (&args.scenario, &args.out) else {
+        bail!("reconstruct needs --scenario and --out (or --resume DIR)");
+    };
+    let scenario = Scenario::resolve(name)?;
+    if out.join(CARD).exists() {
+        bail!(
+            "{} already holds a model; choose another --out (nothing was overwritten)",
+            out.display()
+        );
+    }
+    if out.join(crate::model_io::CHECKPOINT).exists() {
+        bail!(
+            "{} holds an unfinished run; continue it with `reconstruct --resume {}` or choose another --out",
+            out.display(),
+            out.display()
+        );
+    }
+    let recipe = Recipe::from_args(
+        args.algo,
+        args.preset,
+        args.config.as_deref(),
+        args.episodes,
+        args.seed,
+    )?;
+    let mut bags = Vec::new();
+    for bag in &args.bags {
+        let full = std::fs::canonicalize(bag)
+            .with_context(|| format!("{}: no such bag", bag.display()))?;
+        if bags.contains(&full) {
+            bail!("--bag {} is given twice", bag.display());
+        }
+        bags.push(full);
+    }
+    let demos = ingest_demos(&bags, &scenario, &args.source, args.demos as usize)?;
+    let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
+    let (topics, tf, odom) = ResumeJob::source_fields(&args.source);
+    let job = ResumeJob {
+        scenario: name.clone(),
+        bags: bags.iter().map(PathBuf::from).collect(),
+        demos: args.demos,
+        topics,
+        tf,
+        odom,
+        demonstrations_digest: demos_digest(&demos)?,
+        wall_s: 0.0,
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let trained = train_checkpointed(
+        &scenario,
+        &demos,
+        &recipe,
+        serde_json::json!({ "bags": bags }),
+        false,
+        Some(Checkpointing {
+            run: out,
+            every_s: args.checkpoint_every_s,
+            job,
+            interrupt: args.interrupt,
+            curve: None,
+        }),
+    )?;
+    save_trained(out, &scenario, &trained)?;
+    Ok(report(&scenario, args.algo, demos.len(), &trained, out))
+}
+
+fn ingest_demos(
+    bags: &[PathBuf],
+    scenario: &Scenario,
+    source: &PoseSource,
+    count: usize,
+) -> anyhow::Result<Vec<Track>> {
+    let mut demos = load_demonstrations(bags, scenario, source)?;
+    if demos.len() < count {
+        eprintln!(
+            "reconstruct: the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos); using all of them",
+            demos.len(),
+        );
+    }
+    demos.truncate(count.max(1));
+    Ok(demos)
+}
+
+fn report(
+    scenario: &Scenario,
+    algo: Algo,
+    demos: usize,
+    trained: &Trained,
+    out: &Path,
+) -> ReconstructReport {
+    ReconstructReport {
+        scenario: scenario.name.clone(),
+        algo: algo.name(),
+        demos,
+        episodes: trained.episodes,
+        wall_time_s: trained.wall_time_s,
+        final_true_return: trained.final_true_return,
+        selected_episode: trained.selected_episode,
+        selected_distance: trained.selected_distance,
+        action_selection: trained.card.action_selection.clone(),
+        out: out.display().to_string(),
+    }
+}
+
+/// `swarmtwin reconstruct`.
+pub fn run(args: &Settings) -> anyhow::Result<()> {
+    let r = reconstruct(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else if r.episodes == 0 {
+        println!(
+            "reconstructed {} with {} from {} demonstrations in {:.1} s ({}, behaviour distance {:.4}); model in {}",
+            r.scenario,
+            r.algo,
+            r.demos,
+            r.wall_time_s,
+            r.action_selection,
+            r.selected_distance,
+            r.out
+        );
+    } else {
+        println!(
+            "reconstructed {} with {} from {} demonstrations: {} learner episodes in {:.1} s (true return of the last rollouts {:.3}); kept the snapshot of episode {} ({}, behaviour distance {:.4}; `swarmtwin eval` measures its return); model in {}",
+            r.scenario,
+            r.algo,
+            r.demos,
+            r.episodes,
+            r.wall_time_s,
+            r.final_true_return,
+            r.selected_episode,
+            r.action_selection,
+            r.selected_distance,
+            r.out
+        );
+    }
+    Ok(())
+}
