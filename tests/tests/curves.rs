@@ -81,7 +81,11 @@ fn reconstruction_and_expert_training_give_the_stored_curves() {
     ]);
     // BC learns from the demonstrations alone: no learner episodes.
     for (algo, budget, fixture) in [
-        ("ma-gail", &["--episodes", "320"][..], "reconstruct_magail_homing.csv"),
+        (
+            "ma-gail",
+            &["--episodes", "320"][..],
+            "reconstruct_magail_homing.csv",
+        ),
         ("bc", &[][..], "reconstruct_bc_homing.csv"),
     ] {
         let out = dir.join(algo);

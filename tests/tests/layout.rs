@@ -11,16 +11,7 @@ use std::process::Command;
 fn linked(package: &str) -> BTreeSet<String> {
     let mut cmd = Command::new(env!("CARGO"));
     cmd.args([
-        "tree",
-        "--quiet",
-        "-p",
-        package,
-        "-e",
-        "normal",
-        "--prefix",
-        "none",
-        "--format",
-        "{p}",
+        "tree", "--quiet", "-p", package, "-e", "normal", "--prefix", "none", "--format", "{p}",
     ])
     .current_dir(env!("CARGO_MANIFEST_DIR"));
     if std::env::var_os("SWARMTWIN_OFFLINE").is_some() {
@@ -41,7 +32,10 @@ fn linked(package: &str) -> BTreeSet<String> {
 
 fn assert_links_none(package: &str, forbidden: &[&str]) {
     let have = linked(package);
-    assert!(have.contains(package), "{package} is not a package: {have:?}");
+    assert!(
+        have.contains(package),
+        "{package} is not a package: {have:?}"
+    );
     let found: Vec<&&str> = forbidden.iter().filter(|f| have.contains(**f)).collect();
     assert!(found.is_empty(), "{package} links {found:?}");
 }
@@ -65,20 +59,14 @@ fn the_pure_crates_and_the_lab_link_no_dds() {
 #[test]
 fn the_observer_and_the_twin_link_no_learning_or_plotting() {
     for package in ["swarm_observer", "swarm_twin", "swarm_ros"] {
-        assert_links_none(
-            package,
-            &["burn", "plotters", "swarm_learn", "swarm_lab"],
-        );
+        assert_links_none(package, &["burn", "plotters", "swarm_learn", "swarm_lab"]);
     }
 }
 
 #[test]
 fn the_simulation_and_the_messages_link_no_learning() {
     for package in ["swarm_sim", "swarm_msgs", "swarm_bags", "swarm_proc"] {
-        assert_links_none(
-            package,
-            &["burn", "plotters", "swarm_learn", "swarm_lab"],
-        );
+        assert_links_none(package, &["burn", "plotters", "swarm_learn", "swarm_lab"]);
     }
 }
 

@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 use swarm_sim::Scenario;
 
 use swarm_proc::Node;
@@ -91,8 +92,12 @@ impl Stage<'_> {
             .with_context(|| format!("starting {name} ({})", self.exe.display()))
     }
 
-    /// Runs a node to completion; returns its stdout (one JSON object).
-    fn run_json(&self, name: &'static str, args: &[String]) -> anyhow::Result<serde_json::Value> {
+    /// Runs a node to completion; returns its stdout (one JSON object), read as `T`.
+    fn run_json<T: DeserializeOwned>(
+        &self,
+        name: &'static str,
+        args: &[String],
+    ) -> anyhow::Result<T> {
         let out = self
             .command(name, args)?
             .output()
@@ -100,12 +105,12 @@ impl Stage<'_> {
         self.parse(name, out.status, &out.stdout)
     }
 
-    fn parse(
+    fn parse<T: DeserializeOwned>(
         &self,
         name: &str,
         status: std::process::ExitStatus,
         stdout: &[u8],
-    ) -> anyhow::Result<serde_json::Value> {
+    ) -> anyhow::Result<T> {
         let log = self.logs.join(format!("{name}.log"));
         if !status.success() {
             let last = std::fs::read_to_string(&log)
@@ -154,10 +159,6 @@ fn demo_dir(requested: Option<&Path>) -> anyhow::Result<PathBuf> {
 
 fn s(v: impl ToString) -> String {
     v.to_string()
-}
-
-fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
-    v.get(key).and_then(serde_json::Value::as_f64)
 }
 
 fn scenario_demo(
@@ -233,7 +234,7 @@ fn scenario_demo(
         std::io::Read::read_to_end(&mut out, &mut text)
             .context("reading the observer's summary")?;
     }
-    let recorded = stage.parse("observe", status, &text)?;
+    let recorded: serde_json::Value = stage.parse("observe", status, &text)?;
     std::fs::write(
         dir.join("observe.json"),
         serde_json::to_string_pretty(&recorded)?,
@@ -255,7 +256,7 @@ fn scenario_demo(
         "[{name} 2/4 reconstruct] MA-GAIL, {} learner episodes, from the bag",
         args.train_episodes
     );
-    let trained = stage.run_json(
+    let trained: serde_json::Value = stage.run_json(
         "reconstruct",
         &[
             s("reconstruct"),
@@ -302,7 +303,7 @@ fn scenario_demo(
             s(args.seed),
         ],
     )?;
-    let replayed = stage.run_json(
+    let replayed = stage.run_json::<swarm_replay::ReplayReport>(
         "replay",
         &[
             s("replay"),
@@ -327,22 +328,22 @@ fn scenario_demo(
     let replay_s = t2.elapsed().as_secs_f64();
     eprintln!("[{name} 3/4 replay] done in {replay_s:.0} s");
 
-    let twin_normalized = num(&replayed, "twin_normalized");
-    let return_ratio = num(&replayed, "return_ratio");
-    let feature_distance_twin = num(&replayed, "feature_distance_twin");
-    let feature_distance_random = num(&replayed, "feature_distance_random");
+    let twin_normalized = replayed.twin_normalized;
+    let return_ratio = replayed.return_ratio;
+    let feature_distance_twin = replayed.feature_distance_twin;
+    let feature_distance_random = replayed.feature_distance_random;
     let twin_passes = return_ratio.is_some_and(|r| r >= 0.8)
         && matches!((feature_distance_twin, feature_distance_random), (Some(t), Some(r)) if t <= 0.5 * r);
     Ok(DemoRow {
         scenario: name.clone(),
         recorded_messages: messages,
         demonstrations: demos,
-        observed_normalized: num(&replayed, "observed_normalized"),
+        observed_normalized: replayed.observed_normalized,
         twin_normalized,
         return_ratio,
         feature_distance_twin,
         feature_distance_random,
-        coverage_overlap_twin: num(&replayed, "coverage_overlap_twin").unwrap_or(0.0),
+        coverage_overlap_twin: replayed.coverage_overlap_twin,
         twin_passes,
         stage_seconds: [record_s, reconstruct_s, replay_s],
         dir: dir.display().to_string(),

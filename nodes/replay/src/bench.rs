@@ -93,24 +93,26 @@ fn untrained(scenario: &Scenario) -> anyhow::Result<PolicyModel> {
     Ok(PolicyModel::from_parts(card, &record)?)
 }
 
-/// Times `ticks` control ticks of `scenario`'s swarm.
-fn ticks_of(
-    scenario: &Scenario,
+/// The twin's side of the bench: a participant that takes every goal.
+struct TwinSide {
+    /// Kept while the goals go out.
+    _node: ros2_client::Node,
+    /// Runs a task per topic.
+    runtime: tokio::runtime::Runtime,
+    /// Goals received.
+    received: Arc<AtomicU64>,
+}
+
+/// The twin's side on the participant `twin`: it takes every goal of `n`
+/// drones under `ns`, as the twin does (a task per topic on a runtime of its
+/// own).
+fn goal_counter(
+    twin: &ros2_client::Context,
+    ns: &str,
+    n: usize,
     how: GoalMode,
-    domain: u16,
-    ticks: usize,
-) -> anyhow::Result<ReplayFigure> {
-    let n = scenario.n_agents();
-    let model = untrained(scenario)?;
-    let world = MotionWorld::new(scenario);
-    let replay = ros::context_on(domain, true)?;
-    let mut node = ros::node(&replay, "swarmtwin_bench_replay")?;
-    let ns = "/bench";
-    let goals = GoalPublisher::new(&mut node, ns, n, how)?;
-    // The twin's side: another participant that takes every goal, as the twin
-    // does (a task per topic on a runtime of its own).
-    let twin = ros::context_on(domain, true)?;
-    let mut twin_node = ros::node(&twin, "swarmtwin_bench_twin")?;
+) -> anyhow::Result<TwinSide> {
+    let mut twin_node = ros::node(twin, "swarmtwin_bench_twin")?;
     let qos = ros::reliable(10);
     let received = Arc::new(AtomicU64::new(0));
     let runtime = ros::runtime()?;
@@ -145,23 +147,51 @@ fn ticks_of(
             });
         }
     }
-    // Discovery and matching, before the clock starts.
-    std::thread::sleep(Duration::from_secs(3));
+    Ok(TwinSide {
+        _node: twin_node,
+        runtime,
+        received,
+    })
+}
+
+/// Milliseconds of each timed tick: the whole tick, its planning, its
+/// publishing.
+#[derive(Default)]
+struct Timings {
+    times: Vec<f64>,
+    plans: Vec<f64>,
+    sends: Vec<f64>,
+}
+
+/// Runs `ticks` timed control ticks of `scenario`'s swarm flying `model`, the
+/// goals out through `goals` to a perfect twin; episodes start from random
+/// cells as each ends.
+fn timed_ticks(
+    scenario: &Scenario,
+    model: &PolicyModel,
+    goals: &GoalPublisher,
+    ticks: usize,
+) -> anyhow::Result<Timings> {
+    let n = scenario.n_agents();
+    let world = MotionWorld::new(scenario);
     let mut rng = Rng::new(7);
     let mut env = VecEnv::new(scenario, 1);
-    let mut times = Vec::with_capacity(ticks);
-    let (mut plans, mut sends) = (Vec::with_capacity(ticks), Vec::with_capacity(ticks));
+    let mut t = Timings {
+        times: Vec::with_capacity(ticks),
+        plans: Vec::with_capacity(ticks),
+        sends: Vec::with_capacity(ticks),
+    };
     let mut here = Vec::new();
     let mut planner: Option<Planner<'_>> = None;
     let mut episode = 0u64;
-    while times.len() < ticks {
+    while t.times.len() < ticks {
         let p = match &mut planner {
             Some(p) if !p.done() => p,
             _ => {
                 env.reset_random(std::slice::from_mut(&mut rng));
                 here = (0..n).map(|a| env.cell(0, a)).collect();
                 episode += 1;
-                planner.insert(Planner::new(scenario, &model, &here, episode)?)
+                planner.insert(Planner::new(scenario, model, &here, episode)?)
             }
         };
         let seen = Instant::now();
@@ -170,13 +200,13 @@ fn ticks_of(
             continue;
         }
         let (positions, _) = next_goals(p, &world, &here)?;
-        plans.push(seen.elapsed().as_secs_f64() * 1e3);
+        t.plans.push(seen.elapsed().as_secs_f64() * 1e3);
         let sending = Instant::now();
         if goals.publish(&positions) < n as u64 {
             anyhow::bail!("publishing the goals failed");
         }
-        times.push(seen.elapsed().as_secs_f64() * 1e3);
-        sends.push(sending.elapsed().as_secs_f64() * 1e3);
+        t.times.push(seen.elapsed().as_secs_f64() * 1e3);
+        t.sends.push(sending.elapsed().as_secs_f64() * 1e3);
         // The perfect twin: it stands where it was sent at the next tick.
         here = positions
             .iter()
@@ -186,9 +216,34 @@ fn ticks_of(
         // Ticks at the control rate of a time-scaled run, not back to back.
         std::thread::sleep(Duration::from_millis(2));
     }
+    Ok(t)
+}
+
+/// Times `ticks` control ticks of `scenario`'s swarm.
+fn ticks_of(
+    scenario: &Scenario,
+    how: GoalMode,
+    domain: u16,
+    ticks: usize,
+) -> anyhow::Result<ReplayFigure> {
+    let n = scenario.n_agents();
+    let model = untrained(scenario)?;
+    let replay = ros::context_on(domain, true)?;
+    let mut node = ros::node(&replay, "swarmtwin_bench_replay")?;
+    let ns = "/bench";
+    let goals = GoalPublisher::new(&mut node, ns, n, how)?;
+    let twin = ros::context_on(domain, true)?;
+    let side = goal_counter(&twin, ns, n, how)?;
+    // Discovery and matching, before the clock starts.
+    std::thread::sleep(Duration::from_secs(3));
+    let Timings {
+        mut times,
+        mut plans,
+        mut sends,
+    } = timed_ticks(scenario, &model, &goals, ticks)?;
     std::thread::sleep(Duration::from_millis(500));
-    let received = received.load(Ordering::Relaxed);
-    runtime.shutdown_background();
+    let received = side.received.load(Ordering::Relaxed);
+    side.runtime.shutdown_background();
     for v in [&mut times, &mut plans, &mut sends] {
         v.sort_by(f64::total_cmp);
     }

@@ -72,21 +72,44 @@ impl Discriminators {
     }
 }
 
-/// One discriminator training of `block`: `steps` Adam steps on the mini-batches
-/// `batches` (its heads', [`draw_batches`]) of rows from `expert` and `learner`
-/// (its heads' pools). Returns how many of the last batch's rows it classified
-/// correctly, and of how many.
-#[allow(clippy::too_many_arguments)]
-fn train_block(
-    block: &mut Block,
-    batches: &[(Vec<u32>, Vec<u32>)],
-    expert: &[&[f32]],
-    learner: &[&[f32]],
+/// One block's share of a training: its heads' mini-batches and row pools.
+#[derive(Clone, Copy)]
+struct BlockRows<'a> {
+    batches: &'a [(Vec<u32>, Vec<u32>)],
+    expert: &'a [&'a [f32]],
+    learner: &'a [&'a [f32]],
+}
+
+/// How a discriminator training goes: rows `fd` wide, `half` expert and `half`
+/// learner rows a step, `steps` Adam steps at learning rate `lr`.
+#[derive(Clone, Copy)]
+struct Schedule {
     fd: usize,
     half: usize,
     steps: usize,
     lr: f64,
+}
+
+/// One discriminator training of `block`: `steps` Adam steps on the mini-batches
+/// `batches` (its heads', [`draw_batches`]) of rows from `expert` and `learner`
+/// (its heads' pools). Returns how many of the last batch's rows it classified
+/// correctly, and of how many.
+fn train_block(
+    block: &mut Block,
+    rows: BlockRows<'_>,
+    schedule: Schedule,
 ) -> Result<(usize, usize), LearnError> {
+    let BlockRows {
+        batches,
+        expert,
+        learner,
+    } = rows;
+    let Schedule {
+        fd,
+        half,
+        steps,
+        lr,
+    } = schedule;
     let device = training_device();
     let heads = block.net.groups();
     let mut last = (0, 0);
@@ -262,12 +285,18 @@ impl Magail {
                     .iter_mut()
                     .map(|block| {
                         let mine = block.first..block.first + block.net.groups();
-                        let (b, e, l) = (
-                            &batches[mine.clone()],
-                            &expert[mine.clone()],
-                            &learner[mine],
-                        );
-                        scope.spawn(move || train_block(block, b, e, l, fd, half, steps, lr))
+                        let rows = BlockRows {
+                            batches: &batches[mine.clone()],
+                            expert: &expert[mine.clone()],
+                            learner: &learner[mine],
+                        };
+                        let schedule = Schedule {
+                            fd,
+                            half,
+                            steps,
+                            lr,
+                        };
+                        scope.spawn(move || train_block(block, rows, schedule))
                     })
                     .collect();
                 jobs.into_iter()

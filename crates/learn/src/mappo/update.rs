@@ -103,27 +103,21 @@ impl Mappo {
         let (critic, critic_optim) = (&mut self.critic, &mut self.critic_optim);
         let (actor_result, critic_result) = std::thread::scope(|scope| {
             let actor_job = scope.spawn(|| {
-                train_actor(
-                    actor,
-                    actor_optim,
+                let epochs = Epochs {
                     rollout,
-                    adv,
                     minibatches,
-                    od,
                     cfg,
-                    &device,
-                )
+                    device: &device,
+                };
+                train_actor(actor, actor_optim, &epochs, adv, od)
             });
-            let critic_out = train_critic(
-                critic,
-                critic_optim,
+            let epochs = Epochs {
                 rollout,
-                returns,
                 minibatches,
-                dims,
                 cfg,
-                &device,
-            );
+                device: &device,
+            };
+            let critic_out = train_critic(critic, critic_optim, &epochs, returns, dims);
             let actor_out = actor_job.join().unwrap_or_else(|_| {
                 Err(LearnError::Backend(
                     "the actor update thread panicked".into(),
@@ -174,19 +168,31 @@ pub(super) fn minibatch_indices(
         .collect()
 }
 
+/// What both networks' epochs go over: the rollout, its mini-batches (row
+/// indices per epoch), the settings and the device.
+struct Epochs<'a> {
+    rollout: &'a Rollout,
+    minibatches: &'a [Vec<Vec<usize>>],
+    cfg: &'a MappoConfig,
+    device: &'a Device,
+}
+
 /// PPO's actor epochs: the clipped surrogate with the entropy bonus on each
-/// mini-batch of `r`; returns the mean policy loss and the mean entropy.
-#[allow(clippy::too_many_arguments)]
+/// mini-batch, advantages `adv`, observations `od` wide; returns the mean
+/// policy loss and the mean entropy.
 fn train_actor(
     actor: &mut Mlp,
     optim: &mut ModuleOptimizer,
-    r: &Rollout,
+    epochs: &Epochs<'_>,
     adv: &[f32],
-    minibatches: &[Vec<Vec<usize>>],
     od: usize,
-    cfg: &MappoConfig,
-    device: &Device,
 ) -> Result<(f32, f32), LearnError> {
+    let Epochs {
+        rollout: r,
+        minibatches,
+        cfg,
+        device,
+    } = *epochs;
     let (mut loss_sum, mut entropy_sum, mut count) = (0.0f32, 0.0f32, 0usize);
     let single = minibatches.first().is_some_and(|e| e.len() == 1);
     // With a single mini-batch every epoch sees the same tensors: upload them once.
@@ -242,19 +248,21 @@ struct CriticDims {
     agents: usize,
 }
 
-/// The critic's epochs: the value loss against `returns` on each mini-batch of
-/// `r`; returns the mean loss.
-#[allow(clippy::too_many_arguments)]
+/// The critic's epochs: the value loss against `returns` on each mini-batch;
+/// returns the mean loss.
 fn train_critic(
     critic: &mut Mlp,
     optim: &mut ModuleOptimizer,
-    r: &Rollout,
+    epochs: &Epochs<'_>,
     returns: &[f32],
-    minibatches: &[Vec<Vec<usize>>],
     dims: CriticDims,
-    cfg: &MappoConfig,
-    device: &Device,
 ) -> Result<f32, LearnError> {
+    let Epochs {
+        rollout: r,
+        minibatches,
+        cfg,
+        device,
+    } = *epochs;
     let (mut loss_sum, mut count) = (0.0f32, 0usize);
     let (sd, od, n) = (dims.state, dims.obs, dims.agents);
     // One mini-batch is the whole rollout: in rollout order, each state is

@@ -1,0 +1,305 @@
+//! What a replay reports: [`ReplayReport`] (what `replay --json` prints and
+//! `report.json` holds, serde both ways), its [`EpisodeReport`]s, the summary
+//! text, and [`summarise`]: the flown tracks against a random swarm and the
+//! shipped expert from the same starts. Pure: no DDS here.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use swarm_lab::shipped;
+use swarm_learn::eval::{evaluate_model, normalized};
+use swarm_sim::stats::{mean, percentile};
+use swarm_sim::tracks::{Track, coverage, overlap};
+use swarm_sim::{Cell, Init, RandomPolicy, Scenario, run_episodes};
+
+use crate::metrics::{StepMetrics, feature_distance};
+use crate::{GoalMode, Settings};
+
+/// What the twin is compared with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Against {
+    /// The episodes of a bag (`--bag`).
+    Bag,
+    /// The live swarm (`--live`).
+    Live,
+}
+
+impl Against {
+    /// The name in reports: `bag` or `live`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Bag => "bag",
+            Self::Live => "live",
+        }
+    }
+}
+
+impl std::fmt::Display for Against {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One replayed episode.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EpisodeReport {
+    /// The bag's episode number (`--bag`).
+    pub bag_episode: Option<u32>,
+    /// The cells the episode starts from.
+    pub start: Vec<[i16; 2]>,
+    /// Whether the twin stood in exactly those cells when the episode began.
+    pub start_matched: bool,
+    /// The twin's true return.
+    pub twin_return: f64,
+    /// The observed swarm's true return over the same steps.
+    pub observed_return: f64,
+    /// Steps where some twin drone was not in the cell it was sent to.
+    pub off_plan_steps: usize,
+}
+
+/// What `replay --json` prints (and `report.json` holds).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ReplayReport {
+    /// Scenario.
+    pub scenario: String,
+    /// The model folder.
+    pub model: String,
+    /// `bag` or `live`.
+    pub against: Against,
+    /// Episodes replayed.
+    pub episodes: usize,
+    /// The twin's mean true return.
+    pub twin_mean_return: f64,
+    /// The observed swarm's mean true return over the same episodes.
+    pub observed_mean_return: f64,
+    /// The random swarm's mean return from the same starts (the 0 of the scale).
+    pub random_mean_return: f64,
+    /// The shipped expert's mean return from the same starts (the 1; none for a
+    /// scenario without a shipped expert).
+    pub expert_mean_return: Option<f64>,
+    /// The twin's normalised return.
+    pub twin_normalized: Option<f64>,
+    /// The observed swarm's normalised return.
+    pub observed_normalized: Option<f64>,
+    /// `twin_normalized / observed_normalized`.
+    pub return_ratio: Option<f64>,
+    /// Feature distance, twin to observed swarm.
+    pub feature_distance_twin: Option<f64>,
+    /// Feature distance, a random swarm from the same starts to the observed swarm.
+    pub feature_distance_random: Option<f64>,
+    /// Coverage overlap, twin and observed swarm.
+    pub coverage_overlap_twin: f64,
+    /// Coverage overlap, random swarm and observed swarm.
+    pub coverage_overlap_random: f64,
+    /// How the goals went out (`--goals`): `per-drone` or `swarm`.
+    pub goals: GoalMode,
+    /// Goals published (one per drone and tick, heartbeats included; with
+    /// `--goals swarm` an array carries one per drone).
+    pub goals_published: u64,
+    /// Control ticks timed (the twin's cells in, every drone's goal published):
+    /// every step but each episode's first, whose goals go out before the twin
+    /// has flown any step.
+    pub ticks: usize,
+    /// Median milliseconds of a control tick (`null` in JSON, NaN here, for no
+    /// ticks).
+    #[serde(deserialize_with = "number_or_nan")]
+    pub tick_p50_ms: f64,
+    /// 99th percentile milliseconds of a control tick (as `tick_p50_ms`).
+    #[serde(deserialize_with = "number_or_nan")]
+    pub tick_p99_ms: f64,
+    /// Whether SIGINT/SIGTERM cut the replay short.
+    pub interrupted: bool,
+    /// The report folder.
+    pub report_dir: String,
+    /// Per episode.
+    pub per_episode: Vec<EpisodeReport>,
+    /// Per control step.
+    pub metrics: Vec<StepMetrics>,
+}
+
+/// A number JSON holds as `null` where it was not finite (serde_json writes
+/// NaN so): NaN again.
+fn number_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// What flying produced.
+#[derive(Debug, Default)]
+pub(crate) struct Flown {
+    /// The observed swarm's cells, per episode.
+    pub observed: Vec<Track>,
+    /// The twin's cells, per episode.
+    pub twin: Vec<Track>,
+    /// The twin's positions, `[episode][drone][pose]`.
+    pub twin_positions: Vec<Vec<Vec<Vector3<f64>>>>,
+    /// Per episode.
+    pub per_episode: Vec<EpisodeReport>,
+    /// Per control step.
+    pub metrics: Vec<StepMetrics>,
+    /// Goals published.
+    pub published: u64,
+    /// Milliseconds of each control tick, the twin's cells in to the goals out.
+    pub ticks_ms: Vec<f64>,
+}
+
+/// The summary `replay` prints and writes to `summary.md`.
+pub fn summary_text(r: &ReplayReport) -> String {
+    use std::fmt::Write as _;
+    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
+    let mut out = String::new();
+    let mut println = |line: String| {
+        let _ = writeln!(out, "{line}");
+    };
+    println(format!(
+        "replayed {} episode(s) of {} on the twin against the {}{}",
+        r.episodes,
+        r.scenario,
+        r.against,
+        if r.interrupted { " (interrupted)" } else { "" }
+    ));
+    println(format!("  {:<28} {:>10} {:>10}", "", "twin", "random"));
+    println(format!(
+        "  {:<28} {:>10} {:>10}",
+        "normalised return",
+        f(r.twin_normalized),
+        "0.000"
+    ));
+    println(format!(
+        "  {:<28} {:>10} {:>10}",
+        "feature distance to observed",
+        f(r.feature_distance_twin),
+        f(r.feature_distance_random)
+    ));
+    println(format!(
+        "  {:<28} {:>10.3} {:>10.3}",
+        "coverage overlap", r.coverage_overlap_twin, r.coverage_overlap_random
+    ));
+    println(format!(
+        "  observed swarm: normalised return {}; twin / observed {}",
+        f(r.observed_normalized),
+        f(r.return_ratio)
+    ));
+    println(format!(
+        "  control tick (twin's cells in, goals out, {}): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
+        r.goals, r.tick_p50_ms, r.tick_p99_ms, r.ticks
+    ));
+    println(format!("  report: {}", r.report_dir));
+    out
+}
+
+/// The scale's ends from the observed episodes' starts: a random swarm (the 0)
+/// and the shipped expert (the 1).
+struct Baselines {
+    random_tracks: Vec<Track>,
+    random_mean: f64,
+    expert_mean: Option<f64>,
+}
+
+/// A random swarm, then the shipped expert, flown `episodes` times from `init`.
+fn baselines(
+    scenario: &Scenario,
+    episodes: usize,
+    seed: u64,
+    init: &Init,
+) -> anyhow::Result<Baselines> {
+    let random = run_episodes(scenario, &mut RandomPolicy, episodes, seed, init, true)?;
+    let random_tracks: Vec<Track> = random.iter().filter_map(|e| e.cells.clone()).collect();
+    let random_mean = mean(
+        &random
+            .iter()
+            .map(|e| f64::from(e.episode_return))
+            .collect::<Vec<_>>(),
+    );
+    // A scenario without a shipped expert has no 1 on the scale.
+    let expert_mean = match shipped::expert(&scenario.name) {
+        Ok((expert, _)) => Some(mean(
+            &evaluate_model(&expert, scenario, episodes, seed, init)?
+                .iter()
+                .map(|e| f64::from(e.episode_return))
+                .collect::<Vec<_>>(),
+        )),
+        Err(_) => None,
+    };
+    Ok(Baselines {
+        random_tracks,
+        random_mean,
+        expert_mean,
+    })
+}
+
+/// The mean of one return of every episode.
+fn mean_of(per_episode: &[EpisodeReport], f: impl Fn(&EpisodeReport) -> f64) -> f64 {
+    mean(&per_episode.iter().map(f).collect::<Vec<_>>())
+}
+
+/// `twin / observed`, both normalised (none where observed is about 0).
+fn return_ratio(twin: Option<f64>, observed: Option<f64>) -> Option<f64> {
+    match (twin, observed) {
+        (Some(t), Some(o)) if o.abs() > 1e-9 => Some(t / o),
+        _ => None,
+    }
+}
+
+/// The report on what was flown: returns, normalised against the baselines
+/// from the same starts, feature distances, coverage overlaps, tick times.
+pub(crate) fn summarise(
+    args: &Settings,
+    scenario: &Scenario,
+    flown: &Flown,
+    interrupted: bool,
+) -> anyhow::Result<ReplayReport> {
+    if flown.per_episode.is_empty() {
+        anyhow::bail!("no episode was replayed (interrupted before the first one ended)");
+    }
+    let starts: Vec<Vec<Cell>> = flown
+        .observed
+        .iter()
+        .filter_map(|t| t.first().cloned())
+        .collect();
+    let init = Init::Dataset(starts);
+    let episodes = flown.per_episode.len();
+    let base = baselines(scenario, episodes, args.seed, &init)?;
+    let mut ticks = flown.ticks_ms.clone();
+    ticks.sort_by(f64::total_cmp);
+    let twin_mean = mean_of(&flown.per_episode, |e| e.twin_return);
+    let observed_mean = mean_of(&flown.per_episode, |e| e.observed_return);
+    let scaled = |v: f64| {
+        base.expert_mean
+            .and_then(|e| normalized(v, base.random_mean, e))
+    };
+    let (twin_normalized, observed_normalized) = (scaled(twin_mean), scaled(observed_mean));
+    let observed_cov = coverage(scenario, &flown.observed);
+    Ok(ReplayReport {
+        scenario: scenario.name.clone(),
+        model: args.model.display().to_string(),
+        against: if args.live {
+            Against::Live
+        } else {
+            Against::Bag
+        },
+        episodes,
+        twin_mean_return: twin_mean,
+        observed_mean_return: observed_mean,
+        random_mean_return: base.random_mean,
+        expert_mean_return: base.expert_mean,
+        twin_normalized,
+        observed_normalized,
+        return_ratio: return_ratio(twin_normalized, observed_normalized),
+        feature_distance_twin: feature_distance(scenario, &flown.observed, &flown.twin)?,
+        feature_distance_random: feature_distance(scenario, &flown.observed, &base.random_tracks)?,
+        coverage_overlap_twin: overlap(&observed_cov, &coverage(scenario, &flown.twin)),
+        coverage_overlap_random: overlap(&observed_cov, &coverage(scenario, &base.random_tracks)),
+        goals: args.goals,
+        goals_published: flown.published,
+        ticks: flown.ticks_ms.len(),
+        tick_p50_ms: percentile(&ticks, 0.5),
+        tick_p99_ms: percentile(&ticks, 0.99),
+        interrupted,
+        report_dir: args.out.display().to_string(),
+        per_episode: flown.per_episode.clone(),
+        metrics: flown.metrics.clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests;
