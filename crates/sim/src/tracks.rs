@@ -86,7 +86,7 @@ mod tests {
             vec![Cell::new(0, 0), Cell::new(1, 0)],
             vec![Cell::new(0, 1), Cell::new(1, 0)],
         ];
-        let counts = visit_counts(&s, &[track.clone()]);
+        let counts = visit_counts(&s, std::slice::from_ref(&track));
         let w = usize::from(s.grid.width);
         assert_eq!(counts[1], 2);
         assert_eq!(counts[0], 1);
@@ -102,7 +102,7 @@ mod tests {
         let s = scenario();
         let a: Track = vec![vec![Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2)]];
         let b: Track = vec![vec![Cell::new(5, 5), Cell::new(6, 6), Cell::new(7, 7)]];
-        let (pa, pb) = (coverage(&s, &[a.clone()]), coverage(&s, &[b]));
+        let (pa, pb) = (coverage(&s, std::slice::from_ref(&a)), coverage(&s, &[b]));
         assert!((overlap(&pa, &pa) - 1.0).abs() < 1e-12);
         assert_eq!(overlap(&pa, &pb), 0.0);
     }

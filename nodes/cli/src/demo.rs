@@ -161,6 +161,18 @@ fn s(v: impl ToString) -> String {
     v.to_string()
 }
 
+/// One scenario's run of the pipeline: where its files go and how its nodes
+/// start.
+struct Run<'a> {
+    args: &'a DemoArgs,
+    name: &'a str,
+    stage: Stage<'a>,
+    dir: &'a Path,
+    bag: PathBuf,
+    model: PathBuf,
+    report: PathBuf,
+}
+
 fn scenario_demo(
     args: &DemoArgs,
     scenario: &Scenario,
@@ -170,164 +182,25 @@ fn scenario_demo(
 ) -> anyhow::Result<DemoRow> {
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
-    let stage = Stage {
-        exe: exe.to_path_buf(),
-        domain,
-        logs: &logs,
+    let run = Run {
+        args,
+        name: &scenario.name,
+        stage: Stage {
+            exe: exe.to_path_buf(),
+            domain,
+            logs: &logs,
+        },
+        dir,
+        bag: dir.join("bag"),
+        model: dir.join("model"),
+        report: dir.join("report"),
     };
-    let (bag, model, report) = (dir.join("bag"), dir.join("model"), dir.join("report"));
-    let name = &scenario.name;
-    let scale = args.time_scale;
     let episode_s = scenario.motion.takeoff_s
         + f64::from(scenario.episode.steps) * scenario.motion.control_period_s;
-
-    // 1. Record.
-    let t0 = Instant::now();
-    eprintln!(
-        "[{name} 1/4 record] swarm (hidden expert) flies {} episodes at {scale}x real time (~{:.0} s); the observer records /cf*/pose and /arena/*",
-        args.episodes,
-        args.episodes as f64 * episode_s / scale + 3.0
-    );
-    let observer = stage.spawn(
-        "observe",
-        &[
-            s("observe"),
-            s("--out"),
-            bag.display().to_string(),
-            s("--topics"),
-            s("/cf*/pose,/arena/*"),
-            s("--json"),
-            s("--quiet"),
-        ],
-    )?;
-    let swarm = stage.run_json_status(
-        "swarm",
-        &[
-            s("swarm"),
-            s("--scenario"),
-            name.clone(),
-            s("--controller"),
-            s("expert"),
-            s("--episodes"),
-            s(args.episodes),
-            s("--time-scale"),
-            s(scale),
-            s("--seed"),
-            s(args.seed),
-            s("--delay"),
-            s(3),
-            s("--quiet"),
-        ],
-    )?;
-    if !swarm.success() {
-        anyhow::bail!(
-            "the swarm failed ({swarm}); see {}",
-            logs.join("swarm.log").display()
-        );
-    }
-    std::thread::sleep(Duration::from_secs(1));
-    let mut observer = observer;
-    let stdout = observer.child_mut().stdout.take();
-    let status = observer.interrupt(Duration::from_secs(30))?;
-    let mut text = Vec::new();
-    if let Some(mut out) = stdout {
-        std::io::Read::read_to_end(&mut out, &mut text)
-            .context("reading the observer's summary")?;
-    }
-    let recorded: serde_json::Value = stage.parse("observe", status, &text)?;
-    std::fs::write(
-        dir.join("observe.json"),
-        serde_json::to_string_pretty(&recorded)?,
-    )
-    .with_context(|| format!("writing {}", dir.join("observe.json").display()))?;
-    let messages = recorded
-        .get("messages")
-        .and_then(serde_json::Value::as_u64)
-        .unwrap_or(0);
-    let record_s = t0.elapsed().as_secs_f64();
-    eprintln!(
-        "[{name} 1/4 record] {messages} messages recorded to {} in {record_s:.0} s",
-        bag.display()
-    );
-
-    // 2. Reconstruct.
-    let t1 = Instant::now();
-    eprintln!(
-        "[{name} 2/4 reconstruct] MA-GAIL, {} learner episodes, from the bag",
-        args.train_episodes
-    );
-    let trained: serde_json::Value = stage.run_json(
-        "reconstruct",
-        &[
-            s("reconstruct"),
-            s("--bag"),
-            bag.display().to_string(),
-            s("--scenario"),
-            name.clone(),
-            s("--episodes"),
-            s(args.train_episodes),
-            s("--demos"),
-            s(args.episodes),
-            s("--seed"),
-            s(args.seed),
-            s("--out"),
-            model.display().to_string(),
-            s("--json"),
-        ],
-    )?;
-    let demos = trained
-        .get("demos")
-        .and_then(serde_json::Value::as_u64)
-        .unwrap_or(0) as usize;
-    let reconstruct_s = t1.elapsed().as_secs_f64();
-    eprintln!(
-        "[{name} 2/4 reconstruct] trained on {demos} demonstrations in {reconstruct_s:.0} s -> {}",
-        model.display()
-    );
-
-    // 3. Replay on the twin.
-    let t2 = Instant::now();
-    eprintln!(
-        "[{name} 3/4 replay] twin + replay fly {} recorded episodes' starts at {scale}x real time",
-        args.replay_episodes
-    );
-    let twin = stage.spawn(
-        "twin",
-        &[
-            s("twin"),
-            s("--scenario"),
-            name.clone(),
-            s("--time-scale"),
-            s(scale),
-            s("--seed"),
-            s(args.seed),
-        ],
-    )?;
-    let replayed = stage.run_json::<swarm_replay::ReplayReport>(
-        "replay",
-        &[
-            s("replay"),
-            s("--model"),
-            model.display().to_string(),
-            s("--bag"),
-            bag.display().to_string(),
-            s("--episodes"),
-            s(args.replay_episodes),
-            s("--time-scale"),
-            s(scale),
-            s("--seed"),
-            s(args.seed),
-            s("--out"),
-            report.display().to_string(),
-            s("--json"),
-        ],
-    );
-    let twin_status = twin.interrupt(Duration::from_secs(10));
-    let replayed = replayed?;
-    twin_status?;
-    let replay_s = t2.elapsed().as_secs_f64();
-    eprintln!("[{name} 3/4 replay] done in {replay_s:.0} s");
-
+    let (messages, record_s) = run.record(episode_s)?;
+    let (demos, reconstruct_s) = run.reconstruct()?;
+    let (replayed, replay_s) = run.replay()?;
+    let name = run.name;
     let twin_normalized = replayed.twin_normalized;
     let return_ratio = replayed.return_ratio;
     let feature_distance_twin = replayed.feature_distance_twin;
@@ -335,7 +208,7 @@ fn scenario_demo(
     let twin_passes = return_ratio.is_some_and(|r| r >= 0.8)
         && matches!((feature_distance_twin, feature_distance_random), (Some(t), Some(r)) if t <= 0.5 * r);
     Ok(DemoRow {
-        scenario: name.clone(),
+        scenario: name.to_string(),
         recorded_messages: messages,
         demonstrations: demos,
         observed_normalized: replayed.observed_normalized,
@@ -348,6 +221,185 @@ fn scenario_demo(
         stage_seconds: [record_s, reconstruct_s, replay_s],
         dir: dir.display().to_string(),
     })
+}
+
+impl Run<'_> {
+    /// Stage 1: the observer records while the hidden expert flies; returns the
+    /// messages recorded and the stage's seconds.
+    fn record(&self, episode_s: f64) -> anyhow::Result<(u64, f64)> {
+        let (args, name, stage, dir, bag) =
+            (self.args, self.name, &self.stage, self.dir, &self.bag);
+        let logs = stage.logs;
+        let scale = args.time_scale;
+        let t0 = Instant::now();
+        eprintln!(
+            "[{name} 1/4 record] swarm (hidden expert) flies {} episodes at {scale}x real time (~{:.0} s); the observer records /cf*/pose and /arena/*",
+            args.episodes,
+            args.episodes as f64 * episode_s / scale + 3.0
+        );
+        let observer = stage.spawn(
+            "observe",
+            &[
+                s("observe"),
+                s("--out"),
+                bag.display().to_string(),
+                s("--topics"),
+                s("/cf*/pose,/arena/*"),
+                s("--json"),
+                s("--quiet"),
+            ],
+        )?;
+        let swarm = stage.run_json_status(
+            "swarm",
+            &[
+                s("swarm"),
+                s("--scenario"),
+                name.to_string(),
+                s("--controller"),
+                s("expert"),
+                s("--episodes"),
+                s(args.episodes),
+                s("--time-scale"),
+                s(scale),
+                s("--seed"),
+                s(args.seed),
+                s("--delay"),
+                s(3),
+                s("--quiet"),
+            ],
+        )?;
+        if !swarm.success() {
+            anyhow::bail!(
+                "the swarm failed ({swarm}); see {}",
+                logs.join("swarm.log").display()
+            );
+        }
+        std::thread::sleep(Duration::from_secs(1));
+        let mut observer = observer;
+        let stdout = observer.child_mut().stdout.take();
+        let status = observer.interrupt(Duration::from_secs(30))?;
+        let mut text = Vec::new();
+        if let Some(mut out) = stdout {
+            std::io::Read::read_to_end(&mut out, &mut text)
+                .context("reading the observer's summary")?;
+        }
+        let recorded: serde_json::Value = stage.parse("observe", status, &text)?;
+        std::fs::write(
+            dir.join("observe.json"),
+            serde_json::to_string_pretty(&recorded)?,
+        )
+        .with_context(|| format!("writing {}", dir.join("observe.json").display()))?;
+        let messages = recorded
+            .get("messages")
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0);
+        let record_s = t0.elapsed().as_secs_f64();
+        eprintln!(
+            "[{name} 1/4 record] {messages} messages recorded to {} in {record_s:.0} s",
+            bag.display()
+        );
+
+        Ok((messages, record_s))
+    }
+
+    /// Stage 2: MA-GAIL on the recorded bag; returns the demonstrations used and
+    /// the stage's seconds.
+    fn reconstruct(&self) -> anyhow::Result<(usize, f64)> {
+        let (args, name, stage, bag, model) =
+            (self.args, self.name, &self.stage, &self.bag, &self.model);
+        let t1 = Instant::now();
+        eprintln!(
+            "[{name} 2/4 reconstruct] MA-GAIL, {} learner episodes, from the bag",
+            args.train_episodes
+        );
+        let trained: serde_json::Value = stage.run_json(
+            "reconstruct",
+            &[
+                s("reconstruct"),
+                s("--bag"),
+                bag.display().to_string(),
+                s("--scenario"),
+                name.to_string(),
+                s("--episodes"),
+                s(args.train_episodes),
+                s("--demos"),
+                s(args.episodes),
+                s("--seed"),
+                s(args.seed),
+                s("--out"),
+                model.display().to_string(),
+                s("--json"),
+            ],
+        )?;
+        let demos = trained
+            .get("demos")
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0) as usize;
+        let reconstruct_s = t1.elapsed().as_secs_f64();
+        eprintln!(
+            "[{name} 2/4 reconstruct] trained on {demos} demonstrations in {reconstruct_s:.0} s -> {}",
+            model.display()
+        );
+
+        Ok((demos, reconstruct_s))
+    }
+
+    /// Stage 3: the twin flies the learned policy, driven by replay, from the
+    /// recorded starts; returns replay's report and the stage's seconds.
+    fn replay(&self) -> anyhow::Result<(swarm_replay::ReplayReport, f64)> {
+        let (args, name, stage, bag, model, report) = (
+            self.args,
+            self.name,
+            &self.stage,
+            &self.bag,
+            &self.model,
+            &self.report,
+        );
+        let scale = args.time_scale;
+        let t2 = Instant::now();
+        eprintln!(
+            "[{name} 3/4 replay] twin + replay fly {} recorded episodes' starts at {scale}x real time",
+            args.replay_episodes
+        );
+        let twin = stage.spawn(
+            "twin",
+            &[
+                s("twin"),
+                s("--scenario"),
+                name.to_string(),
+                s("--time-scale"),
+                s(scale),
+                s("--seed"),
+                s(args.seed),
+            ],
+        )?;
+        let replayed = stage.run_json::<swarm_replay::ReplayReport>(
+            "replay",
+            &[
+                s("replay"),
+                s("--model"),
+                model.display().to_string(),
+                s("--bag"),
+                bag.display().to_string(),
+                s("--episodes"),
+                s(args.replay_episodes),
+                s("--time-scale"),
+                s(scale),
+                s("--seed"),
+                s(args.seed),
+                s("--out"),
+                report.display().to_string(),
+                s("--json"),
+            ],
+        );
+        let twin_status = twin.interrupt(Duration::from_secs(10));
+        let replayed = replayed?;
+        twin_status?;
+        let replay_s = t2.elapsed().as_secs_f64();
+        eprintln!("[{name} 3/4 replay] done in {replay_s:.0} s");
+
+        Ok((replayed, replay_s))
+    }
 }
 
 impl Stage<'_> {
