@@ -8,9 +8,7 @@ use std::path::Path;
 use swarm_msgs::builtin_interfaces::Time;
 use swarm_msgs::geometry_msgs::{Point, Pose, PoseArray, PoseStamped};
 use swarm_msgs::std_msgs::UInt32;
-// The topic names live in `swarm_msgs::topics`; ingestion reads them from here.
-pub(crate) use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC};
-use swarm_msgs::topics::{pose_message, pose_topic, world_header};
+use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, pose_message, pose_topic, world_header};
 use swarm_sim::motion::{Trace, fly_cells};
 use swarm_sim::{Cell, GridMap, MotionWorld, Scenario};
 

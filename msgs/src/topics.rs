@@ -23,6 +23,10 @@ pub const EPISODE_TOPIC: &str = "/arena/episode";
 pub const ENTITIES_TOPIC: &str = "/arena/entities";
 /// Every robot's pose topic, as a pattern where `*` names the robot.
 pub const POSE_PATTERN: &str = "/cf*/pose";
+/// The arena's topics (entities and episode markers), as a pattern.
+pub const ARENA_PATTERN: &str = "/arena/*";
+/// The transform topic, for labs whose motion capture publishes TF.
+pub const TF_TOPIC: &str = "/tf";
 /// The comparison metrics replay publishes (`diagnostic_msgs/msg/DiagnosticArray`).
 pub const METRICS_TOPIC: &str = "/compare/metrics";
 /// The markers replay publishes (`visualization_msgs/msg/MarkerArray`).

@@ -10,8 +10,8 @@ use swarm_sim::Cell;
 
 use super::{Clock, Ingest, PoseSource, match_star};
 use crate::error::BagError;
-use crate::pool::{ENTITIES_TOPIC, EPISODE_TOPIC};
 use crate::reader::MessageRef;
+use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC};
 
 /// Refuses a message on a topic ingestion reads whose type is not `M`.
 fn expect_type<M: RosMessage>(m: &MessageRef) -> Result<(), BagError> {
@@ -97,7 +97,7 @@ impl Ingest<'_> {
                 }
             }
             PoseSource::Tf(pattern) => {
-                if topic == "/tf" {
+                if topic == swarm_msgs::topics::TF_TOPIC {
                     expect_type::<TFMessage>(m)?;
                     if let Some(tf) = self.decoded::<TFMessage>(m) {
                         for tr in &tf.transforms {

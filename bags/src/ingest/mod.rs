@@ -75,7 +75,7 @@ pub enum Clock {
 impl Default for IngestOptions {
     fn default() -> Self {
         Self {
-            source: PoseSource::PoseTopics("/cf*/pose".into()),
+            source: PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into()),
             tolerance_s: 0.5,
             clock: Clock::Publish,
         }

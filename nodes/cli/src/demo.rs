@@ -22,6 +22,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use swarm_sim::Scenario;
 
+use swarm_msgs::topics::{ARENA_PATTERN, POSE_PATTERN};
 use swarm_proc::Node;
 
 use crate::args::DemoArgs;
@@ -244,7 +245,7 @@ impl Run<'_> {
                 s("--out"),
                 bag.display().to_string(),
                 s("--topics"),
-                s("/cf*/pose,/arena/*"),
+                format!("{POSE_PATTERN},{ARENA_PATTERN}"),
                 s("--json"),
                 s("--quiet"),
             ],

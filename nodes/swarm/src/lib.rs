@@ -6,15 +6,17 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::Context as _;
 use swarm_bags::pool::entities_message;
 use swarm_lab::Controller;
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, pose_message, pose_topic};
 use swarm_ros as ros;
-use swarm_sim::motion::fly_cells;
-use swarm_sim::{MotionWorld, Scenario};
+use swarm_sim::Scenario;
+
+pub mod timeline;
+
+pub use timeline::{Flight, Timeline, stamp_ns};
 
 /// What `swarmtwin swarm` flies.
 #[derive(Debug, Clone)]
@@ -82,20 +84,17 @@ async fn fly(
     let wall0 = Instant::now();
     let stamp0 = ros::now_ns();
     let deadline = args.duration_s.map(Duration::from_secs_f64);
-    let mut world = MotionWorld::new(scenario);
-    let mut sim_offset_s = 0.0;
     let mut published = 0u64;
-    'episodes: for (k, ep) in episodes.iter().enumerate() {
-        let cells = ep
-            .cells
-            .as_ref()
-            .context("episode cells were not recorded")?;
-        let trace = fly_cells(&mut world, cells)?;
-        let stamp = |sim_s: f64| stamp0 + ((sim_offset_s + sim_s) * 1e9) as u64;
-        let _ = marker.publish(UInt32 { data: k as u32 });
-        let _ = entities.publish(entities_message(scenario, stamp(0.0)));
-        for (sample, &t) in trace.times_s.iter().enumerate() {
-            let due = Duration::from_secs_f64((sim_offset_s + t) / scale);
+    let mut timeline = Timeline::new(scenario, episodes);
+    let total = timeline.len();
+    'episodes: for flight in &mut timeline {
+        let flight = flight?;
+        let _ = marker.publish(UInt32 {
+            data: flight.index as u32,
+        });
+        let _ = entities.publish(entities_message(scenario, stamp_ns(stamp0, flight.start_s)));
+        for (sim_s, positions) in flight.samples() {
+            let due = Duration::from_secs_f64(sim_s / scale);
             tokio::select! {
                 () = tokio::time::sleep_until(tokio::time::Instant::from_std(wall0 + due)) => {}
                 () = &mut stop => break 'episodes,
@@ -103,26 +102,24 @@ async fn fly(
             if deadline.is_some_and(|d| wall0.elapsed() >= d) {
                 break 'episodes;
             }
-            for (drone, publisher) in poses.iter().enumerate() {
-                let p = trace.positions[sample * n + drone];
+            let stamp = stamp_ns(stamp0, sim_s);
+            for (publisher, p) in poses.iter().zip(positions) {
                 // A full send window (no reader keeping up) drops this sample
                 // rather than stalling the swarm: real robots do not wait either.
                 if publisher
-                    .publish(pose_message(stamp(t), p.x, p.y, p.z))
+                    .publish(pose_message(stamp, p.x, p.y, p.z))
                     .is_ok()
                 {
                     published += 1;
                 }
             }
         }
-        sim_offset_s += trace.times_s.last().copied().unwrap_or(0.0) + 1.0 / 20.0;
         if !args.quiet {
             eprintln!(
-                "swarm {}: episode {} of {} flown ({published} poses published, {:.0} s of simulated time)",
+                "swarm {}: episode {} of {total} flown ({published} poses published, {:.0} s of simulated time)",
                 scenario.name,
-                k + 1,
-                episodes.len(),
-                sim_offset_s
+                flight.index + 1,
+                flight.end_s()
             );
         }
     }

@@ -46,9 +46,9 @@ pub trait Imitator {
     }
 }
 
-/// The mean of `values`, in `f64` (0 for none).
+/// The mean of `values`, in `f64` (0 for none; `swarm_sim::stats::mean`).
 pub(crate) fn mean(values: &[f32]) -> f64 {
-    values.iter().map(|&v| f64::from(v)).sum::<f64>() / values.len().max(1) as f64
+    swarm_sim::stats::mean(&values.iter().map(|&v| f64::from(v)).collect::<Vec<_>>())
 }
 
 /// The generator (PS-MAPPO on `config.mappo`, behaviour-cloned first when
