@@ -34,14 +34,20 @@ pub const MARKERS_TOPIC: &str = "/viz/markers";
 /// The twin's namespace unless a command says otherwise.
 pub const TWIN_NAMESPACE: &str = "/twin";
 
-/// The pose topic of robot `agent` (0-based agent index; Crazyswarm2 names from 1).
+/// The name of robot `agent` (0-based agent index; Crazyswarm2 names from 1):
+/// `cf1`, `cf2`, ...
+pub fn drone_name(agent: usize) -> String {
+    format!("cf{}", agent + 1)
+}
+
+/// The pose topic of robot `agent`: `/cf{agent+1}/pose`.
 pub fn pose_topic(agent: usize) -> String {
-    format!("/cf{}/pose", agent + 1)
+    format!("/{}/pose", drone_name(agent))
 }
 
 /// `{namespace}/cf{i+1}/goal_pose`.
 pub fn goal_topic(namespace: &str, agent: usize) -> String {
-    format!("{namespace}/cf{}/goal_pose", agent + 1)
+    format!("{namespace}/{}/goal_pose", drone_name(agent))
 }
 
 /// `{namespace}/goals`: every drone's goal in one PoseArray, `poses[i]` for

@@ -1,8 +1,8 @@
 //! Training with a fixed seed gives the stored training curves: MA-GAIL and BC
 //! reconstructions of a small homing pool, and a PS-MAPPO expert. The stored
-//! curves (`tests/fixtures/curves/`) are what these commands printed on an AMD
-//! EPYC (x86_64, 2 cores) on 2026-12-15; a change to the learners, the
-//! simulation, ingestion or the seeds' streams moves them.
+//! curves (`tests/fixtures/curves/`) are what these commands printed at commit
+//! 19e64a4 on a 2-core Intel Xeon (x86_64, AVX-512) on 2026-12-15; a change to
+//! the learners, the simulation, ingestion or the seeds' streams moves them.
 //!
 //! Every column is compared but wall time. The floats are compared to a
 //! relative 1e-3: the burn backend picks its SIMD kernels by CPU, so another

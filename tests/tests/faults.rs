@@ -380,12 +380,16 @@ fn a_full_disk_is_a_clear_error_and_keeps_what_was_written() {
         dir = s(&dir)
     );
     let started = Instant::now();
-    let out = std::process::Command::new("unshare")
-        .args(["-m", "sh", "-c", &script])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .output()
-        .unwrap();
+    // The observer runs in a mount namespace of its own (a tiny tmpfs), started
+    // on the test's domain as every node is.
+    let out = swarm_proc::node_command(
+        std::path::Path::new("unshare"),
+        domain,
+        &["-m", "sh", "-c", &script],
+    )
+    .stderr(std::process::Stdio::piped())
+    .output()
+    .unwrap();
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     publisher.join().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));

@@ -71,7 +71,7 @@ fn the_simulation_and_the_messages_link_no_learning() {
 }
 
 #[test]
-fn the_nodes_link_ros_through_the_plumbing_crate() {
+fn the_nodes_link_the_plumbing_crate_and_ros2_client() {
     for package in [
         "swarm_blackbox",
         "swarm_observer",

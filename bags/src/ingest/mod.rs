@@ -50,6 +50,19 @@ pub enum PoseSource {
     Odometry(String),
 }
 
+impl PoseSource {
+    /// The source that a command line's flags name: `/tf` child frames when
+    /// `tf` is given, else Odometry topics when `odom` is, else the PoseStamped
+    /// `topics`.
+    pub fn from_flags(topics: String, tf: Option<String>, odom: Option<String>) -> Self {
+        match (tf, odom) {
+            (Some(tf), _) => Self::Tf(tf),
+            (None, Some(odom)) => Self::Odometry(odom),
+            (None, None) => Self::PoseTopics(topics),
+        }
+    }
+}
+
 /// How to ingest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IngestOptions {

@@ -1,4 +1,5 @@
-//! `swarmtwin bag info`, `bag check` and `demos`.
+//! `swarmtwin bag info`, `bag check`, `bag recover` and `demos`, and loading
+//! demonstrations from bags for the other commands.
 
 use std::path::{Path, PathBuf};
 
@@ -415,11 +416,7 @@ pub fn demos(args: &DemosSettings) -> anyhow::Result<()> {
         policy: args.policy.name(),
         episodes: episodes.len(),
         messages: info.message_count,
-        mean_return: episodes
-            .iter()
-            .map(|e| f64::from(e.episode_return))
-            .sum::<f64>()
-            / episodes.len().max(1) as f64,
+        mean_return: swarm_sim::stats::mean(&crate::sim::episode_returns(&episodes)),
         files: info.relative_file_paths,
     };
     if args.json {

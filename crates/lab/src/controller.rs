@@ -1,5 +1,6 @@
 //! Who flies a swarm: the one parser of the controller choice that `swarm
-//! --controller`, `demos --policy` and `sim --policy` share.
+//! --controller` and `demos --policy` share, and the controller `sim` runs
+//! (its `--policy` offers only the scripted and the random swarm).
 
 use std::path::{Path, PathBuf};
 

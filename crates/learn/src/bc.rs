@@ -8,7 +8,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::activation::log_softmax;
 use serde::{Deserialize, Serialize};
-use swarm_sim::{Cell, N_ACTIONS, Rng, Scenario, VecEnv};
+use swarm_sim::{N_ACTIONS, Rng, Scenario, Track, VecEnv};
 
 use crate::backend::training_device;
 use crate::nets::Mlp;
@@ -59,7 +59,7 @@ impl BcConfig {
 /// Observation rows and their inferred actions for agent `agent`.
 pub fn pairs(
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
     agent: usize,
 ) -> Result<(Vec<f32>, Vec<u8>), LearnError> {
     let od = scenario.obs_dim();
@@ -87,7 +87,7 @@ pub fn pairs(
 /// epoch. `on_epoch(agent, epoch, mean_loss)` is called after every epoch.
 pub fn train(
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
     config: &BcConfig,
     seed: u64,
     on_epoch: &mut dyn FnMut(usize, usize, f32),
@@ -163,6 +163,7 @@ pub fn fit(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use swarm_sim::Cell;
 
     /// Actions are inferred from consecutive cells; jumps are left out.
     #[test]

@@ -8,7 +8,7 @@
 //! the training snapshot of a reconstruction whose swarm looks most like the
 //! recording, and comparing a twin with the swarm it copies.
 
-use swarm_sim::{Cell, Init, Policy, Rng, Scenario, run_episodes};
+use swarm_sim::{Cell, Init, Policy, Rng, Scenario, Track, run_episodes};
 
 use crate::LearnError;
 use crate::eval::NeuralPolicy;
@@ -209,15 +209,12 @@ pub fn behaviour_rows(
     seed: u64,
 ) -> Result<Vec<f32>, LearnError> {
     let eps = run_episodes(scenario, policy, episodes, seed, init, true)?;
-    let tracks: Vec<Vec<Vec<Cell>>> = eps.into_iter().filter_map(|e| e.cells).collect();
+    let tracks: Vec<Track> = eps.into_iter().filter_map(|e| e.cells).collect();
     demonstration_rows(scenario, &tracks)
 }
 
 /// The same rows for recorded episodes (cells `[episode][step][agent]`).
-pub fn demonstration_rows(
-    scenario: &Scenario,
-    episodes: &[Vec<Vec<Cell>>],
-) -> Result<Vec<f32>, LearnError> {
+pub fn demonstration_rows(scenario: &Scenario, episodes: &[Track]) -> Result<Vec<f32>, LearnError> {
     Ok(expert_features(scenario, episodes, true)?.concat())
 }
 
@@ -255,7 +252,7 @@ impl SnapshotSelector {
     /// `demos`, with seed `seed`.
     pub fn new(
         scenario: &Scenario,
-        demos: &[Vec<Vec<Cell>>],
+        demos: &[Track],
         episodes: usize,
         seed: u64,
     ) -> Result<Self, LearnError> {

@@ -13,7 +13,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::Tensor;
 use serde::{Deserialize, Serialize};
-use swarm_sim::{Cell, Rng, Scenario, VecEnv};
+use swarm_sim::{Rng, Scenario, Track, VecEnv};
 
 use crate::LearnError;
 use crate::backend::{inference_device, training_device};
@@ -56,7 +56,7 @@ pub struct PsAirlConfig {
 /// Expert transitions `(o, o')` of every agent from demonstrations, flattened.
 pub fn expert_transitions(
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
 ) -> Result<(Vec<f32>, Vec<f32>), LearnError> {
     let od = scenario.obs_dim();
     let mut env = VecEnv::new(scenario, 1);
@@ -107,7 +107,7 @@ impl PsAirl {
     /// A trainer for `scenario` imitating `demos`.
     pub fn new(
         scenario: &Scenario,
-        demos: &[Vec<Vec<Cell>>],
+        demos: &[Track],
         config: PsAirlConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {
@@ -303,6 +303,7 @@ fn log_prob(logits: &[f32], action: u8) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use swarm_sim::Cell;
 
     #[test]
     fn actions_between_observations() {

@@ -67,13 +67,6 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
-/// The `q` quantile of `values` in any order (see [`percentile`]).
-pub fn quantile_of(values: &[f64], q: f64) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    percentile(&sorted, q)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,7 +88,6 @@ mod tests {
         assert_eq!(percentile(&sorted, 0.99), 9.9);
         assert_eq!(percentile(&[3.0], 0.99), 3.0);
         assert!(percentile(&[], 0.5).is_nan());
-        assert_eq!(quantile_of(&[10.0, 0.0], 0.25), 2.5);
         assert_eq!(mean(&[1.0, 2.0, 6.0]), 3.0);
         assert_eq!(mean(&[]), 0.0);
     }

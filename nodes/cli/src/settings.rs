@@ -13,11 +13,7 @@ use crate::args::{
 
 impl From<PoseSourceArgs> for PoseSource {
     fn from(a: PoseSourceArgs) -> Self {
-        match (a.tf, a.odom) {
-            (Some(tf), _) => PoseSource::Tf(tf),
-            (None, Some(odom)) => PoseSource::Odometry(odom),
-            (None, None) => PoseSource::PoseTopics(a.topics),
-        }
+        PoseSource::from_flags(a.topics, a.tf, a.odom)
     }
 }
 

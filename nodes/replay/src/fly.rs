@@ -196,7 +196,7 @@ impl Flight<'_> {
         if twin_start != stands {
             let moved: Vec<String> = (0..stands.len())
                 .filter(|&i| twin_start[i] != stands[i])
-                .map(|i| format!("cf{}", i + 1))
+                .map(swarm_msgs::topics::drone_name)
                 .collect();
             eprintln!(
                 "replay: warning: episode {k}: {} {} a cell with another drone short of the start; the plan starts from the nearest free cells",

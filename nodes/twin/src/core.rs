@@ -147,7 +147,7 @@ impl TwinCore {
     /// Applies one goal for `drone` received at `now`.
     pub fn goal(&mut self, drone: usize, msg: &PoseStamped, now: Instant) {
         let p = msg.pose.position;
-        let name = format!("cf{}", drone + 1);
+        let name = swarm_msgs::topics::drone_name(drone);
         match self.world.set_goal(drone, Vector3::new(p.x, p.y, p.z)) {
             Ok(outcome) => {
                 self.counts.goals += 1;
@@ -213,7 +213,7 @@ impl TwinCore {
                 let mut names: Vec<String> = many
                     .iter()
                     .take(5)
-                    .map(|(d, _)| format!("cf{}", d + 1))
+                    .map(|(d, _)| swarm_msgs::topics::drone_name(*d))
                     .collect();
                 if many.len() > 5 {
                     names.push(format!("and {} more", many.len() - 5));

@@ -1,4 +1,5 @@
-//! `swarmtwin bench`: throughput figures, printed (and as JSON for scripts).
+//! The figures of `swarmtwin bench` for the pure parts, as serialisable reports
+//! (the CLI prints them as a table or JSON).
 //!
 //! The benchmarks of the pure parts (the control layer, the motion layer,
 //! PS-MAPPO, bags, MA-GAIL); each figure states its setting next to it. Timing

@@ -18,7 +18,7 @@ use super::runner::Bench;
 use crate::figures::{HeatMap, TracePanel, heat_maps, marks, traces};
 
 /// Cell visits of `episodes` episodes of `policy` from `init`.
-fn coverage(
+fn visits(
     scenario: &Scenario,
     policy: &mut dyn Policy,
     init: &Init,
@@ -73,14 +73,14 @@ pub(super) fn scenario_figures(
             title: "expert".into(),
             width: s.grid.width,
             height: s.grid.height,
-            counts: coverage(s, &mut NeuralPolicy::as_carded(&expert), &bench.dataset, 10)?,
+            counts: visits(s, &mut NeuralPolicy::as_carded(&expert), &bench.dataset, 10)?,
             marks: marks_cells.clone(),
         },
         HeatMap {
             title: "MA-GAIL learner".into(),
             width: s.grid.width,
             height: s.grid.height,
-            counts: coverage(s, &mut NeuralPolicy::as_carded(learner), &bench.dataset, 10)?,
+            counts: visits(s, &mut NeuralPolicy::as_carded(learner), &bench.dataset, 10)?,
             marks: marks_cells.clone(),
         },
     ];

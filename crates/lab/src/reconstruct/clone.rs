@@ -10,7 +10,7 @@ use swarm_learn::distance::SnapshotSelector;
 use swarm_learn::model::TrainingCard;
 use swarm_sim::{N_ACTIONS, Scenario, Track};
 
-use super::recipe::Recipe;
+use super::recipe::{Algo, Recipe};
 use super::trained::{CardInfo, CurvePlot, Trained, finish_card};
 use crate::progress::bar;
 
@@ -92,7 +92,7 @@ pub(super) fn clone(
     sizes.extend(std::iter::repeat_n(config.hidden, config.layers.max(1)));
     sizes.push(N_ACTIONS);
     let info = CardInfo {
-        algo: "bc",
+        algo: Algo::Bc.name(),
         config: serde_json::to_value(config)?,
         data,
     };

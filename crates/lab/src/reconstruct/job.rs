@@ -43,11 +43,7 @@ pub struct ResumeJob {
 impl ResumeJob {
     /// Where the robot poses came from.
     pub fn source(&self) -> PoseSource {
-        match (&self.tf, &self.odom) {
-            (Some(tf), _) => PoseSource::Tf(tf.clone()),
-            (None, Some(odom)) => PoseSource::Odometry(odom.clone()),
-            (None, None) => PoseSource::PoseTopics(self.topics.clone()),
-        }
+        PoseSource::from_flags(self.topics.clone(), self.tf.clone(), self.odom.clone())
     }
 
     /// The job's fields for robots from `source`.
@@ -109,7 +105,7 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
     };
     let names: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
     let card = CardInfo {
-        algo: "ma-gail",
+        algo: Algo::MaGail.name(),
         data: card_data(&demos, serde_json::json!({ "bags": names }))?,
         config: serde_json::to_value(&recipe.imitation)?,
     };

@@ -107,7 +107,7 @@ pub(super) fn train_checkpointed(
         Algo::MaGail => {
             let trainer = Magail::new(scenario, demos, recipe.imitation.clone(), recipe.seed)?;
             let card = CardInfo {
-                algo: "ma-gail",
+                algo: Algo::MaGail.name(),
                 config: serde_json::to_value(&recipe.imitation)?,
                 data,
             };
@@ -119,7 +119,7 @@ pub(super) fn train_checkpointed(
             };
             let trainer = PsAirl::new(scenario, demos, config.clone(), recipe.seed)?;
             let card = CardInfo {
-                algo: "ps-airl",
+                algo: Algo::PsAirl.name(),
                 config: serde_json::to_value(&config)?,
                 data,
             };

@@ -5,7 +5,7 @@
 use burn::optim::AdamConfig;
 use burn::tensor::Bytes;
 use serde::{Deserialize, Serialize};
-use swarm_sim::{Cell, Rng, Scenario};
+use swarm_sim::{Rng, Scenario, Track};
 
 use super::discriminators::Block;
 use super::{Magail, MagailConfig};
@@ -82,7 +82,7 @@ impl Magail {
     /// Continues a run from `checkpoint`, with the same demonstrations.
     pub fn resume(
         scenario: &Scenario,
-        demos: &[Vec<Vec<Cell>>],
+        demos: &[Track],
         checkpoint: &MagailCheckpoint,
     ) -> Result<Self, LearnError> {
         let state = &checkpoint.state;

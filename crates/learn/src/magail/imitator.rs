@@ -3,7 +3,7 @@
 //! generator with its snapshot selector, made and driven alike by both.
 
 use serde::Serialize;
-use swarm_sim::{Cell, Scenario};
+use swarm_sim::{Scenario, Track};
 
 use super::{MagailCheckpoint, MagailConfig, warm_start};
 use crate::LearnError;
@@ -56,7 +56,7 @@ pub(crate) fn mean(values: &[f32]) -> f64 {
 /// schedule, of an imitator of `demos` run from `seed`.
 pub(crate) fn generator_and_selector(
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
     config: &MagailConfig,
     seed: u64,
 ) -> Result<(Mappo, SnapshotSelector), LearnError> {

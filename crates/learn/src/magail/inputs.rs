@@ -2,7 +2,7 @@
 //! eq. 2) or observations after every step, of the demonstrations and of the
 //! learner's rollouts, single or as transition pairs `(x_t, x_{t+1})`.
 
-use swarm_sim::{Cell, Scenario, VecEnv};
+use swarm_sim::{Scenario, Track, VecEnv};
 
 use super::DiscInputs;
 use crate::LearnError;
@@ -13,7 +13,7 @@ use crate::mappo::Rollout;
 /// `transitions`, each row is the features before the step, then after it.
 pub fn expert_features(
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
     transitions: bool,
 ) -> Result<Vec<Vec<f32>>, LearnError> {
     demo_inputs(scenario, demos, transitions, DiscInputs::Features)
@@ -23,7 +23,7 @@ pub fn expert_features(
 /// per agent, as [`expert_features`] but of either kind.
 pub fn demo_inputs(
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
     transitions: bool,
     inputs: DiscInputs,
 ) -> Result<Vec<Vec<f32>>, LearnError> {

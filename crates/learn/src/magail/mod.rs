@@ -23,7 +23,7 @@
 
 use std::sync::Arc;
 
-use swarm_sim::{Cell, Rng, Scenario};
+use swarm_sim::{Rng, Scenario, Track};
 
 use crate::LearnError;
 use crate::backend::training_device;
@@ -77,7 +77,7 @@ impl Magail {
     /// A trainer for `scenario` imitating `demos` (cells `[demo][step][agent]`).
     pub fn new(
         scenario: &Scenario,
-        demos: &[Vec<Vec<Cell>>],
+        demos: &[Track],
         config: MagailConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {

@@ -9,6 +9,7 @@ use super::*;
 use crate::backend::inference_device;
 use crate::mappo::{MappoConfig, Rollout};
 use crate::tensors::{scalar, values, vector};
+use swarm_sim::Cell;
 
 #[test]
 fn the_schedule_is_the_papers() {

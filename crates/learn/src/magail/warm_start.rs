@@ -2,7 +2,7 @@
 //! actor is cloned ([`crate::bc::fit`]) on every agent's (observation, action)
 //! pairs, the actions inferred from the demonstrations' consecutive cells.
 
-use swarm_sim::{Cell, Rng, Scenario};
+use swarm_sim::{Rng, Scenario, Track};
 
 use crate::LearnError;
 use crate::mappo::Mappo;
@@ -12,7 +12,7 @@ use crate::mappo::Mappo;
 pub fn warm_start(
     generator: &mut Mappo,
     scenario: &Scenario,
-    demos: &[Vec<Vec<Cell>>],
+    demos: &[Track],
     epochs: usize,
     seed: u64,
 ) -> Result<(), LearnError> {
