@@ -33,6 +33,11 @@ pub const METRICS_TOPIC: &str = "/compare/metrics";
 pub const MARKERS_TOPIC: &str = "/viz/markers";
 /// The twin's namespace unless a command says otherwise.
 pub const TWIN_NAMESPACE: &str = "/twin";
+/// The replay node's name; the twin obeys only this node unless told otherwise.
+pub const REPLAY_NODE: &str = "swarmtwin_replay";
+/// [`REPLAY_NODE`] fully qualified, as `ros2 node list` shows it and the twin's
+/// `--commander` takes it.
+pub const REPLAY_NODE_FQN: &str = "/swarmtwin_replay";
 
 /// The name of robot `agent` (0-based agent index; Crazyswarm2 names from 1):
 /// `cf1`, `cf2`, ...
@@ -116,6 +121,11 @@ mod tests {
         assert_eq!(goal_topic("/twin", 0), "/twin/cf1/goal_pose");
         assert_eq!(twin_pose_topic("", 2), "/cf3/pose");
         assert_eq!(swarm_goal_topic("/twin"), "/twin/goals");
+    }
+
+    #[test]
+    fn the_replay_node_is_named_once() {
+        assert_eq!(REPLAY_NODE_FQN, format!("/{REPLAY_NODE}"));
     }
 
     #[test]

@@ -88,6 +88,28 @@ pub fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&stdout(&out)).unwrap()
 }
 
+/// Records a pool of `count` episodes of the shipped expert in `scenario` from
+/// `seed` as a bag at `out` (`swarmtwin demos`); returns its JSON summary.
+pub fn demos_pool(
+    scenario: &str,
+    count: u32,
+    seed: u64,
+    out: &std::path::Path,
+) -> serde_json::Value {
+    json(&[
+        "demos",
+        "--scenario",
+        scenario,
+        "--count",
+        &count.to_string(),
+        "--seed",
+        &seed.to_string(),
+        "--out",
+        path_str(out),
+        "--json",
+    ])
+}
+
 /// A DDS domain of its own for one test (`base` tells tests apart; the process id
 /// tells concurrent runs apart), 100 to 229.
 pub fn test_domain(base: u16) -> u16 {

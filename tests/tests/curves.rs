@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use swarm_e2e::{json, path_str, temp_dir};
+use swarm_e2e::{demos_pool, json, path_str, temp_dir};
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/curves");
 
@@ -67,18 +67,7 @@ fn assert_same_curve(fixture: &str, written: &Path) {
 fn reconstruction_and_expert_training_give_the_stored_curves() {
     let dir = temp_dir("curves");
     let pool = dir.join("pool");
-    json(&[
-        "demos",
-        "--scenario",
-        "homing",
-        "--count",
-        "20",
-        "--seed",
-        "3",
-        "--out",
-        path_str(&pool),
-        "--json",
-    ]);
+    demos_pool("homing", 20, 3, &pool);
     // BC learns from the demonstrations alone: no learner episodes.
     for (algo, budget, fixture) in [
         (

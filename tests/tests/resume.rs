@@ -7,24 +7,13 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use swarm_e2e::{interrupt, json, one_line_error, swarmtwin_bin, temp_dir};
+use swarm_e2e::{demos_pool, interrupt, json, one_line_error, swarmtwin_bin, temp_dir};
 
 #[test]
 fn killed_reconstruction_resumes_to_the_same_model() {
     let dir = temp_dir("resume");
     let bag = dir.join("pool");
-    json(&[
-        "demos",
-        "--scenario",
-        "homing",
-        "--count",
-        "20",
-        "--seed",
-        "3",
-        "--out",
-        bag.to_str().unwrap(),
-        "--json",
-    ]);
+    demos_pool("homing", 20, 3, &bag);
     let run = |out: &std::path::Path| -> Vec<String> {
         [
             "reconstruct",

@@ -177,9 +177,9 @@ pub struct TrainReport {
     pub time_to_95pct_s: Option<f64>,
     /// Why training stopped: `plateau` or `episodes`.
     pub stopped: &'static str,
-    /// Agent-steps of experience consumed per wall second in this session.
+    /// Agent-steps of experience consumed per wall second in this run of the command (since its start or its resume).
     pub train_agent_steps_per_s: f64,
-    /// Share of this session's wall time spent rolling out.
+    /// Share of this run's wall time spent rolling out.
     pub rollout_share: f64,
     /// How the model chooses actions (`greedy` or `sample`).
     pub action_selection: String,
@@ -236,8 +236,8 @@ fn open_run(
     Ok((out, mappo, rows))
 }
 
-/// How one session of training went.
-struct Session {
+/// How this run of the command trained (a resumed run counts from its resume).
+struct Stint {
     /// Why it stopped: `plateau` or `episodes`.
     stopped: &'static str,
     /// Its wall seconds.
@@ -250,13 +250,13 @@ struct Session {
 
 /// Trains `mappo` until the plateau rule or the episode budget stops it,
 /// appending to `rows` and checkpointing into `out` as `args` says.
-fn train_session(
+fn train_stint(
     args: &Settings,
     scenario: &Scenario,
     mappo: &mut Mappo,
     rows: &mut Vec<CurveRow>,
     out: &Path,
-) -> anyhow::Result<Session> {
+) -> anyhow::Result<Stint> {
     let max_episodes = args.episodes;
     let wall_before = rows.last().map_or(0.0, |r| r.wall_s);
     let bar = bar(
@@ -267,7 +267,7 @@ fn train_session(
     );
     bar.set_position(mappo.episodes());
 
-    let session = Instant::now();
+    let started = Instant::now();
     let mut last_checkpoint = Instant::now();
     let (mut rollout_time, mut agent_steps) = (Duration::ZERO, 0u64);
     // Replay the plateau rule over the restored curve, so a resumed run stops
@@ -295,7 +295,7 @@ fn train_session(
         let smoothed = smoothed(rows, mean_return);
         rows.push(CurveRow {
             episodes: mappo.episodes(),
-            wall_s: wall_before + session.elapsed().as_secs_f64(),
+            wall_s: wall_before + started.elapsed().as_secs_f64(),
             mean_return,
             smoothed_return: smoothed,
             policy_loss: f64::from(stats.policy_loss),
@@ -317,9 +317,9 @@ fn train_session(
         }
     };
     bar.finish_and_clear();
-    Ok(Session {
+    Ok(Stint {
         stopped,
-        wall_s: session.elapsed().as_secs_f64(),
+        wall_s: started.elapsed().as_secs_f64(),
         rollout_time,
         agent_steps,
     })
@@ -399,7 +399,7 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
     let (out, mut mappo, mut rows) = open_run(args, &scenario)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let seed = mappo.checkpoint()?.state.seed;
-    let session = train_session(args, &scenario, &mut mappo, &mut rows, &out)?;
+    let stint = train_stint(args, &scenario, &mut mappo, &mut rows, &out)?;
     save_checkpoint(&out, &mappo.checkpoint()?, &curve_csv(&rows))?;
     let (selection, greedy_return, sampled_return) =
         save_expert(&out, &scenario, &mappo, &rows, seed)?;
@@ -410,9 +410,9 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
         wall_time_s: rows.last().map_or(0.0, |r| r.wall_s),
         final_return: rows.last().map_or(f64::NAN, |r| r.smoothed_return),
         time_to_95pct_s: time_to_95(&rows),
-        stopped: session.stopped,
-        train_agent_steps_per_s: session.agent_steps as f64 / session.wall_s.max(1e-9),
-        rollout_share: session.rollout_time.as_secs_f64() / session.wall_s.max(1e-9),
+        stopped: stint.stopped,
+        train_agent_steps_per_s: stint.agent_steps as f64 / stint.wall_s.max(1e-9),
+        rollout_share: stint.rollout_time.as_secs_f64() / stint.wall_s.max(1e-9),
         action_selection: selection.into(),
         validation_greedy_return: greedy_return,
         validation_sampled_return: sampled_return,

@@ -71,7 +71,7 @@ pub(crate) async fn fly(
     stop: Arc<AtomicBool>,
 ) -> anyhow::Result<Flown> {
     let context = ros::context()?;
-    let mut node = ros::node(&context, "swarmtwin_replay")?;
+    let mut node = ros::node(&context, swarm_msgs::topics::REPLAY_NODE)?;
     let n = scenario.n_agents();
     let mut link = Link::open(&mut node, ns, n, (args.goals, args.live), stop)?;
     let world = MotionWorld::new(scenario);

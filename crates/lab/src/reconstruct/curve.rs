@@ -45,7 +45,7 @@ pub(super) struct Curve {
     series: CurveSeries,
     /// Every row's true return.
     returns: Vec<f64>,
-    /// Wall seconds trained before this session (the restored curve's last).
+    /// Wall seconds trained before this run of the command (the restored curve's last).
     pub(super) wall_before: f64,
 }
 

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
+use swarm_msgs::topics::POSE_PATTERN;
 
 use super::validators::unit_interval;
 
@@ -64,7 +65,7 @@ pub struct BagRecoverArgs {
 #[derive(Debug, Args, Clone)]
 pub struct PoseSourceArgs {
     /// PoseStamped topics of the robots; `*` names the robot.
-    #[arg(long, default_value = "/cf*/pose")]
+    #[arg(long, default_value = POSE_PATTERN)]
     pub topics: String,
     /// Read robots from `/tf` instead: child frames matching this pattern (e.g. `cf*`).
     #[arg(long, conflicts_with = "odom")]

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
+use swarm_msgs::topics::{REPLAY_NODE_FQN, TWIN_NAMESPACE};
 
 use super::validators::{non_negative_seconds, positive_seconds_any, probability, time_scale};
 
@@ -84,7 +85,7 @@ pub struct TwinArgs {
     #[arg(long, default_value = "aggregation")]
     pub scenario: String,
     /// Namespace of the twin's topics.
-    #[arg(long, default_value = "/twin")]
+    #[arg(long, default_value = TWIN_NAMESPACE)]
     pub namespace: String,
     /// Simulated seconds per wall second.
     #[arg(long, default_value_t = 1.0, value_parser = time_scale)]
@@ -95,7 +96,7 @@ pub struct TwinArgs {
     /// The only node whose goals the twin obeys (its fully qualified name, as
     /// `ros2 node list` shows it), or `any`. Goals from other nodes are logged,
     /// counted and dropped.
-    #[arg(long, default_value = "/swarmtwin_replay")]
+    #[arg(long, default_value = REPLAY_NODE_FQN)]
     pub commander: String,
     /// Seed of the cells the drones start from.
     #[arg(long, default_value_t = 0)]
@@ -125,7 +126,7 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub scenario: Option<String>,
     /// Namespace of the twin's topics.
-    #[arg(long, default_value = "/twin")]
+    #[arg(long, default_value = TWIN_NAMESPACE)]
     pub namespace: String,
     /// Episodes to fly.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]

@@ -12,129 +12,21 @@
 //! the process id) with `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, so nothing
 //! leaves the machine and nothing else on the network hears them.
 
-use std::fs::File;
+mod report;
+mod stage;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use serde::Serialize;
-use serde::de::DeserializeOwned;
+use swarm_msgs::topics::{ARENA_PATTERN, POSE_PATTERN};
 use swarm_sim::Scenario;
 
-use swarm_msgs::topics::{ARENA_PATTERN, POSE_PATTERN};
-use swarm_proc::Node;
+use report::print_table;
+pub use report::{DemoReport, DemoRow};
+use stage::{Stage, s};
 
 use crate::args::DemoArgs;
-
-/// One scenario's row of the summary.
-#[derive(Debug, Clone, Serialize)]
-pub struct DemoRow {
-    /// Scenario.
-    pub scenario: String,
-    /// Messages the observer recorded.
-    pub recorded_messages: u64,
-    /// Demonstrations reconstruct trained on.
-    pub demonstrations: usize,
-    /// The observed swarm's normalised true return (random 0, expert 1) on the
-    /// replayed episodes.
-    pub observed_normalized: Option<f64>,
-    /// The twin's.
-    pub twin_normalized: Option<f64>,
-    /// twin / observed.
-    pub return_ratio: Option<f64>,
-    /// Feature distance, twin to observed swarm.
-    pub feature_distance_twin: Option<f64>,
-    /// Feature distance, random swarm to observed swarm.
-    pub feature_distance_random: Option<f64>,
-    /// Coverage overlap, twin and observed swarm.
-    pub coverage_overlap_twin: f64,
-    /// Whether the twin's return is at least 0.8 of the observed swarm's and its
-    /// feature distance at most half the random swarm's.
-    pub twin_passes: bool,
-    /// Wall seconds of each stage: record, reconstruct, replay.
-    pub stage_seconds: [f64; 3],
-    /// The scenario's folder (bag, model, report, logs).
-    pub dir: String,
-}
-
-/// What `demo --json` prints.
-#[derive(Debug, Clone, Serialize)]
-pub struct DemoReport {
-    /// The DDS domain the nodes used.
-    pub domain_id: u16,
-    /// Per scenario.
-    pub rows: Vec<DemoRow>,
-    /// Wall seconds.
-    pub wall_time_s: f64,
-}
-
-struct Stage<'a> {
-    exe: PathBuf,
-    domain: u16,
-    logs: &'a Path,
-}
-
-impl Stage<'_> {
-    fn command(&self, name: &str, args: &[String]) -> anyhow::Result<Command> {
-        let log = File::create(self.logs.join(format!("{name}.log"))).with_context(|| {
-            format!(
-                "creating {}",
-                self.logs.join(format!("{name}.log")).display()
-            )
-        })?;
-        let mut cmd = swarm_proc::node_command(&self.exe, self.domain, args);
-        cmd.stderr(log);
-        Ok(cmd)
-    }
-
-    fn spawn(&self, name: &'static str, args: &[String]) -> anyhow::Result<Node> {
-        Node::spawn(name, &mut self.command(name, args)?)
-            .with_context(|| format!("starting {name} ({})", self.exe.display()))
-    }
-
-    /// Runs a node to completion; returns its stdout (one JSON object), read as `T`.
-    fn run_json<T: DeserializeOwned>(
-        &self,
-        name: &'static str,
-        args: &[String],
-    ) -> anyhow::Result<T> {
-        let out = self
-            .command(name, args)?
-            .output()
-            .with_context(|| format!("running {name}"))?;
-        self.parse(name, out.status, &out.stdout)
-    }
-
-    fn parse<T: DeserializeOwned>(
-        &self,
-        name: &str,
-        status: std::process::ExitStatus,
-        stdout: &[u8],
-    ) -> anyhow::Result<T> {
-        let log = self.logs.join(format!("{name}.log"));
-        if !status.success() {
-            let last = std::fs::read_to_string(&log)
-                .ok()
-                .and_then(|t| {
-                    t.lines()
-                        .rev()
-                        .find(|l| !l.trim().is_empty())
-                        .map(str::to_string)
-                })
-                .unwrap_or_default();
-            anyhow::bail!("{name} failed ({status}): {last} (log: {})", log.display());
-        }
-        let text = String::from_utf8_lossy(stdout);
-        let line = text
-            .lines()
-            .rev()
-            .find(|l| l.starts_with('{'))
-            .unwrap_or("");
-        serde_json::from_str(line)
-            .with_context(|| format!("{name} printed no JSON summary (log: {})", log.display()))
-    }
-}
 
 fn demo_dir(requested: Option<&Path>) -> anyhow::Result<PathBuf> {
     if let Some(dir) = requested {
@@ -156,10 +48,6 @@ fn demo_dir(requested: Option<&Path>) -> anyhow::Result<PathBuf> {
         })
         .find(|p| !p.exists())
         .context("swarmtwin-demo .. swarmtwin-demo-999 all exist; pass --out")
-}
-
-fn s(v: impl ToString) -> String {
-    v.to_string()
 }
 
 /// One scenario's run of the pipeline: where its files go and how its nodes
@@ -401,52 +289,6 @@ impl Run<'_> {
 
         Ok((replayed, replay_s))
     }
-}
-
-impl Stage<'_> {
-    fn run_json_status(
-        &self,
-        name: &'static str,
-        args: &[String],
-    ) -> anyhow::Result<std::process::ExitStatus> {
-        let mut cmd = self.command(name, args)?;
-        cmd.stdout(std::process::Stdio::null());
-        cmd.status().with_context(|| format!("running {name}"))
-    }
-}
-
-fn print_table(report: &DemoReport) {
-    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
-    println!();
-    println!(
-        "{:<20} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11} {:>9}  report",
-        "scenario",
-        "observed",
-        "twin",
-        "twin/obs",
-        "overlap",
-        "dist twin",
-        "dist random",
-        "verdict",
-    );
-    for r in &report.rows {
-        println!(
-            "{:<20} {:>9} {:>9} {:>9} {:>9.3} {:>11} {:>11} {:>9}  {}",
-            r.scenario,
-            f(r.observed_normalized),
-            f(r.twin_normalized),
-            f(r.return_ratio),
-            r.coverage_overlap_twin,
-            f(r.feature_distance_twin),
-            f(r.feature_distance_random),
-            if r.twin_passes { "twin ok" } else { "short" },
-            Path::new(&r.dir).join("report").display()
-        );
-    }
-    println!(
-        "\nobserved / twin: normalised true return (random 0, expert 1) on the replayed episodes; dist: feature-distribution distance to the observed swarm (0 is indistinguishable). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
-        report.wall_time_s, report.domain_id
-    );
 }
 
 /// `swarmtwin demo`.
