@@ -32,7 +32,10 @@ pub mod recover;
 pub mod writer;
 
 pub use error::BagError;
-pub use ingest::{Clock, Demonstration, IngestOptions, PoseSource, QualityReport, ingest};
+pub use ingest::{
+    Clock, Demonstration, InferredTiming, IngestOptions, Lattice, PoseSource, QualityReport,
+    RecordingTiming, Survey, TimingOrigin, UndecodableTopic, ingest, survey,
+};
 pub use pool::PoolRecorder;
 pub use qos::QosProfile;
 pub use reader::{Bag, BagSummary, ChannelInfo, Damage, MessageRef, ReadReport};

@@ -161,8 +161,9 @@ fn observer_records_through_robot_faults() {
         "{}",
         stderr(&out)
     );
-    // The bag: no NaN in it, cf2's silence is reported as gaps.
-    let check = json(&[
+    // The bag: no NaN in it, cf2's silence is reported as gaps; its one episode
+    // is incomplete, so `bag check` fails and says why (after the report).
+    let out = swarmtwin(&[
         "bag",
         "check",
         s(&bag),
@@ -170,6 +171,13 @@ fn observer_records_through_robot_faults() {
         "aggregation",
         "--json",
     ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no complete demonstration") && stderr(&out).contains("robot 2"),
+        "{}",
+        stderr(&out)
+    );
+    let check: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     let q = &check["quality"];
     assert_eq!(q["non_finite"], 0, "{q}");
     let gaps = q["gaps"].as_array().unwrap();

@@ -1,8 +1,12 @@
-//! Splitting the stream of poses into episodes: at `/arena/episode` markers, or
-//! by the scenario's episode length when a bag has none.
+//! Splitting the stream of poses into episodes: at `/arena/episode` markers,
+//! or without markers at the plan's boundaries (silences and resets) or by fixed
+//! length.
 
-use swarm_sim::{GridMap, Scenario};
+use swarm_msgs::geometry_msgs::PoseArray;
+use swarm_sim::{Cell, GridMap, Scenario};
 
+use super::messages::Seen;
+use super::plan::Plan;
 use super::{Clock, Demonstration, EpisodeBuffer, Ingest, IngestOptions, QualityReport, robot_key};
 
 impl EpisodeBuffer {
@@ -18,7 +22,7 @@ impl EpisodeBuffer {
 
 impl<'a> Ingest<'a> {
     /// Nothing read yet.
-    pub(super) fn new(scenario: &'a Scenario, options: &'a IngestOptions) -> Self {
+    pub(super) fn new(scenario: &'a Scenario, options: &'a IngestOptions, plan: Plan) -> Self {
         Self {
             scenario,
             options,
@@ -30,6 +34,42 @@ impl<'a> Ingest<'a> {
             demos: Vec::new(),
             last_seen: Vec::new(),
             pending: None,
+            plan,
+            next_boundary: 0,
+            rows: 0,
+            hovered_rows: 0,
+        }
+    }
+
+    /// Takes in what one message held, at `t`.
+    pub(super) fn seen(&mut self, t: u64, s: Seen<'_>) {
+        match s {
+            Seen::Marker(episode) => self.marker(t, episode),
+            Seen::Entities(array) => {
+                self.open_pending(t);
+                self.entities(array);
+            }
+            Seen::Pose { robot, position } => self.pose(robot, t, position[0], position[1]),
+            Seen::Unusable { robot } => {
+                self.robot_index(robot);
+                self.report
+                    .poses_per_robot
+                    .entry(robot.to_string())
+                    .or_default();
+            }
+        }
+    }
+
+    /// Compares `/arena/entities` with the scenario's fixed cells.
+    fn entities(&mut self, array: &PoseArray) {
+        let found: Vec<Option<Cell>> = array
+            .poses
+            .iter()
+            .map(|p| self.map.cell_of(p.position.x, p.position.y))
+            .collect();
+        if found.iter().copied().collect::<Option<Vec<_>>>().as_deref() != Some(&self.entities[..])
+        {
+            self.report.entities_mismatch = true;
         }
     }
 
@@ -80,10 +120,21 @@ impl<'a> Ingest<'a> {
         }
         self.last_seen[i] = self.last_seen[i].max(t);
         let episode_len = self.episode_len_ns();
+        let boundaries = &self.plan.boundaries_ns;
+        let mut passed = false;
+        while self.next_boundary < boundaries.len() && boundaries[self.next_boundary] <= t {
+            self.next_boundary += 1;
+            passed = true;
+        }
         let current = self.current.get_or_insert_with(|| EpisodeBuffer::new(0, t));
-        if !self.report.used_markers && t >= current.start_ns + episode_len {
+        let split = if boundaries.is_empty() {
             // Fixed-length episodes: this pose opens the next one (so the spacing
             // between episodes never accumulates into drift).
+            t >= current.start_ns.saturating_add(episode_len)
+        } else {
+            passed && current.start_ns < t
+        };
+        if !self.report.used_markers && split {
             let next = EpisodeBuffer::new(current.episode + 1, t);
             let done = std::mem::replace(current, next);
             self.finish(done);
@@ -97,10 +148,11 @@ impl<'a> Ingest<'a> {
         current.poses[i].push((t, x, y));
     }
 
+    /// The length of a fixed-length episode: the phase and every step, ns.
     fn episode_len_ns(&self) -> u64 {
-        let m = &self.scenario.motion;
-        let s = m.takeoff_s + f64::from(self.scenario.episode.steps) * m.control_period_s;
-        (s * 1e9).round() as u64
+        let t = &self.plan.timing;
+        let s = t.phase_s + f64::from(t.steps) * t.control_period_s;
+        (s.max(t.control_period_s) * 1e9).round() as u64
     }
 
     /// An `/arena/episode` marker announcing `episode` at `t`.
@@ -120,7 +172,7 @@ impl<'a> Ingest<'a> {
                 .max()
                 .unwrap_or(current.start_ns)
                 .saturating_sub(current.start_ns);
-            if (span as f64) < self.scenario.motion.control_period_s * 1e9 {
+            if (span as f64) < self.plan.timing.control_period_s * 1e9 {
                 current.episode = episode;
                 return;
             }
@@ -162,6 +214,10 @@ impl<'a> Ingest<'a> {
             .collect();
         self.report.extra_robots = robots.len().saturating_sub(self.scenario.n_agents());
         self.report.robots = robots;
+        self.plan.timing.hover_share =
+            (self.rows > 0).then(|| self.hovered_rows as f64 / self.rows as f64);
+        self.report.timing = self.plan.timing;
+        self.report.warnings = self.plan.warnings;
         (self.demos, self.report)
     }
 }

@@ -1,110 +1,149 @@
 //! Reading one message of the bag: episode markers, the fixed entities, and
-//! robot poses from the configured [`PoseSource`].
+//! robot poses from the configured [`PoseSource`]. Each channel's schema is
+//! compared once with ours: a channel whose schema is another type's is not
+//! used (a warning, and its messages counted as undecodable), one that claims
+//! another type but whose schema is ours is read (a warning). Messages that do
+//! not decode are counted per topic with the first error.
+
+use std::collections::{BTreeMap, HashMap};
 
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
 use swarm_msgs::nav_msgs::Odometry;
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::tf2_msgs::TFMessage;
+use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, TF_TOPIC};
 use swarm_msgs::{RosMessage, decode};
-use swarm_sim::Cell;
 
-use super::{Clock, Ingest, PoseSource, match_star};
+use super::report::UndecodableTopic;
+use super::{Clock, PoseSource, QualityReport, match_star, schema};
 use crate::error::BagError;
 use crate::reader::MessageRef;
-use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC};
 
-/// Refuses a message on a topic ingestion reads whose type is not `M`.
+/// What one message held, as ingestion reads it.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Seen<'a> {
+    /// An `/arena/episode` marker with its episode number.
+    Marker(u32),
+    /// The fixed entities.
+    Entities(&'a PoseArray),
+    /// One robot's position, metres.
+    Pose {
+        /// What the pattern's `*` stood for.
+        robot: &'a str,
+        /// x, y, z.
+        position: [f64; 3],
+    },
+    /// A message of a robot's topic that could not be used (its channel's
+    /// schema is another type's, or it did not decode): the robot exists.
+    Unusable {
+        /// What the pattern's `*` stood for.
+        robot: &'a str,
+    },
+}
+
+/// Refuses a message on a topic ingestion reads whose type is not `M`, unless
+/// its channel's schema holds `M`'s fields.
 fn expect_type<M: RosMessage>(m: &MessageRef) -> Result<(), BagError> {
-    if m.channel.type_name == M::TYPE_NAME {
+    let c = &m.channel;
+    if c.type_name == M::TYPE_NAME
+        || schema::holds::<M>(&c.schema_encoding, &c.schema) == Some(true)
+    {
         Ok(())
     } else {
         Err(BagError::WrongType {
             path: m.file.to_path_buf(),
-            topic: m.channel.topic.clone(),
-            found: m.channel.type_name.clone(),
+            topic: c.topic.clone(),
+            found: c.type_name.clone(),
             expected: M::TYPE_NAME.into(),
         })
     }
 }
 
-impl Ingest<'_> {
-    /// Reads one message: a marker, the fixed entities, a pose, or nothing of
-    /// interest.
-    pub(super) fn message(&mut self, m: &MessageRef) -> Result<(), BagError> {
+/// A channel as checked: its type and schema, and why its messages are not
+/// used, if they are not.
+#[derive(Debug)]
+struct Checked {
+    type_name: String,
+    schema: String,
+    unused: Option<String>,
+}
+
+/// Decodes the messages ingestion reads, and keeps what was odd about them.
+#[derive(Debug)]
+pub(super) struct Decoder<'o> {
+    source: &'o PoseSource,
+    clock: Clock,
+    undecodable: u64,
+    undecodable_topics: BTreeMap<String, UndecodableTopic>,
+    warnings: Vec<String>,
+    /// Per topic, its channels as checked (one per schema met).
+    checked: HashMap<String, Vec<Checked>>,
+}
+
+impl<'o> Decoder<'o> {
+    /// Reads poses from `source` on `clock`.
+    pub(super) fn new(source: &'o PoseSource, clock: Clock) -> Self {
+        Self {
+            source,
+            clock,
+            undecodable: 0,
+            undecodable_topics: BTreeMap::new(),
+            warnings: Vec::new(),
+            checked: HashMap::new(),
+        }
+    }
+
+    /// Moves the counts and warnings into `report`.
+    pub(super) fn into_report(self, report: &mut QualityReport) {
+        report.undecodable += self.undecodable;
+        report.undecodable_topics = self.undecodable_topics;
+        report.warnings.extend(self.warnings);
+    }
+
+    /// Reads one message and hands what it holds, with its time, to `seen`.
+    pub(super) fn visit(
+        &mut self,
+        m: &MessageRef,
+        mut seen: impl FnMut(u64, Seen<'_>),
+    ) -> Result<(), BagError> {
         let topic = m.channel.topic.as_str();
-        let t = match self.options.clock {
+        let t = match self.clock {
             Clock::Publish if m.publish_time_ns != 0 => m.publish_time_ns,
             _ => m.log_time_ns,
         };
         if topic == EPISODE_TOPIC {
-            expect_type::<UInt32>(m)?;
-            if let Some(marker) = self.decoded::<UInt32>(m) {
-                self.marker(t, marker.data);
+            if let Some(marker) = self.decoded::<UInt32>(m)? {
+                seen(t, Seen::Marker(marker.data));
             }
             return Ok(());
         }
         if topic == ENTITIES_TOPIC {
-            expect_type::<PoseArray>(m)?;
-            self.open_pending(t);
-            if let Some(array) = self.decoded::<PoseArray>(m) {
-                self.entities(&array);
+            if let Some(array) = self.decoded::<PoseArray>(m)? {
+                seen(t, Seen::Entities(&array));
             }
             return Ok(());
         }
-        self.robot_poses(m, topic, t)
-    }
-
-    /// Decodes `m` as `M`, counting it as undecodable if it is not one.
-    fn decoded<M: RosMessage>(&mut self, m: &MessageRef) -> Option<M> {
-        let decoded = decode::<M>(m.data).ok();
-        if decoded.is_none() {
-            self.report.undecodable += 1;
-        }
-        decoded
-    }
-
-    /// Compares `/arena/entities` with the scenario's fixed cells.
-    fn entities(&mut self, array: &PoseArray) {
-        let found: Vec<Option<Cell>> = array
-            .poses
-            .iter()
-            .map(|p| self.map.cell_of(p.position.x, p.position.y))
-            .collect();
-        if found.iter().copied().collect::<Option<Vec<_>>>().as_deref() != Some(&self.entities[..])
-        {
-            self.report.entities_mismatch = true;
-        }
-    }
-
-    /// The poses `m` carries (on `topic`, at `t`), if it is one of the source's.
-    fn robot_poses(&mut self, m: &MessageRef, topic: &str, t: u64) -> Result<(), BagError> {
-        let options = self.options;
-        match &options.source {
+        match self.source {
             PoseSource::PoseTopics(pattern) => {
                 if let Some(robot) = match_star(pattern, topic) {
-                    expect_type::<PoseStamped>(m)?;
-                    if let Some(p) = self.decoded::<PoseStamped>(m) {
-                        self.pose(robot, t, p.pose.position.x, p.pose.position.y);
-                    }
+                    let p = self.decoded::<PoseStamped>(m)?.map(|p| p.pose.position);
+                    seen(t, robot_seen(robot, p.map(|v| [v.x, v.y, v.z])));
                 }
             }
             PoseSource::Odometry(pattern) => {
                 if let Some(robot) = match_star(pattern, topic) {
-                    expect_type::<Odometry>(m)?;
-                    if let Some(o) = self.decoded::<Odometry>(m) {
-                        self.pose(robot, t, o.pose.pose.position.x, o.pose.pose.position.y);
-                    }
+                    let p = self.decoded::<Odometry>(m)?.map(|o| o.pose.pose.position);
+                    seen(t, robot_seen(robot, p.map(|v| [v.x, v.y, v.z])));
                 }
             }
             PoseSource::Tf(pattern) => {
-                if topic == swarm_msgs::topics::TF_TOPIC {
-                    expect_type::<TFMessage>(m)?;
-                    if let Some(tf) = self.decoded::<TFMessage>(m) {
-                        for tr in &tf.transforms {
-                            if let Some(robot) = match_star(pattern, &tr.child_frame_id) {
-                                let v = tr.transform.translation;
-                                self.pose(robot, t, v.x, v.y);
-                            }
+                if topic == TF_TOPIC
+                    && let Some(tf) = self.decoded::<TFMessage>(m)?
+                {
+                    for tr in &tf.transforms {
+                        if let Some(robot) = match_star(pattern, &tr.child_frame_id) {
+                            let v = tr.transform.translation;
+                            seen(t, robot_seen(robot, Some([v.x, v.y, v.z])));
                         }
                     }
                 }
@@ -112,4 +151,85 @@ impl Ingest<'_> {
         }
         Ok(())
     }
+
+    /// Whether messages of `m`'s channel are used: its schema is compared with
+    /// `M`'s the first time the channel is met (a warning when it is not the
+    /// type's); `Some(why not)` when they are not.
+    fn unused<M: RosMessage>(&mut self, m: &MessageRef) -> Option<String> {
+        let c = &m.channel;
+        let known = self.checked.get(c.topic.as_str()).and_then(|all| {
+            all.iter()
+                .find(|k| k.type_name == c.type_name && k.schema == c.schema)
+        });
+        if let Some(k) = known {
+            return k.unused.clone();
+        }
+        let mut unused = None;
+        if c.type_name != M::TYPE_NAME {
+            self.warnings.push(format!(
+                "{}: the channel claims {}, but its schema holds the fields of {}: its messages are read as {}",
+                c.topic,
+                c.type_name,
+                M::TYPE_NAME,
+                M::TYPE_NAME
+            ));
+        } else if let Some(w) =
+            schema::check::<M>(&c.topic, &c.type_name, &c.schema_encoding, &c.schema)
+        {
+            self.warnings.push(w.warning);
+            unused = Some(w.error);
+        }
+        self.checked
+            .entry(c.topic.clone())
+            .or_default()
+            .push(Checked {
+                type_name: c.type_name.clone(),
+                schema: c.schema.clone(),
+                unused: unused.clone(),
+            });
+        unused
+    }
+
+    /// Decodes `m` as `M` (refusing a topic of another type); `None`, counted
+    /// per topic, when its channel is not used or it does not decode.
+    fn decoded<M: RosMessage>(&mut self, m: &MessageRef) -> Result<Option<M>, BagError> {
+        expect_type::<M>(m)?;
+        let why = match self.unused::<M>(m) {
+            None => match decode::<M>(m.data) {
+                Ok(msg) => return Ok(Some(msg)),
+                Err(e) => error_chain(&e),
+            },
+            Some(why) => why,
+        };
+        self.undecodable += 1;
+        let entry = self
+            .undecodable_topics
+            .entry(m.channel.topic.clone())
+            .or_insert_with(|| UndecodableTopic {
+                count: 0,
+                first_error: why,
+            });
+        entry.count += 1;
+        Ok(None)
+    }
+}
+
+/// What a robot's message held: its position, or that it could not be used.
+fn robot_seen(robot: &str, position: Option<[f64; 3]>) -> Seen<'_> {
+    match position {
+        Some(position) => Seen::Pose { robot, position },
+        None => Seen::Unusable { robot },
+    }
+}
+
+/// An error and its causes on one line.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        out.push_str(": ");
+        out.push_str(&c.to_string());
+        cause = c.source();
+    }
+    out
 }

@@ -1,12 +1,46 @@
 //! Ingestion: a bag of recorded poses becomes control-layer demonstrations.
 //!
-//! Each robot's pose is sampled once per control step, a quarter period before
-//! each next goal (`takeoff_s + k * control_period_s - period / 4` after each
-//! `/arena/episode` marker, or after the start of each fixed-length episode when a
-//! bag has no markers), mapped to its grid cell, and
-//! the actions are inferred from consecutive cells. Everything odd is counted in a
-//! [`QualityReport`]: gaps, jumps of more than one cell per step, robots missing
-//! from an episode, NaN or infinite poses, stamps out of order, ambiguous actions.
+//! Each robot's pose is sampled once per control step and mapped to its grid
+//! cell, and the actions are inferred from consecutive cells. A swarm's goals
+//! come on a grid `start + phase + k * period` in every episode; step `k`'s
+//! cell is sampled a quarter period before goal `k` (no earlier than the
+//! episode's start, and no later than its last pose when that pose is at most
+//! half a period short of the nominal end `phase + steps * period`), when the
+//! robots have long arrived and hover. A demonstration has `steps + 1` rows.
+//!
+//! The period, phase and steps ([`RecordingTiming`]) depend on the scenario's
+//! `[episode] timing`:
+//!
+//! - `"pinned"`: `[motion] control_period_s`, `[motion] takeoff_s` (the phase)
+//!   and `[episode] steps` as written; one pass over the bag.
+//! - `"auto"` (the default): a first pass infers the recording's own period,
+//!   phase and steps from the poses ([`timing`]); where the scenario's period is
+//!   within 1 % of the inferred one and its take-off within 0.1 s of the phase,
+//!   the scenario's exact numbers are used ([`TimingOrigin::ScenarioFits`]),
+//!   else the inferred ones ([`TimingOrigin::Inferred`]; the steps may then
+//!   differ from the scenario's, which the report shows); with too few moves to
+//!   infer, the scenario's ([`TimingOrigin::ScenarioFallback`], with a
+//!   warning). The second pass resamples.
+//!
+//! Episodes start at `/arena/episode` markers. Without markers, pinned timing
+//! cuts episodes of fixed length (`takeoff_s + steps * control_period_s`);
+//! auto timing splits where every robot's poses fall silent for more than a
+//! few pose intervals and the robots reappear elsewhere (a silence after which
+//! they are where they were is a dropout), or at a reset (several robots
+//! jumping at once between two poses, far faster than any move), and cuts
+//! fixed lengths with the chosen timing when there is neither. Each episode's
+//! goals are fitted on a grid of its own, from its own start.
+//!
+//! Everything odd is counted in a [`QualityReport`]: gaps, jumps of more than
+//! one cell per step, robots missing from an episode, NaN or infinite poses,
+//! stamps out of order, ambiguous actions, messages that did not decode (per
+//! topic, with the first error). A channel whose stored schema is another
+//! type's than the one it claims (compared leniently: the top-level fields of
+//! the first section) is not used: a warning names it, and its messages count
+//! as undecodable; its robot is then missing from every episode. A channel that
+//! claims another type but whose schema is the one read is read, with a
+//! warning. [`QualityReport::timing`] says how the poses were resampled and how
+//! many samples found every robot hovering.
 //!
 //! Times are the bag's publish times by default ([`Clock::Publish`]): the header
 //! stamp the observer stores there, the clock of whoever measured the pose, so a
@@ -16,26 +50,36 @@
 //! stamped with the episode's start). [`Clock::Log`] uses the receive times
 //! instead, for robots whose clocks disagree.
 //!
-//! By concern: `episodes` splits the stream of poses into episodes, `messages`
-//! decodes each message by topic, `resample` turns an episode's poses into cells
+//! By concern: `messages` decodes each message by topic (and `schema` compares
+//! channel schemas), `scan` is the first pass (and [`survey`], what a recording
+//! tells without a scenario), `plan` chooses the timing, `episodes` splits the
+//! stream of poses into episodes, `resample` turns an episode's poses into cells
 //! and `actions` infers the actions between them; [`QualityReport`] is in
 //! `report`.
 
 mod actions;
 mod episodes;
 mod messages;
+mod plan;
 mod report;
 mod resample;
+mod scan;
+mod schema;
 #[cfg(test)]
 mod tests;
+pub mod timing;
 
 use serde::Serialize;
-use swarm_sim::{Cell, GridMap, Scenario};
+use swarm_sim::{Cell, GridMap, Scenario, Timing};
 
-pub use report::{Gap, QualityReport};
+pub use report::{Gap, QualityReport, UndecodableTopic};
+pub use scan::{Survey, survey};
+pub use timing::{InferredTiming, Lattice, RecordingTiming, TimingOrigin};
 
 use crate::error::BagError;
-use crate::reader::{Bag, Damage, MessageRef};
+use crate::reader::{Bag, Damage};
+use messages::Decoder;
+use plan::Plan;
 
 /// Where robot poses come from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -105,6 +149,9 @@ pub struct Demonstration {
     /// `[step][agent]`: the action that moves between consecutive cells, `None`
     /// where no single action does (a jump).
     pub actions: Vec<Vec<Option<u8>>>,
+    /// `[step][agent]`: true where the agent stayed and a blocked move would
+    /// explain the stay as well (the action cannot be told from the cells).
+    pub ambiguous: Vec<Vec<bool>>,
 }
 
 /// The poses of one episode as they come in.
@@ -145,15 +192,40 @@ struct Ingest<'a> {
     last_seen: Vec<u64>,
     /// A marker whose episode opens at the next stamped message (publish clock).
     pending: Option<u32>,
+    /// The timing, episode boundaries and hover radius to resample with.
+    plan: Plan,
+    /// Boundaries in `plan` passed so far.
+    next_boundary: usize,
+    /// Rows of kept demonstrations, and those at which every robot hovered.
+    rows: u64,
+    hovered_rows: u64,
 }
 
 /// Reads every demonstration of `bag` for `scenario`.
+///
+/// With the scenario's `timing = "auto"` the bag is read twice: first every
+/// pose into a [`timing::TimingEstimator`], then resampled with the timing
+/// chosen from it ([`QualityReport::timing`]); with `"pinned"` once, with the
+/// scenario's numbers.
 pub fn ingest(
     bag: &Bag,
     scenario: &Scenario,
     options: &IngestOptions,
 ) -> Result<(Vec<Demonstration>, QualityReport), BagError> {
-    let mut state = Ingest::new(scenario, options);
-    bag.read(Damage::Refuse, |m: &MessageRef| state.message(m))?;
-    Ok(state.into_results())
+    let plan = match scenario.episode.timing {
+        Timing::Pinned => Plan::pinned(scenario),
+        Timing::Auto => {
+            let fallback = Some(scenario.motion.control_period_s);
+            let first = scan::scan(bag, &options.source, options.clock, fallback)?;
+            Plan::auto(scenario, &first.estimate)
+        }
+    };
+    let mut decoder = Decoder::new(&options.source, options.clock);
+    let mut state = Ingest::new(scenario, options, plan);
+    bag.read(Damage::Refuse, |m| {
+        decoder.visit(m, |t, s| state.seen(t, s))
+    })?;
+    let (demos, mut report) = state.into_results();
+    decoder.into_report(&mut report);
+    Ok((demos, report))
 }

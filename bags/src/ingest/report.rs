@@ -4,6 +4,8 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+use super::timing::RecordingTiming;
+
 /// A stretch without poses from one robot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Gap {
@@ -13,6 +15,15 @@ pub struct Gap {
     pub episode: u32,
     /// Control step whose sample had no pose within the tolerance.
     pub step: usize,
+}
+
+/// Messages of one topic that did not decode as its type.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct UndecodableTopic {
+    /// How many.
+    pub count: u64,
+    /// The first one's decoding error.
+    pub first_error: String,
 }
 
 /// Everything odd that ingestion met.
@@ -44,11 +55,20 @@ pub struct QualityReport {
     pub out_of_order: u64,
     /// Messages that did not decode as their type (skipped).
     pub undecodable: u64,
+    /// The undecodable messages per topic, with the first error.
+    pub undecodable_topics: BTreeMap<String, UndecodableTopic>,
     /// Stays that a blocked move would also explain (the action cannot be told
     /// from the cells); jumps are counted apart.
     pub ambiguous_actions: usize,
     /// Whether `/arena/entities` disagreed with the scenario's fixed cells.
     pub entities_mismatch: bool,
-    /// Whether episodes were split at markers (else by fixed length).
+    /// Whether episodes were split at markers (else at silences and resets, or
+    /// by fixed length).
     pub used_markers: bool,
+    /// The timing the poses were resampled with, and where it came from.
+    pub timing: RecordingTiming,
+    /// What the user should know about the recording, one sentence each: a
+    /// channel whose schema is not the type it claims, a timing that fell back
+    /// to the scenario's, episodes cut by fixed length.
+    pub warnings: Vec<String>,
 }

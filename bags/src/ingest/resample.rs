@@ -6,11 +6,37 @@ use swarm_sim::Cell;
 
 use super::{Demonstration, EpisodeBuffer, Gap, Ingest};
 
+/// A robot's poses within this many ns of a sample (or its neighbouring poses,
+/// if farther) tell whether it hovered there.
+const HOVER_WINDOW_NS: u64 = 100_000_000;
+
+/// One robot's poses: (time ns, x, y), sorted by time.
+type Track = [(u64, f64, f64)];
+
+/// Whether the robot hovered at pose `j`: the poses around it (within
+/// [`HOVER_WINDOW_NS`], and its neighbours within `tolerance` ns) lie within
+/// `radius` metres of it.
+fn hovered(track: &Track, j: usize, radius: f64, tolerance: u64) -> bool {
+    let (tj, xj, yj) = track[j];
+    let near = |k: usize| {
+        let (t, x, y) = track[k];
+        let dt = t.abs_diff(tj);
+        let neighbour = k + 1 == j || k == j + 1;
+        (dt <= HOVER_WINDOW_NS || (neighbour && dt <= tolerance)).then(|| (x - xj).hypot(y - yj))
+    };
+    let before = (0..j).rev().map(near).take_while(Option::is_some).flatten();
+    let after = (j + 1..track.len())
+        .map(near)
+        .take_while(Option::is_some)
+        .flatten();
+    before.chain(after).all(|d| d <= radius)
+}
+
 impl Ingest<'_> {
     /// Turns a finished episode into a demonstration, or counts why not.
     pub(super) fn finish(&mut self, mut buffer: EpisodeBuffer) {
         self.report.episodes_found += 1;
-        let Some(cells) = self.sample_cells(&mut buffer) else {
+        let Some((cells, hovering)) = self.sample_cells(&mut buffer) else {
             return;
         };
         let shared = cells
@@ -21,20 +47,48 @@ impl Ingest<'_> {
             self.report.shared_cells += shared as u64;
             return;
         }
-        let actions = self.infer_actions(&cells);
+        let (actions, ambiguous) = self.infer_actions(&cells);
         self.report.episodes_kept += 1;
+        self.rows += hovering.len() as u64;
+        self.hovered_rows += hovering.iter().filter(|&&h| h).count() as u64;
         self.demos.push(Demonstration {
             episode: buffer.episode,
             cells,
             actions,
+            ambiguous,
         });
     }
 
-    /// The cells of every agent at every control step, `[step][agent]`; `None`
-    /// (after reporting what is missing) when a robot or a sample is.
-    fn sample_cells(&mut self, buffer: &mut EpisodeBuffer) -> Option<Vec<Vec<Cell>>> {
+    /// When each step's cell is sampled, ns: a quarter period before its goal,
+    /// no earlier than the episode's start, and no later than the episode's last
+    /// pose when that pose is at most half a period short of the nominal end.
+    fn sample_times(&self, buffer: &EpisodeBuffer) -> Vec<u64> {
+        let t = &self.plan.timing;
+        let (period, phase) = (t.control_period_s, t.phase_s);
+        let lead = 0.25 * period;
+        let nominal_end = phase + f64::from(t.steps) * period;
+        let last = buffer.poses.iter().flatten().map(|p| p.0).max();
+        let complete_last = last.filter(|&l| {
+            l.saturating_sub(buffer.start_ns) as f64 / 1e9 >= nominal_end - 0.5 * period
+        });
+        (0..=t.steps)
+            .map(|step| {
+                let s = (phase + f64::from(step) * period - lead).max(0.0);
+                let at = buffer.start_ns.saturating_add((s * 1e9).round() as u64);
+                match complete_last {
+                    Some(l) if at > l => l,
+                    _ => at,
+                }
+            })
+            .collect()
+    }
+
+    /// The cells of every agent at every control step, `[step][agent]`, and
+    /// per step whether every robot hovered; `None` (after reporting what is
+    /// missing) when a robot or a sample is.
+    fn sample_cells(&mut self, buffer: &mut EpisodeBuffer) -> Option<(Vec<Vec<Cell>>, Vec<bool>)> {
         let n = self.scenario.n_agents();
-        let steps = self.scenario.episode.steps as usize;
+        let times = self.sample_times(buffer);
         let robots = self.robots_in_order();
         let mut ok = robots.len() >= n;
         if robots.len() < n {
@@ -44,7 +98,8 @@ impl Ingest<'_> {
                     .push((buffer.episode, format!("agent {k} (no robot)")));
             }
         }
-        let mut cells = vec![vec![Cell::new(0, 0); n]; steps + 1];
+        let mut cells = vec![vec![Cell::new(0, 0); n]; times.len()];
+        let mut hovering = vec![true; times.len()];
         for (agent, (index, name)) in robots.iter().take(n).enumerate() {
             let mut track = buffer
                 .poses
@@ -59,46 +114,52 @@ impl Ingest<'_> {
                 continue;
             }
             track.sort_by_key(|p| p.0);
-            ok &= self.sample_track(&track, buffer, name, agent, &mut cells);
+            let column = Column {
+                episode: buffer.episode,
+                name,
+                agent,
+            };
+            ok &= self.sample_track(&track, &times, &column, &mut cells, &mut hovering);
         }
-        ok.then_some(cells)
+        ok.then_some((cells, hovering))
     }
 
-    /// Fills column `agent` of `cells` from one robot's poses (sorted by time),
-    /// sampling a quarter period before each next goal, when the drone has long
-    /// arrived and hovers; returns whether every sample had a pose within the
-    /// tolerance, reporting a gap for each that had none.
+    /// Fills column `agent` of `cells` from one robot's poses (sorted by time)
+    /// at the sample `times`, and clears `hovering` where the robot moved;
+    /// returns whether every sample had a pose within the tolerance, reporting
+    /// a gap for each that had none.
     fn sample_track(
         &mut self,
-        track: &[(u64, f64, f64)],
-        buffer: &EpisodeBuffer,
-        name: &str,
-        agent: usize,
+        track: &Track,
+        times: &[u64],
+        column: &Column<'_>,
         cells: &mut [Vec<Cell>],
+        hovering: &mut [bool],
     ) -> bool {
-        let m = &self.scenario.motion;
         let tolerance = (self.options.tolerance_s * 1e9) as u64;
-        let lead = (0.25 * m.control_period_s).min(0.5 * m.takeoff_s);
+        let radius = self.plan.hover_radius_m;
         let mut ok = true;
         let mut cursor = 0;
-        for (step, row) in cells.iter_mut().enumerate() {
-            let at = buffer.start_ns
-                + ((m.takeoff_s + step as f64 * m.control_period_s - lead) * 1e9).round() as u64;
+        for (step, (&at, row)) in times.iter().zip(cells.iter_mut()).enumerate() {
             while cursor + 1 < track.len() && track[cursor + 1].0 <= at {
                 cursor += 1;
             }
             let nearest = [cursor, cursor + 1]
                 .into_iter()
-                .filter_map(|k| track.get(k))
-                .min_by_key(|p| p.0.abs_diff(at));
-            match nearest.filter(|p| p.0.abs_diff(at) <= tolerance) {
-                Some(&(_, x, y)) => {
-                    row[agent] = self.map.cell_of(x, y).unwrap_or(Cell::new(0, 0));
+                .filter(|&k| k < track.len())
+                .min_by_key(|&k| track[k].0.abs_diff(at));
+            match nearest.filter(|&k| track[k].0.abs_diff(at) <= tolerance) {
+                Some(k) => {
+                    let (_, x, y) = track[k];
+                    row[column.agent] = self.map.cell_of(x, y).unwrap_or(Cell::new(0, 0));
+                    if !hovered(track, k, radius, tolerance) {
+                        hovering[step] = false;
+                    }
                 }
                 None => {
                     self.report.gaps.push(Gap {
-                        robot: name.to_string(),
-                        episode: buffer.episode,
+                        robot: column.name.to_string(),
+                        episode: column.episode,
                         step,
                     });
                     ok = false;
@@ -107,4 +168,11 @@ impl Ingest<'_> {
         }
         ok
     }
+}
+
+/// Which column of an episode's cells a robot fills.
+struct Column<'n> {
+    episode: u32,
+    name: &'n str,
+    agent: usize,
 }

@@ -1,12 +1,13 @@
-//! `swarmtwin bag info`, `bag check`, `bag recover` and `demos`, and loading
-//! demonstrations from bags for the other commands.
+//! `swarmtwin bag info`, `bag recover` and `demos`, and loading demonstrations
+//! from bags for the other commands (`bag check` is in `bag_check`).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde::Serialize;
 use swarm_bags::{
-    Bag, Damage, IngestOptions, PoolRecorder, PoseSource, QualityReport, WriterOptions, ingest,
+    Bag, IngestOptions, PoolRecorder, PoseSource, QualityReport, RecordingTiming, WriterOptions,
+    ingest,
 };
 use swarm_sim::Scenario;
 
@@ -18,19 +19,6 @@ pub struct InfoSettings {
     /// A rosbag2 folder or a single .mcap file.
     pub bag: PathBuf,
     /// Print one JSON object instead of a table.
-    pub json: bool,
-}
-
-/// What `swarmtwin bag check` checks.
-#[derive(Debug, Clone)]
-pub struct CheckSettings {
-    /// A rosbag2 folder or a single .mcap file.
-    pub bag: PathBuf,
-    /// The scenario the bag was recorded in.
-    pub scenario: String,
-    /// Where robot poses come from.
-    pub source: PoseSource,
-    /// Print one JSON object instead of a report.
     pub json: bool,
 }
 
@@ -174,23 +162,7 @@ pub fn recover(args: &RecoverSettings) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What `bag check --json` prints.
-#[derive(Debug, Serialize)]
-pub struct CheckReport {
-    /// The bag.
-    pub bag: String,
-    /// Messages read (every record's CRC checked).
-    pub messages: u64,
-    /// Demonstrations that ingestion produced.
-    pub demonstrations: usize,
-    /// SHA-256 of the demonstrations' cells (JSON), to compare two bags of the
-    /// same trajectories recorded by different tools.
-    pub demonstrations_digest: String,
-    /// The quality report.
-    pub quality: QualityReport,
-}
-
-fn no_robots(bag_path: &Path, options: &IngestOptions) -> anyhow::Error {
+pub(crate) fn no_robots(bag_path: &Path, options: &IngestOptions) -> anyhow::Error {
     anyhow::anyhow!(
         "{}: no robot poses found (looked for {}); name the robots' topics with --topics, --tf or --odom",
         bag_path.display(),
@@ -202,126 +174,82 @@ fn no_robots(bag_path: &Path, options: &IngestOptions) -> anyhow::Error {
     )
 }
 
+/// The demonstrations of bags and the timing each bag was read with.
+#[derive(Debug, Clone, Default)]
+pub struct Recordings {
+    /// Every demonstration's cells, `[demo][step][agent]`, the bags in order.
+    pub tracks: Vec<swarm_sim::Track>,
+    /// Per bag: its path and the control period, phase and episode length its
+    /// poses were resampled with (what a model card records).
+    pub timing: Vec<(String, RecordingTiming)>,
+}
+
 /// The demonstrations of `bags` for `scenario`, refusing a bag without robots,
-/// without a complete episode, or recorded around other fixed entities.
+/// without a complete episode, recorded around other fixed entities, or whose
+/// episodes are not the scenario's length.
+pub fn load_recordings(
+    bags: &[PathBuf],
+    scenario: &Scenario,
+    source: &PoseSource,
+) -> anyhow::Result<Recordings> {
+    let options = ingest_options(source)?;
+    let mut out = Recordings::default();
+    for path in bags {
+        let bag = Bag::open(path)?;
+        let (found, quality) = ingest(&bag, scenario, &options)
+            .with_context(|| format!("ingesting {}", path.display()))?;
+        usable(path, scenario, &options, &quality, found.len())?;
+        out.tracks.extend(found.into_iter().map(|d| d.cells));
+        out.timing
+            .push((path.display().to_string(), quality.timing));
+    }
+    Ok(out)
+}
+
+/// The demonstrations' cells of `bags` for `scenario` ([`load_recordings`]).
 pub fn load_demonstrations(
     bags: &[PathBuf],
     scenario: &Scenario,
     source: &PoseSource,
 ) -> anyhow::Result<Vec<swarm_sim::Track>> {
-    let options = ingest_options(source)?;
-    let mut demos = Vec::new();
-    for path in bags {
-        let bag = Bag::open(path)?;
-        let (found, quality) = ingest(&bag, scenario, &options)
-            .with_context(|| format!("ingesting {}", path.display()))?;
-        if quality.robots.is_empty() {
-            return Err(no_robots(path, &options));
-        }
-        if quality.entities_mismatch {
-            anyhow::bail!(
-                "{}: its /arena/entities are not the fixed cells of scenario `{}`; was it recorded in another scenario? (see `swarmtwin bag check`)",
-                path.display(),
-                scenario.name
-            );
-        }
-        if found.is_empty() {
-            anyhow::bail!(
-                "{}: no complete demonstration ({} episodes found, {} gaps, {} off the arena, {} shared cells); see `swarmtwin bag check`",
-                path.display(),
-                quality.episodes_found,
-                quality.gaps.len(),
-                quality.off_arena,
-                quality.shared_cells
-            );
-        }
-        demos.extend(found.into_iter().map(|d| d.cells));
-    }
-    Ok(demos)
+    Ok(load_recordings(bags, scenario, source)?.tracks)
 }
 
-/// Checks a bag: every record readable, and ingestion's quality report.
-pub fn check_bag(
-    bag_path: &Path,
+/// Refuses what ingestion found in `path` when it cannot serve as
+/// demonstrations of `scenario`, saying why and what to do.
+fn usable(
+    path: &Path,
     scenario: &Scenario,
-    source: &PoseSource,
-) -> anyhow::Result<CheckReport> {
-    let bag = Bag::open(bag_path)?;
-    let messages = bag.read(Damage::Refuse, |_| Ok(()))?.messages;
-    let options = ingest_options(source)?;
-    let (demos, quality) = ingest(&bag, scenario, &options)?;
+    options: &IngestOptions,
+    quality: &QualityReport,
+    found: usize,
+) -> anyhow::Result<()> {
     if quality.robots.is_empty() {
-        return Err(no_robots(bag_path, &options));
+        return Err(no_robots(path, options));
     }
-    Ok(CheckReport {
-        bag: bag_path.display().to_string(),
-        messages,
-        demonstrations: demos.len(),
-        demonstrations_digest: swarm_learn::model::content_hash(
-            serde_json::to_string(&demos.iter().map(|d| &d.cells).collect::<Vec<_>>())?.as_bytes(),
-        ),
-        quality,
-    })
-}
-
-/// `swarmtwin bag check`.
-pub fn check(args: &CheckSettings) -> anyhow::Result<()> {
-    let scenario = Scenario::resolve(&args.scenario)?;
-    let r = check_bag(&args.bag, &scenario, &args.source)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&r)?);
-        return Ok(());
-    }
-    let q = &r.quality;
-    println!(
-        "{}: {} messages, every record readable and its CRC sound",
-        r.bag, r.messages
-    );
-    println!(
-        "robots: {}",
-        q.poses_per_robot
-            .iter()
-            .map(|(robot, n)| format!("{robot} ({n} poses)"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    println!(
-        "episodes: {} found ({}), {} complete demonstrations",
-        q.episodes_found,
-        if q.used_markers {
-            "split at /arena/episode"
-        } else {
-            "fixed length, no markers"
-        },
-        q.episodes_kept
-    );
-    println!(
-        "gaps: {}  jumps: {}  missing robots: {}  extra robots: {}  off the arena: {}  shared cells: {}  non-finite poses: {}  out-of-order stamps: {}  undecodable: {}  ambiguous actions: {}{}",
-        q.gaps.len(),
-        q.jumps,
-        q.missing_robots.len(),
-        q.extra_robots,
-        q.off_arena,
-        q.shared_cells,
-        q.non_finite,
-        q.out_of_order,
-        q.undecodable,
-        q.ambiguous_actions,
-        if q.entities_mismatch {
-            "  /arena/entities differs from the scenario!"
-        } else {
-            ""
-        }
-    );
-    if q.ambiguous_actions > 0 {
-        println!(
-            "(ambiguous actions are stays that a blocked move would explain as well: normal for a swarm that clusters; not an error)"
+    if quality.entities_mismatch {
+        anyhow::bail!(
+            "{}: its /arena/entities are not the fixed cells of scenario `{}`; was it recorded in another scenario? (see `swarmtwin bag check`, or write a scenario for this swarm with `swarmtwin scenario from-bag`)",
+            path.display(),
+            scenario.name
         );
     }
-    for g in q.gaps.iter().take(10) {
-        println!(
-            "  gap: robot {} episode {} step {}",
-            g.robot, g.episode, g.step
+    if quality.timing.steps != scenario.episode.steps {
+        anyhow::bail!(
+            "{}: its episodes are {} control steps of {:.2} s long, scenario `{}` has {}; write a scenario for this swarm with `swarmtwin scenario from-bag {}`",
+            path.display(),
+            quality.timing.steps,
+            quality.timing.control_period_s,
+            scenario.name,
+            scenario.episode.steps,
+            path.display()
+        );
+    }
+    if found == 0 {
+        anyhow::bail!(
+            "{}: {}; see `swarmtwin bag check`",
+            path.display(),
+            crate::bag_check::why_none(quality)
         );
     }
     Ok(())

@@ -1,9 +1,18 @@
 //! `swarmtwin eval`: a model's true episode return over many episodes, beside the
-//! random swarm and the scenario's expert on the same initial states.
+//! random swarm, the recorded (observed) swarm of `--bag` and an expert that fits
+//! the scenario, all on the same initial states.
+//!
+//! Normalised returns put the random swarm at 0. The yardstick (the 1) is the
+//! expert where one fits (`--expert`, or the shipped expert of the scenario's name
+//! whose card fits it), else the observed swarm: a user's own scenario has no
+//! expert, and the swarm it recorded is the reference it has. Both scales are
+//! reported where both exist ([`yardstick`]).
+
+pub mod yardstick;
 
 use serde::Serialize;
 use swarm_learn::distance::{FeatureReference, demonstration_rows};
-use swarm_learn::eval::{NeuralPolicy, normalized};
+use swarm_learn::eval::NeuralPolicy;
 use swarm_learn::model::PolicyModel;
 use swarm_sim::stats::mean;
 use swarm_sim::{Episode, Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
@@ -13,8 +22,12 @@ use std::path::PathBuf;
 use swarm_bags::PoseSource;
 
 use crate::model_io::load_model;
-use crate::shipped;
 use crate::sim::{ReturnStats, episode_returns as returns};
+
+pub use yardstick::{
+    Normalized, Yardstick, demonstration_returns, fitting_expert, observed_on_starts,
+    observed_over_all,
+};
 
 /// Where evaluation episodes start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,12 +59,15 @@ pub struct Settings {
     pub episodes: u32,
     /// Where episodes start.
     pub init: InitFrom,
-    /// Demonstrations: their initial states for [`InitFrom::Dataset`], and each
-    /// swarm's behaviour distance to them.
+    /// Demonstrations: their initial states for [`InitFrom::Dataset`], the
+    /// observed swarm's return, and each swarm's behaviour distance to them.
     pub bag: Option<PathBuf>,
+    /// Where the bag's robot poses come from.
+    pub source: PoseSource,
     /// Seed of the initial states.
     pub seed: u64,
-    /// The expert to normalise against (default: the shipped one).
+    /// The expert to normalise against (default: the shipped one, where it fits
+    /// the scenario).
     pub expert: Option<PathBuf>,
     /// Print one JSON object instead of a table.
     pub json: bool,
@@ -77,14 +93,31 @@ pub struct EvalReport {
     pub stats: ReturnStats,
     /// Every episode's return.
     pub returns: Vec<f64>,
-    /// The random swarm's mean return on the same initial states.
+    /// The random swarm's mean return on the same initial states (the 0).
     pub random_mean_return: f64,
-    /// The expert's mean return on the same initial states.
-    pub expert_mean_return: f64,
-    /// Which expert.
-    pub expert: String,
-    /// `(model - random) / (expert - random)` of the means.
+    /// The expert's mean return on the same initial states (`null` where no
+    /// expert fits the scenario).
+    pub expert_mean_return: Option<f64>,
+    /// Which expert (`null` where none fits).
+    pub expert: Option<String>,
+    /// With `--bag`: the observed swarm's mean true return, scored from the
+    /// bag's cells. From dataset starts, episode `k`'s is the return of the
+    /// demonstration it starts from; from random starts, the mean over the bag's
+    /// demonstrations on their own starts (`observed_same_starts` says which).
+    pub observed_mean_return: Option<f64>,
+    /// Whether `observed_mean_return` is over the very starts the episodes flew
+    /// from (`--init dataset`) rather than the bag's own (`--init random`).
+    pub observed_same_starts: Option<bool>,
+    /// What `normalized` is measured against: `expert` where one fits, else
+    /// `observed`.
+    pub yardstick: Yardstick,
+    /// `(model - random) / (yardstick - random)` of the means: against the
+    /// expert where one fits, else against the observed swarm.
     pub normalized: Option<f64>,
+    /// `(model - random) / (expert - random)`; `null` where no expert fits.
+    pub normalized_expert: Option<f64>,
+    /// `(model - random) / (observed - random)`; `null` without `--bag`.
+    pub normalized_observed: Option<f64>,
     /// With `--bag`: each swarm's behaviour distance to the bag's demonstrations.
     pub feature_distance: Option<Distances>,
 }
@@ -94,11 +127,10 @@ fn bag_demos(args: &Settings, scenario: &Scenario) -> anyhow::Result<Option<Vec<
     let Some(bag) = &args.bag else {
         return Ok(None);
     };
-    let source = PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
     Ok(Some(crate::bags_cmd::load_demonstrations(
         std::slice::from_ref(bag),
         scenario,
-        &source,
+        &args.source,
     )?))
 }
 
@@ -115,19 +147,47 @@ fn init_of(init: InitFrom, demos: Option<&Vec<Track>>) -> anyhow::Result<Init> {
     })
 }
 
-/// The expert to normalise against and its name: `--expert` or the shipped one.
-fn expert_of(args: &Settings, scenario: &Scenario) -> anyhow::Result<(PolicyModel, String)> {
-    let (expert, expert_name) = match &args.expert {
-        Some(dir) => (load_model(dir)?, dir.display().to_string()),
-        None => shipped::expert(&scenario.name)?,
+/// The expert to normalise against and its name: `--expert` (which must fit),
+/// else the shipped one where it fits; none without one when there is a bag to
+/// normalise against instead.
+fn expert_of(
+    args: &Settings,
+    scenario: &Scenario,
+    has_bag: bool,
+) -> anyhow::Result<Option<(PolicyModel, String)>> {
+    let Some(dir) = &args.expert else {
+        return match fitting_expert(scenario) {
+            Ok(found) => Ok(Some(found)),
+            Err(_) if has_bag => Ok(None),
+            Err(why) => anyhow::bail!(
+                "no shipped expert fits scenario {} ({why}); pass --bag BAG to normalise against the recorded swarm, or --expert DIR",
+                args.scenario
+            ),
+        };
     };
+    let (expert, expert_name) = (load_model(dir)?, dir.display().to_string());
     if let Err(e) = expert.check(scenario) {
         anyhow::bail!(
             "the expert to normalise against ({expert_name}) does not fit {}: {e}; pass one that does with --expert DIR",
             args.scenario
         );
     }
-    Ok((expert, expert_name))
+    Ok(Some((expert, expert_name)))
+}
+
+/// The observed swarm's mean return on the starts `episodes` episodes fly from
+/// (`init`), from the demonstrations' true returns.
+fn observed_mean(
+    scenario: &Scenario,
+    demos: &[Track],
+    init: InitFrom,
+    episodes: usize,
+) -> anyhow::Result<Option<f64>> {
+    let returns = demonstration_returns(scenario, demos)?;
+    Ok(match init {
+        InitFrom::Dataset => observed_on_starts(&returns, episodes),
+        InitFrom::Random => observed_over_all(&returns),
+    })
 }
 
 /// Evaluates as `args` says.
@@ -137,8 +197,12 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
     model.check(&scenario)?;
     let demos = bag_demos(args, &scenario)?;
     let init = init_of(args.init, demos.as_ref())?;
-    let (expert, expert_name) = expert_of(args, &scenario)?;
+    let expert = expert_of(args, &scenario, demos.is_some())?;
     let episodes = args.episodes as usize;
+    let observed = match &demos {
+        Some(d) => observed_mean(&scenario, d, args.init, episodes)?,
+        None => None,
+    };
     // Each swarm flies once; with a bag its cells are kept for the distance too.
     let record = demos.is_some();
     let fly = |policy: &mut dyn Policy| -> anyhow::Result<Vec<Episode>> {
@@ -155,23 +219,24 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
             None => Ok(out),
         }
     };
-    let (ours_eps, theirs_eps) = (fly_model(&model)?, fly_model(&expert)?);
+    let ours_eps = fly_model(&model)?;
+    let theirs_eps = expert.as_ref().map(|(m, _)| fly_model(m)).transpose()?;
     let random_eps = fly(&mut RandomPolicy)?;
-    let (ours, theirs, random) = (
-        returns(&ours_eps),
-        returns(&theirs_eps),
-        returns(&random_eps),
-    );
+    let (ours, random) = (returns(&ours_eps), returns(&random_eps));
     let distances = match &demos {
         Some(demos) => Some(distances(
             &scenario,
             demos,
-            [&ours_eps, &theirs_eps, &random_eps],
+            &ours_eps,
+            theirs_eps.as_deref(),
+            &random_eps,
         )?),
         None => None,
     };
     let stats = ReturnStats::of(&ours)?;
-    let (random_mean, expert_mean) = (mean(&random), mean(&theirs));
+    let random_mean = mean(&random);
+    let expert_mean = theirs_eps.as_deref().map(|e| mean(&returns(e)));
+    let scaled = Normalized::of(stats.mean_return, random_mean, expert_mean, observed);
     Ok(EvalReport {
         scenario: scenario.name.clone(),
         model: args.model.display().to_string(),
@@ -183,18 +248,25 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
         returns: ours,
         random_mean_return: random_mean,
         expert_mean_return: expert_mean,
-        expert: expert_name,
-        normalized: normalized(stats.mean_return, random_mean, expert_mean),
+        expert: expert.map(|(_, name)| name),
+        observed_mean_return: observed,
+        observed_same_starts: observed.map(|_| args.init == InitFrom::Dataset),
+        yardstick: scaled.yardstick,
+        normalized: scaled.chosen(),
+        normalized_expert: scaled.expert,
+        normalized_observed: scaled.observed,
         feature_distance: distances,
     })
 }
 
 /// Each swarm's behaviour distance to the bag's demonstrations, from the
-/// episodes it flew (model, expert, random; cells recorded).
+/// episodes it flew (cells recorded).
 fn distances(
     scenario: &Scenario,
     demos: &[Track],
-    flown: [&[Episode]; 3],
+    model: &[Episode],
+    expert: Option<&[Episode]>,
+    random: &[Episode],
 ) -> anyhow::Result<Distances> {
     let rows = demonstration_rows(scenario, demos)?;
     let reference = FeatureReference::new(&rows, 2 * scenario.feature_dim(), 0)?;
@@ -203,9 +275,9 @@ fn distances(
         Ok(reference.distance(&demonstration_rows(scenario, &tracks)?)?)
     };
     Ok(Distances {
-        model: of(flown[0])?,
-        expert: of(flown[1])?,
-        random: of(flown[2])?,
+        model: of(model)?,
+        expert: expert.map(of).transpose()?,
+        random: of(random)?,
     })
 }
 
@@ -215,8 +287,8 @@ fn distances(
 pub struct Distances {
     /// The model's swarm.
     pub model: f64,
-    /// The expert's swarm.
-    pub expert: f64,
+    /// The expert's swarm (`null` where no expert fits).
+    pub expert: Option<f64>,
     /// The random swarm.
     pub random: f64,
 }
@@ -226,26 +298,83 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
     let r = evaluate(args)?;
     if args.json {
         println!("{}", serde_json::to_string(&r)?);
-        return Ok(());
-    }
-    println!(
-        "{} ({}) in {}: {} episodes from {} starts, seed {}",
-        r.model, r.algorithm, r.scenario, r.episodes, r.init, r.seed
-    );
-    println!("{}", r.stats.line());
-    println!(
-        "random swarm {:.3}, expert {:.3} ({}): normalised {}",
-        r.random_mean_return,
-        r.expert_mean_return,
-        r.expert,
-        r.normalized
-            .map_or("undefined (expert = random)".into(), |n| format!("{n:.3}"))
-    );
-    if let Some(d) = r.feature_distance {
-        println!(
-            "behaviour distance to the bag's demonstrations: model {:.4}, expert {:.4}, random {:.4}",
-            d.model, d.expert, d.random
-        );
+    } else {
+        print!("{}", text(&r));
     }
     Ok(())
 }
+
+/// The table `eval` prints: each swarm's mean return, normalised against the
+/// expert and against the observed swarm, and which yardstick leads.
+pub fn text(r: &EvalReport) -> String {
+    use std::fmt::Write as _;
+    // `+ 0.0` prints the random swarm's -0 against a yardstick below it as 0.
+    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{:.3}", v + 0.0));
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} ({}) in {}: {} episodes from {} starts, seed {}",
+        r.model, r.algorithm, r.scenario, r.episodes, r.init, r.seed
+    );
+    let _ = writeln!(out, "{}", r.stats.line());
+    let _ = writeln!(
+        out,
+        "  {:<10} {:>12} {:>10} {:>12}",
+        "swarm", "mean return", "vs expert", "vs observed"
+    );
+    let (random, expert, observed) = (
+        r.random_mean_return,
+        r.expert_mean_return,
+        r.observed_mean_return,
+    );
+    let rows = [
+        ("model", Some(r.stats.mean_return)),
+        ("random", Some(random)),
+        ("observed", observed),
+        ("expert", expert),
+    ];
+    for (name, value) in rows {
+        let scaled = value.map(|v| Normalized::of(v, random, expert, observed));
+        let _ = writeln!(
+            out,
+            "  {name:<10} {:>12} {:>10} {:>12}",
+            f(value),
+            f(scaled.and_then(|s| s.expert)),
+            f(scaled.and_then(|s| s.observed))
+        );
+    }
+    let _ = writeln!(out, "  {}", yardstick_note(r));
+    if let Some(d) = r.feature_distance {
+        let _ = writeln!(
+            out,
+            "behaviour distance to the bag's demonstrations: model {:.4}, expert {}, random {:.4}",
+            d.model,
+            d.expert.map_or("n/a".to_string(), |v| format!("{v:.4}")),
+            d.random
+        );
+    }
+    out
+}
+
+/// What `normalized` is measured against, and over which starts the observed
+/// swarm was scored: two lines.
+fn yardstick_note(r: &EvalReport) -> String {
+    let lead = match (&r.expert, r.yardstick) {
+        (Some(e), Yardstick::Expert) => format!("yardstick: the expert {e} (random 0, expert 1)"),
+        _ => format!(
+            "yardstick: the recorded swarm (random 0, observed 1): no expert fits {}",
+            r.scenario
+        ),
+    };
+    let observed = match r.observed_same_starts {
+        Some(true) => "observed: the bag's demonstrations the episodes start from",
+        Some(false) => {
+            "observed: the bag's demonstrations on their own starts (the episodes start from random cells)"
+        }
+        None => "observed: n/a without --bag",
+    };
+    format!("{lead}\n  {observed}")
+}
+
+#[cfg(test)]
+mod tests;

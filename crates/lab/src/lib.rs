@@ -8,6 +8,8 @@
 //! onto one) and either prints its report or returns it. Nothing here opens a DDS
 //! socket; the nodes under `nodes/` build on these functions.
 
+pub mod bag_check;
+pub mod bag_export;
 pub mod bags_cmd;
 pub mod bench;
 pub mod controller;
@@ -18,6 +20,7 @@ pub mod model_io;
 pub mod plot;
 mod progress;
 pub mod reconstruct;
+pub mod scenario_cmd;
 pub mod shipped;
 pub mod sim;
 pub mod train;

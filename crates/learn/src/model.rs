@@ -117,7 +117,9 @@ pub fn scenario_fingerprint(scenario: &Scenario) -> String {
         "grid": scenario.grid,
         "agents": scenario.agents,
         "entities": scenario.entities,
-        "episode": scenario.episode,
+        // `[episode] timing` only says how bags are read: the fingerprint keeps
+        // `{"steps": steps}` alone, as every shipped model's card was made with.
+        "episode": { "steps": scenario.episode.steps },
         "features": scenario.features,
         "reward": scenario.reward,
     });
@@ -362,5 +364,23 @@ impl PolicyModel {
     /// The actor networks: one shared, or one per agent.
     pub fn actors(&self) -> &[Mlp] {
         &self.actors
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fingerprint every shipped model's card was made with: a scenario's
+    /// `[episode]` enters it as `{"steps": steps}` alone, so settings that only
+    /// change how bags are read leave it as it was.
+    #[test]
+    fn fingerprint_of_the_builtin_aggregation_is_unchanged() {
+        let mut scenario = Scenario::resolve("aggregation").unwrap();
+        assert_eq!(scenario_fingerprint(&scenario), "sha256:0de23280654d894d");
+        scenario.episode.timing = swarm_sim::Timing::Pinned;
+        assert_eq!(scenario_fingerprint(&scenario), "sha256:0de23280654d894d");
+        scenario.episode.steps = 51;
+        assert_ne!(scenario_fingerprint(&scenario), "sha256:0de23280654d894d");
     }
 }

@@ -10,14 +10,15 @@ mod settings;
 
 use std::process::ExitCode;
 
-use args::{BagCommand, Cli, Command, ExperimentCommand};
+use args::{BagCommand, Cli, Command, ExperimentCommand, ScenarioCommand};
 
 /// Exit code for errors in the user's input or environment.
 pub const EXIT_ERROR: u8 = 1;
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    use swarm_lab::{bags_cmd, eval, experiment, reconstruct, sim, train};
+    use swarm_lab::{bag_check, bag_export, bags_cmd, eval, experiment, reconstruct};
+    use swarm_lab::{scenario_cmd, sim, train};
     match cli.command {
         Command::Sim(args) => sim::run(&args.into()),
         Command::Bench(args) => bench::run(&args),
@@ -25,8 +26,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Swarm(args) => swarm_blackbox::run(&args.into()),
         Command::Observe(args) => swarm_observer::run(&args.into()),
         Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args.into()),
-        Command::Bag(BagCommand::Check(args)) => bags_cmd::check(&args.into()),
+        Command::Bag(BagCommand::Check(args)) => bag_check::check(&args.into()),
         Command::Bag(BagCommand::Recover(args)) => bags_cmd::recover(&args.into()),
+        Command::Bag(BagCommand::Export(args)) => bag_export::export(&args.into()),
+        Command::Scenario(ScenarioCommand::FromBag(args)) => scenario_cmd::from_bag(&args.into()),
         Command::Reconstruct(args) => reconstruct::run(&args.into()),
         Command::Replay(args) => swarm_replay::run(&args.into()),
         Command::Twin(args) => swarm_twin::run(&args.into()),

@@ -3,12 +3,15 @@
 
 use swarm_bags::PoseSource;
 use swarm_lab::reconstruct::{Algo as LabAlgo, Preset as LabPreset};
-use swarm_lab::{Controller, bags_cmd, eval, experiment, reconstruct, sim, train};
+use swarm_lab::{
+    Controller, bag_check, bag_export, bags_cmd, eval, experiment, reconstruct, scenario_cmd, sim,
+    train,
+};
 
 use crate::args::{
-    Algo, BagCheckArgs, BagInfoArgs, BagRecoverArgs, DemosArgs, EvalArgs, ExperimentArgs, GoalsOut,
-    InitArg, ObserveArgs, PoseSourceArgs, Preset, ReconstructArgs, ReplayArgs, SimArgs, SimPolicy,
-    SwarmArgs, TrainExpertArgs, TwinArgs,
+    Algo, BagCheckArgs, BagExportArgs, BagInfoArgs, BagRecoverArgs, DemosArgs, EvalArgs,
+    ExperimentArgs, GoalsOut, InitArg, ObserveArgs, PoseSourceArgs, Preset, ReconstructArgs,
+    ReplayArgs, ScenarioFromBagArgs, SimArgs, SimPolicy, SwarmArgs, TrainExpertArgs, TwinArgs,
 };
 
 impl From<PoseSourceArgs> for PoseSource {
@@ -128,6 +131,7 @@ impl From<ReplayArgs> for swarm_replay::Settings {
             model: a.model,
             bag: a.bag,
             live: a.live,
+            source: a.source.into(),
             scenario: a.scenario,
             namespace: a.namespace,
             episodes: a.episodes,
@@ -150,13 +154,36 @@ impl From<BagInfoArgs> for bags_cmd::InfoSettings {
     }
 }
 
-impl From<BagCheckArgs> for bags_cmd::CheckSettings {
+impl From<BagCheckArgs> for bag_check::CheckSettings {
     fn from(a: BagCheckArgs) -> Self {
         Self {
             bag: a.bag,
             scenario: a.scenario,
             source: a.source.into(),
             json: a.json,
+        }
+    }
+}
+
+impl From<BagExportArgs> for bag_export::ExportSettings {
+    fn from(a: BagExportArgs) -> Self {
+        Self {
+            bag: a.bag,
+            scenario: a.scenario,
+            source: a.source.into(),
+            out: a.out,
+        }
+    }
+}
+
+impl From<ScenarioFromBagArgs> for scenario_cmd::FromBagSettings {
+    fn from(a: ScenarioFromBagArgs) -> Self {
+        Self {
+            bag: a.bag,
+            source: a.source.into(),
+            out: a.out,
+            name: a.name,
+            grid: a.grid,
         }
     }
 }
@@ -232,6 +259,7 @@ impl From<EvalArgs> for eval::Settings {
             episodes: a.episodes,
             init: a.init.into(),
             bag: a.bag,
+            source: a.source.into(),
             seed: a.seed,
             expert: a.expert,
             json: a.json,

@@ -9,9 +9,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use nalgebra::Vector3;
-use swarm_bags::PoseSource;
 use swarm_learn::model::PolicyModel;
-use swarm_msgs::topics::POSE_PATTERN;
 use swarm_ros as ros;
 use swarm_sim::tracks::{Track, track_return};
 use swarm_sim::{Cell, GridMap, MotionWorld, Scenario};
@@ -35,9 +33,11 @@ pub(crate) fn targets(args: &Settings, scenario: &Scenario) -> anyhow::Result<Ve
     let Some(bag) = &args.bag else {
         return Ok(Vec::new());
     };
-    let source = PoseSource::PoseTopics(POSE_PATTERN.into());
-    let demos =
-        swarm_lab::bags_cmd::load_demonstrations(std::slice::from_ref(bag), scenario, &source)?;
+    let demos = swarm_lab::bags_cmd::load_demonstrations(
+        std::slice::from_ref(bag),
+        scenario,
+        &args.source,
+    )?;
     Ok(demos
         .into_iter()
         .take(args.episodes as usize)

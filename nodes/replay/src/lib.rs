@@ -74,6 +74,8 @@ pub struct Settings {
     pub bag: Option<std::path::PathBuf>,
     /// Fly side by side with the live swarm instead.
     pub live: bool,
+    /// Where the bag's robot poses come from.
+    pub source: swarm_bags::PoseSource,
     /// The scenario (default: the one the model's card names).
     pub scenario: Option<String>,
     /// Namespace of the twin's topics.
@@ -137,6 +139,14 @@ fn model_and_scenario(args: &Settings) -> anyhow::Result<(PolicyModel, Scenario)
 /// Flies the replay and writes the report folder: `report.json`, the figures,
 /// `summary.md`.
 fn replay(args: &Settings) -> anyhow::Result<ReplayReport> {
+    let default_source =
+        swarm_bags::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
+    if args.live && args.source != default_source {
+        anyhow::bail!(
+            "--live follows the swarm on {}; --topics, --tf and --odom name the robots of a --bag",
+            swarm_msgs::topics::POSE_PATTERN
+        );
+    }
     let (model, scenario) = model_and_scenario(args)?;
     let ns = namespace(&args.namespace)?;
     let targets = targets(args, &scenario)?;

@@ -1,12 +1,15 @@
 //! What a replay reports: [`ReplayReport`] (what `replay --json` prints and
 //! `report.json` holds, serde both ways), its [`EpisodeReport`]s, the summary
-//! text, and [`summarise`]: the flown tracks against a random swarm and the
-//! shipped expert from the same starts. Pure: no DDS here.
+//! text, and [`summarise`]: the flown tracks against a random swarm, the
+//! observed swarm and the shipped expert (where it fits the scenario) from the
+//! same starts. Normalised returns put the random swarm at 0 and the yardstick
+//! at 1: the shipped expert where it fits, else the observed swarm itself.
+//! Pure: no DDS here.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use swarm_lab::shipped;
-use swarm_learn::eval::{evaluate_model, normalized};
+use swarm_lab::eval::{Normalized, Yardstick, fitting_expert};
+use swarm_learn::eval::evaluate_model;
 use swarm_sim::stats::{mean, percentile};
 use swarm_sim::tracks::{Track, coverage, overlap};
 use swarm_sim::{Cell, Init, RandomPolicy, Scenario, run_episodes};
@@ -74,15 +77,29 @@ pub struct ReplayReport {
     pub observed_mean_return: f64,
     /// The random swarm's mean return from the same starts (the 0 of the scale).
     pub random_mean_return: f64,
-    /// The shipped expert's mean return from the same starts (the 1; none for a
-    /// scenario without a shipped expert).
+    /// The shipped expert's mean return from the same starts (none where no
+    /// shipped expert fits the scenario).
     pub expert_mean_return: Option<f64>,
-    /// The twin's normalised return.
+    /// The 1 of the scale of `twin_normalized` and `observed_normalized`:
+    /// `expert` where the shipped expert fits the scenario, else `observed`.
+    #[serde(default)]
+    pub normalization: Yardstick,
+    /// The twin's normalised return, against `normalization`.
     pub twin_normalized: Option<f64>,
-    /// The observed swarm's normalised return.
+    /// The observed swarm's normalised return, against `normalization` (1 when
+    /// that is the observed swarm itself).
     pub observed_normalized: Option<f64>,
-    /// `twin_normalized / observed_normalized`.
+    /// `twin_normalized / observed_normalized`: the twin's return as a fraction
+    /// of the observed swarm's, both measured from the random swarm's.
     pub return_ratio: Option<f64>,
+    /// The twin's return against the expert: `(twin - random) / (expert -
+    /// random)`; none where no shipped expert fits.
+    #[serde(default)]
+    pub twin_normalized_expert: Option<f64>,
+    /// The twin's return against the observed swarm: `(twin - random) /
+    /// (observed - random)`; none where observed and random score the same.
+    #[serde(default)]
+    pub twin_normalized_observed: Option<f64>,
     /// Feature distance, twin to observed swarm.
     pub feature_distance_twin: Option<f64>,
     /// Feature distance, a random swarm from the same starts to the observed swarm.
@@ -157,12 +174,23 @@ pub fn summary_text(r: &ReplayReport) -> String {
         r.against,
         if r.interrupted { " (interrupted)" } else { "" }
     ));
+    println(format!("  {}", yardstick_line(r)));
     println(format!("  {:<28} {:>10} {:>10}", "", "twin", "random"));
     println(format!(
         "  {:<28} {:>10} {:>10}",
         "normalised return",
         f(r.twin_normalized),
         "0.000"
+    ));
+    let other = match r.normalization {
+        Yardstick::Expert => ("  against the observed swarm", r.twin_normalized_observed),
+        Yardstick::Observed => ("  against the expert", r.twin_normalized_expert),
+    };
+    println(format!(
+        "  {:<28} {:>10} {:>10}",
+        other.0,
+        f(other.1),
+        if other.1.is_some() { "0.000" } else { "n/a" }
     ));
     println(format!(
         "  {:<28} {:>10} {:>10}",
@@ -187,15 +215,30 @@ pub fn summary_text(r: &ReplayReport) -> String {
     out
 }
 
+/// Which yardstick the normalised returns are measured against.
+fn yardstick_line(r: &ReplayReport) -> String {
+    match r.normalization {
+        Yardstick::Expert => {
+            "normalised return: random swarm 0, shipped expert 1 (on the same starts)".into()
+        }
+        Yardstick::Observed => format!(
+            "normalised return: random swarm 0, observed swarm 1 (no shipped expert fits {})",
+            r.scenario
+        ),
+    }
+}
+
 /// The scale's ends from the observed episodes' starts: a random swarm (the 0)
-/// and the shipped expert (the 1).
+/// and the shipped expert where it fits the scenario (a 1).
 struct Baselines {
     random_tracks: Vec<Track>,
     random_mean: f64,
     expert_mean: Option<f64>,
 }
 
-/// A random swarm, then the shipped expert, flown `episodes` times from `init`.
+/// A random swarm, then the shipped expert where it fits `scenario` (a file
+/// may carry a shipped scenario's name and describe another world), flown
+/// `episodes` times from `init`.
 fn baselines(
     scenario: &Scenario,
     episodes: usize,
@@ -210,8 +253,8 @@ fn baselines(
             .map(|e| f64::from(e.episode_return))
             .collect::<Vec<_>>(),
     );
-    // A scenario without a shipped expert has no 1 on the scale.
-    let expert_mean = match shipped::expert(&scenario.name) {
+    // Without a fitting expert the observed swarm is the 1 on the scale.
+    let expert_mean = match fitting_expert(scenario) {
         Ok((expert, _)) => Some(mean(
             &evaluate_model(&expert, scenario, episodes, seed, init)?
                 .iter()
@@ -263,11 +306,10 @@ pub(crate) fn summarise(
     ticks.sort_by(f64::total_cmp);
     let twin_mean = mean_of(&flown.per_episode, |e| e.twin_return);
     let observed_mean = mean_of(&flown.per_episode, |e| e.observed_return);
-    let scaled = |v: f64| {
-        base.expert_mean
-            .and_then(|e| normalized(v, base.random_mean, e))
-    };
-    let (twin_normalized, observed_normalized) = (scaled(twin_mean), scaled(observed_mean));
+    let scaled =
+        |v: f64| Normalized::of(v, base.random_mean, base.expert_mean, Some(observed_mean));
+    let (twin, observed) = (scaled(twin_mean), scaled(observed_mean));
+    let (twin_normalized, observed_normalized) = (twin.chosen(), observed.chosen());
     let observed_cov = coverage(scenario, &flown.observed);
     Ok(ReplayReport {
         scenario: scenario.name.clone(),
@@ -282,9 +324,12 @@ pub(crate) fn summarise(
         observed_mean_return: observed_mean,
         random_mean_return: base.random_mean,
         expert_mean_return: base.expert_mean,
+        normalization: twin.yardstick,
         twin_normalized,
         observed_normalized,
         return_ratio: return_ratio(twin_normalized, observed_normalized),
+        twin_normalized_expert: twin.expert,
+        twin_normalized_observed: twin.observed,
         feature_distance_twin: feature_distance(scenario, &flown.observed, &flown.twin)?,
         feature_distance_random: feature_distance(scenario, &flown.observed, &base.random_tracks)?,
         coverage_overlap_twin: overlap(&observed_cov, &coverage(scenario, &flown.twin)),

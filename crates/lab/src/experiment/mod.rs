@@ -3,7 +3,9 @@
 //! read back (the same path as a live recording), each learner trains, and each
 //! flies 200 episodes from the demonstrations' initial states (the paper's first
 //! setup) and 200 from random ones (its second), beside the expert and the random
-//! swarm on the same starts.
+//! swarm on the same starts. Scores are normalised against the expert that
+//! recorded the demonstrations and, beside that, against the demonstrations
+//! themselves (the observed swarm).
 //!
 //! This module holds the settings, the budget, the learners ([`Arm`]s) and the
 //! loop over scenarios both experiments share; `runner` trains and flies one
@@ -30,7 +32,7 @@ use swarm_sim::Scenario;
 use crate::reconstruct::{Algo, Preset, Recipe};
 
 pub use paper::paper;
-pub use results::{ArmResult, InitResult, Results, ScenarioResult};
+pub use results::{ArmResult, InitResult, ObservedPool, Results, ScenarioResult};
 pub use sweep::sweep;
 
 use runner::Bench;
@@ -190,6 +192,7 @@ fn run_scenarios(
             bench.scenario.name.clone(),
             ScenarioResult {
                 wall_time_s: wall,
+                observed: bench.observed,
                 algorithms,
             },
         );

@@ -1,6 +1,7 @@
 //! One scenario's bench: the demonstration pools (recorded to bags and read
-//! back), the dataset starts, the baselines (expert and random swarm), and the
-//! training and evaluation of one learner over every seed.
+//! back), the dataset starts, the baselines (expert and random swarm), the
+//! observed swarm (the noise-free demonstrations' own returns on the same
+//! starts), and the training and evaluation of one learner over every seed.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -13,8 +14,9 @@ use swarm_learn::model::PolicyModel;
 use swarm_sim::stats::mean;
 use swarm_sim::{Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
 
-use super::results::{ArmResult, InitResult, fmt_opt, std};
+use super::results::{ArmResult, InitResult, ObservedPool, fmt_opt, normalized_seeds, std};
 use super::{Arm, Budget, DEMO_SEED, EVAL_SEED};
+use crate::eval::{demonstration_returns, observed_on_starts, observed_over_all};
 use crate::reconstruct::{Recipe, save_trained, train};
 use crate::sim::episode_returns;
 
@@ -29,6 +31,9 @@ pub(super) struct Bench {
     /// `(dataset, random)` mean returns of expert and random swarm.
     expert_means: (f64, f64),
     random_means: (f64, f64),
+    /// The noise-free demonstrations the dataset starts come from: their mean
+    /// return on the dataset starts and over their own starts.
+    pub(super) observed: ObservedPool,
     pub(super) baseline_rows: Vec<(String, ArmResult)>,
 }
 
@@ -86,6 +91,12 @@ impl Bench {
             .context("the experiment needs the noise-free pool")?;
         let used = &clean[..budget.demos.min(clean.len())];
         let n_used = used.len();
+        let returns = demonstration_returns(&scenario, used)?;
+        let observed = ObservedPool {
+            demonstrations: returns.len(),
+            dataset_mean_return: observed_on_starts(&returns, budget.eval_episodes),
+            random_mean_return: observed_over_all(&returns),
+        };
         let dataset = Init::Dataset(used.iter().filter_map(|d| d.first().cloned()).collect());
         let reference = FeatureReference::new(
             &demonstration_rows(&scenario, used)?,
@@ -100,6 +111,7 @@ impl Bench {
             expert,
             expert_means: (0.0, 0.0),
             random_means: (0.0, 0.0),
+            observed,
             baseline_rows: Vec::new(),
         };
         me.fly_baselines(n_used, budget.eval_episodes)?;
@@ -173,24 +185,32 @@ impl Bench {
     }
 
     fn init_result(&self, runs: &[Vec<f64>], distances: &[f64], dataset: bool) -> InitResult {
-        let (random, expert) = if dataset {
-            (self.random_means.0, self.expert_means.0)
+        let (random, expert, observed) = if dataset {
+            (
+                self.random_means.0,
+                self.expert_means.0,
+                self.observed.dataset_mean_return,
+            )
         } else {
-            (self.random_means.1, self.expert_means.1)
+            (
+                self.random_means.1,
+                self.expert_means.1,
+                self.observed.random_mean_return,
+            )
         };
-        let per_seed: Vec<Option<f64>> = runs
-            .iter()
-            .map(|r| normalized(mean(r), random, expert))
-            .collect();
+        let (normalized_mean, per_seed) = normalized_seeds(runs, random, Some(expert));
+        let (observed_mean, observed_per_seed) = normalized_seeds(runs, random, observed);
         let all: Vec<f64> = runs.concat();
-        let known: Vec<f64> = per_seed.iter().flatten().copied().collect();
         InitResult {
-            normalized_mean: (!known.is_empty()).then(|| mean(&known)),
+            normalized_mean,
             mean_return: mean(&all),
             std_return: std(&all),
             normalized_per_seed: per_seed,
             feature_distance: mean(distances),
             returns: all,
+            observed_mean_return: observed,
+            normalized_observed_mean: observed_mean,
+            normalized_observed_per_seed: observed_per_seed,
         }
     }
 

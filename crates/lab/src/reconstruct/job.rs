@@ -14,7 +14,7 @@ use swarm_sim::Scenario;
 use super::imitate::imitate;
 use super::recipe::{Algo, Recipe};
 use super::trained::{CardInfo, card_data, demos_digest, save_trained};
-use super::{InterruptHandler, ReconstructReport, Settings, ingest_demos, report};
+use super::{InterruptHandler, ReconstructReport, Settings, ingest_demos, report, source_card};
 use crate::model_io::CARD;
 
 /// What a checkpointing run was asked to do, saved as `job.json` beside the
@@ -85,9 +85,10 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
     let (checkpoint, curve, job) = crate::model_io::load_magail_checkpoint(run)?;
     let scenario = Scenario::resolve(&job.scenario)?;
     let bags = job.bags.clone();
-    let demos = ingest_demos(&bags, &scenario, &job.source(), job.demos as usize)
+    let recordings = ingest_demos(&bags, &scenario, &job.source(), job.demos as usize)
         .with_context(|| format!("resuming {} needs the bags it started from", run.display()))?;
-    if demos_digest(&demos)? != job.demonstrations_digest {
+    let demos = &recordings.tracks;
+    if demos_digest(demos)? != job.demonstrations_digest {
         bail!(
             "the bags {} no longer hold the demonstrations this run started from; resume needs the same bags",
             bags.iter()
@@ -96,17 +97,16 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
                 .join(", ")
         );
     }
-    let trainer = Magail::resume(&scenario, &demos, &checkpoint)?;
+    let trainer = Magail::resume(&scenario, demos, &checkpoint)?;
     let recipe = Recipe {
         algo: Algo::MaGail,
         imitation: checkpoint.state.config.clone(),
         bc: BcConfig::default(),
         seed: checkpoint.state.seed,
     };
-    let names: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
     let card = CardInfo {
         algo: Algo::MaGail.name(),
-        data: card_data(&demos, serde_json::json!({ "bags": names }))?,
+        data: card_data(demos, source_card(&recordings))?,
         config: serde_json::to_value(&recipe.imitation)?,
     };
     let trained = imitate(

@@ -20,9 +20,9 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, bail};
 use serde::Serialize;
 use swarm_bags::PoseSource;
-use swarm_sim::{Scenario, Track};
+use swarm_sim::Scenario;
 
-use crate::bags_cmd::load_demonstrations;
+use crate::bags_cmd::{Recordings, load_recordings};
 use crate::model_io::CARD;
 
 pub use job::{Checkpointing, ResumeJob};
@@ -135,7 +135,8 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         }
         bags.push(full);
     }
-    let demos = ingest_demos(&bags, &scenario, &args.source, args.demos as usize)?;
+    let recordings = ingest_demos(&bags, &scenario, &args.source, args.demos as usize)?;
+    let demos = &recordings.tracks;
     let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
     let (topics, tf, odom) = ResumeJob::source_fields(&args.source);
     let job = ResumeJob {
@@ -145,15 +146,15 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         topics,
         tf,
         odom,
-        demonstrations_digest: demos_digest(&demos)?,
+        demonstrations_digest: demos_digest(demos)?,
         wall_s: 0.0,
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let trained = train_checkpointed(
         &scenario,
-        &demos,
+        demos,
         &recipe,
-        serde_json::json!({ "bags": bags }),
+        source_card(&recordings),
         false,
         Some(Checkpointing {
             run: out,
@@ -167,21 +168,33 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
     Ok(report(&scenario, args.algo, demos.len(), &trained, out))
 }
 
+/// The first `count` demonstrations of `bags`, and the timing each bag was read
+/// with (the card records it).
 fn ingest_demos(
     bags: &[PathBuf],
     scenario: &Scenario,
     source: &PoseSource,
     count: usize,
-) -> anyhow::Result<Vec<Track>> {
-    let mut demos = load_demonstrations(bags, scenario, source)?;
-    if demos.len() < count {
+) -> anyhow::Result<Recordings> {
+    let mut recordings = load_recordings(bags, scenario, source)?;
+    if recordings.tracks.len() < count {
         eprintln!(
             "reconstruct: the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos); using all of them",
-            demos.len(),
+            recordings.tracks.len(),
         );
     }
-    demos.truncate(count.max(1));
-    Ok(demos)
+    recordings.tracks.truncate(count.max(1));
+    Ok(recordings)
+}
+
+/// The card's account of the data: the bags, and per bag the control period,
+/// phase and episode length its poses were resampled with (and what was
+/// inferred from them).
+pub(super) fn source_card(recordings: &Recordings) -> serde_json::Value {
+    serde_json::json!({
+        "bags": recordings.timing.iter().map(|(bag, _)| bag).collect::<Vec<_>>(),
+        "timing": recordings.timing.iter().map(|(_, t)| t).collect::<Vec<_>>(),
+    })
 }
 
 fn report(

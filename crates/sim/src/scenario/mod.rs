@@ -11,7 +11,9 @@ mod validate;
 
 use serde::{Deserialize, Serialize};
 
-pub use spec::{AgentSpec, EntityKind, EntitySpec, EpisodeSpec, FeatureSpec, GridSpec, RewardSpec};
+pub use spec::{
+    AgentSpec, EntityKind, EntitySpec, EpisodeSpec, FeatureSpec, GridSpec, RewardSpec, Timing,
+};
 
 use crate::env::Cell;
 use crate::motion::MotionConfig;

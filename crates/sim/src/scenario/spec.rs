@@ -74,6 +74,25 @@ pub struct EntitySpec {
 pub struct EpisodeSpec {
     /// Control steps per episode.
     pub steps: u32,
+    /// How ingestion finds a recording's control period, phase and episode
+    /// length (`timing = "auto"` or `"pinned"`; auto when left out).
+    #[serde(default)]
+    pub timing: Timing,
+}
+
+/// How ingestion times a recording's control steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Timing {
+    /// Ingestion infers a recording's control period, phase and episode length
+    /// from the poses, and uses the scenario's own numbers (`[motion]
+    /// control_period_s` and `takeoff_s`, `[episode] steps`) when they fit the
+    /// inferred ones.
+    #[default]
+    Auto,
+    /// Ingestion uses `[motion] control_period_s`, `[motion] takeoff_s` and
+    /// `[episode] steps` as written.
+    Pinned,
 }
 
 /// Cohesion-feature settings.

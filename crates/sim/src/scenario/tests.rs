@@ -78,3 +78,24 @@ fn missing_file_is_named() {
         .to_string();
     assert!(err.contains("/nonexistent/x.toml"), "{err}");
 }
+
+#[test]
+fn timing_is_auto_unless_pinned() {
+    for s in Scenario::builtins().unwrap() {
+        assert_eq!(s.episode.timing, Timing::Auto, "{}", s.name);
+    }
+    let base = BUILTIN[0].1;
+    let pinned = base.replace("steps = 50", "steps = 50\ntiming = \"pinned\"");
+    let s = Scenario::from_toml(&pinned, "pinned.toml").unwrap();
+    assert_eq!(s.episode.timing, Timing::Pinned);
+    let auto = base.replace("steps = 50", "steps = 50\ntiming = \"auto\"");
+    let s = Scenario::from_toml(&auto, "auto.toml").unwrap();
+    assert_eq!(s.episode.timing, Timing::Auto);
+}
+
+#[test]
+fn unknown_timing_is_named() {
+    let err = with(|s| s.replace("steps = 50", "steps = 50\ntiming = \"inferred\""));
+    assert!(err.starts_with("bad.toml:"), "{err}");
+    assert!(err.contains("auto") && err.contains("pinned"), "{err}");
+}

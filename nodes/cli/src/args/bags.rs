@@ -1,13 +1,13 @@
-//! The flags of the bag commands: `bag info`, `bag check`, `bag recover`, and
-//! `demos`, which writes a demonstration pool as a bag; where robot poses come
-//! from in a bag.
+//! The flags of the bag commands: `bag info`, `bag check`, `bag recover`, `bag
+//! export`, `scenario from-bag`, and `demos`, which writes a demonstration pool as
+//! a bag; where robot poses come from in a bag.
 
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 use swarm_msgs::topics::POSE_PATTERN;
 
-use super::validators::unit_interval;
+use super::validators::{grid_size, unit_interval};
 
 /// `swarmtwin bag ...`
 #[derive(Debug, Subcommand)]
@@ -19,6 +19,9 @@ pub enum BagCommand {
     /// Repair a bag whose recorder died: complete files and a fresh
     /// metadata.yaml from every intact record (the originals are kept)
     Recover(BagRecoverArgs),
+    /// Write a bag's ingested demonstrations as CSV or JSON (episode, step,
+    /// agent, cell, inferred action, quality flags), for pandas or numpy
+    Export(BagExportArgs),
 }
 
 /// `swarmtwin bag info`
@@ -45,6 +48,53 @@ pub struct BagCheckArgs {
     /// Print one JSON object on stdout instead of a report.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `swarmtwin bag export`
+#[derive(Debug, Args)]
+pub struct BagExportArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// The scenario the bag was recorded in (grid, episode length, entities).
+    #[arg(long)]
+    pub scenario: String,
+    /// Where robot poses come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
+    /// The file to write: its extension, .csv or .json, chooses the format (must
+    /// not exist).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `swarmtwin scenario ...`
+#[derive(Debug, Subcommand)]
+pub enum ScenarioCommand {
+    /// Write a scenario file for a recorded swarm: robots, grid and arena, fixed
+    /// entities, control period, phase and episode length, read from its poses;
+    /// the reward is left for you to choose
+    FromBag(ScenarioFromBagArgs),
+}
+
+/// `swarmtwin scenario from-bag`
+#[derive(Debug, Args)]
+pub struct ScenarioFromBagArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// Where robot poses come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
+    /// The scenario file to write (must not exist); stdout without it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The scenario's name (default: the bag's file or folder name).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Cells along x and y, `WxH`, when the arena is larger than what the
+    /// robots were seen in (default: the cells they and the fixed entities were
+    /// seen in).
+    #[arg(long, value_parser = grid_size)]
+    pub grid: Option<(u16, u16)>,
 }
 
 /// `swarmtwin bag recover`

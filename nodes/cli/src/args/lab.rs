@@ -103,6 +103,9 @@ pub struct EvalArgs {
     /// init, each swarm's behaviour distance to them.
     #[arg(long)]
     pub bag: Option<PathBuf>,
+    /// Where the bag's robot poses come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
     /// Seed of the initial states.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

@@ -11,7 +11,10 @@ mod lab;
 mod nodes;
 mod validators;
 
-pub use bags::{BagCheckArgs, BagCommand, BagInfoArgs, BagRecoverArgs, DemosArgs, PoseSourceArgs};
+pub use bags::{
+    BagCheckArgs, BagCommand, BagExportArgs, BagInfoArgs, BagRecoverArgs, DemosArgs,
+    PoseSourceArgs, ScenarioCommand, ScenarioFromBagArgs,
+};
 pub use lab::{
     Algo, BenchArgs, BenchWhich, EvalArgs, ExperimentArgs, ExperimentCommand, InitArg, Preset,
     ReconstructArgs, SimArgs, SimPolicy, TrainExpertArgs,
@@ -43,6 +46,9 @@ pub enum Command {
     /// What a bag holds, and whether it is sound
     #[command(subcommand)]
     Bag(BagCommand),
+    /// Scenario files: write one for a recorded swarm
+    #[command(subcommand)]
+    Scenario(ScenarioCommand),
     /// Reconstruct a swarm's behaviour from bags with MA-GAIL, BC or PS-AIRL
     Reconstruct(ReconstructArgs),
     /// Fly a model on the twin, side by side with a bag or the live swarm

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 use swarm_msgs::topics::{REPLAY_NODE_FQN, TWIN_NAMESPACE};
 
+use super::bags::PoseSourceArgs;
 use super::validators::{non_negative_seconds, positive_seconds_any, probability, time_scale};
 
 /// `swarmtwin swarm`
@@ -122,6 +123,9 @@ pub struct ReplayArgs {
     /// Fly side by side with the live swarm on /cf*/pose, from its current state.
     #[arg(long)]
     pub live: bool,
+    /// Where the bag's robot poses come from (with `--bag`).
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
     /// The scenario (default: the one the model's card names).
     #[arg(long)]
     pub scenario: Option<String>,

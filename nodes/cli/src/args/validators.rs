@@ -83,6 +83,23 @@ pub(super) fn positive_seconds(text: &str) -> Result<f64, String> {
     )
 }
 
+/// A grid size `WxH`, each side 2 to 1024 cells (as a scenario allows).
+pub(super) fn grid_size(text: &str) -> Result<(u16, u16), String> {
+    let side = |t: &str| {
+        t.trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|n| (2..=1024).contains(n))
+    };
+    match text.split_once(['x', 'X']) {
+        Some((w, h)) => match (side(w), side(h)) {
+            (Some(w), Some(h)) => Ok((w, h)),
+            _ => Err(format!("`{text}`: each side must be 2 to 1024 cells")),
+        },
+        None => Err(format!("`{text}` is not a grid size like 10x10")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,5 +136,14 @@ mod tests {
             "3600.5 is not in (0, 3600] seconds"
         );
         assert_eq!(positive_seconds("y").unwrap_err(), "`y` is not a number");
+        assert_eq!(grid_size("12x9"), Ok((12, 9)));
+        assert_eq!(
+            grid_size("1x9").unwrap_err(),
+            "`1x9`: each side must be 2 to 1024 cells"
+        );
+        assert_eq!(
+            grid_size("10").unwrap_err(),
+            "`10` is not a grid size like 10x10"
+        );
     }
 }

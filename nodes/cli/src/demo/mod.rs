@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use swarm_lab::eval::Yardstick;
 use swarm_msgs::topics::{ARENA_PATTERN, POSE_PATTERN};
 use swarm_sim::Scenario;
 
@@ -100,9 +101,16 @@ fn scenario_demo(
         scenario: name.to_string(),
         recorded_messages: messages,
         demonstrations: demos,
+        normalization: replayed.normalization,
         observed_normalized: replayed.observed_normalized,
         twin_normalized,
         return_ratio,
+        observed_normalized_expert: match replayed.normalization {
+            Yardstick::Expert => replayed.observed_normalized,
+            Yardstick::Observed => None,
+        },
+        twin_normalized_expert: replayed.twin_normalized_expert,
+        twin_normalized_observed: replayed.twin_normalized_observed,
         feature_distance_twin,
         feature_distance_random,
         coverage_overlap_twin: replayed.coverage_overlap_twin,

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use serde::Serialize;
+use swarm_lab::eval::Yardstick;
 
 /// One scenario's row of the summary.
 #[derive(Debug, Clone, Serialize)]
@@ -14,13 +15,23 @@ pub struct DemoRow {
     pub recorded_messages: u64,
     /// Demonstrations reconstruct trained on.
     pub demonstrations: usize,
-    /// The observed swarm's normalised true return (random 0, expert 1) on the
-    /// replayed episodes.
+    /// What 1 is on replay's scale: `expert` where the shipped expert fits the
+    /// scenario, else `observed`.
+    pub normalization: Yardstick,
+    /// The observed swarm's normalised true return (random 0, `normalization`
+    /// 1) on the replayed episodes.
     pub observed_normalized: Option<f64>,
     /// The twin's.
     pub twin_normalized: Option<f64>,
     /// twin / observed.
     pub return_ratio: Option<f64>,
+    /// The observed swarm's return against the expert (random 0, expert 1);
+    /// none where no shipped expert fits.
+    pub observed_normalized_expert: Option<f64>,
+    /// The twin's return against the expert; none where no shipped expert fits.
+    pub twin_normalized_expert: Option<f64>,
+    /// The twin's return against the observed swarm (random 0, observed 1).
+    pub twin_normalized_observed: Option<f64>,
     /// Feature distance, twin to observed swarm.
     pub feature_distance_twin: Option<f64>,
     /// Feature distance, random swarm to observed swarm.
@@ -54,8 +65,8 @@ pub(super) fn print_table(report: &DemoReport) {
     println!(
         "{:<20} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11} {:>9}  report",
         "scenario",
-        "observed",
-        "twin",
+        "obs/exp",
+        "twin/exp",
         "twin/obs",
         "overlap",
         "dist twin",
@@ -66,8 +77,8 @@ pub(super) fn print_table(report: &DemoReport) {
         println!(
             "{:<20} {:>9} {:>9} {:>9} {:>9.3} {:>11} {:>11} {:>9}  {}",
             r.scenario,
-            f(r.observed_normalized),
-            f(r.twin_normalized),
+            f(r.observed_normalized_expert),
+            f(r.twin_normalized_expert),
             f(r.return_ratio),
             r.coverage_overlap_twin,
             f(r.feature_distance_twin),
@@ -77,7 +88,7 @@ pub(super) fn print_table(report: &DemoReport) {
         );
     }
     println!(
-        "\nobserved / twin: normalised true return (random 0, expert 1) on the replayed episodes; dist: feature-distribution distance to the observed swarm (0 is indistinguishable). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
+        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); dist: feature-distribution distance to the observed swarm (0 is indistinguishable). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
         report.wall_time_s, report.domain_id
     );
 }

@@ -1,0 +1,131 @@
+//! Choosing the timing to resample with: the scenario's as written (pinned),
+//! or what the poses told, with the scenario's own numbers where they fit.
+
+use swarm_sim::Scenario;
+
+use super::timing::{InferredTiming, RecordingTiming, TimingEstimate, TimingOrigin};
+
+/// An inferred period within this share of the scenario's fits it.
+const PERIOD_FIT: f64 = 0.01;
+/// An inferred phase within this many seconds of the scenario's take-off fits it.
+const PHASE_FIT_S: f64 = 0.1;
+/// A robot hovers at a sample when its poses around it lie within this radius
+/// of each other, metres, when the noise of the poses is not known (pinned).
+const HOVER_RADIUS_M: f64 = 0.01;
+
+/// How the second pass resamples.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Plan {
+    /// The timing.
+    pub timing: RecordingTiming,
+    /// Without markers: the start of every episode after the first, ns; empty
+    /// for episodes of fixed length.
+    pub boundaries_ns: Vec<u64>,
+    /// Radius within which a robot's poses around a sample count as a hover, m.
+    pub hover_radius_m: f64,
+    /// What the user should know about the choice.
+    pub warnings: Vec<String>,
+}
+
+/// `takeoff` moved by whole periods into `[-period / 4, 3 period / 4)`, the
+/// range an inferred phase lies in.
+fn wrapped(takeoff: f64, period: f64) -> f64 {
+    takeoff - ((takeoff + 0.25 * period) / period).floor() * period
+}
+
+/// Whether the scenario's period and take-off fit what the poses told: the
+/// inferred period within 1 % of the scenario's and the phase within 0.1 s of
+/// its take-off; or (a swarm whose every move came on every second or third
+/// goal) the inferred period within 1 % of a whole multiple of the scenario's,
+/// the phase on the scenario's grid, and the episodes exactly the scenario's
+/// steps long on it.
+fn scenario_fits(
+    scenario: &Scenario,
+    estimate: &TimingEstimate,
+    inferred: &InferredTiming,
+) -> bool {
+    let m = &scenario.motion;
+    let (period, takeoff) = (m.control_period_s, m.takeoff_s);
+    let n = (inferred.control_period_s / period).round().max(1.0);
+    let period_fits = (inferred.control_period_s - n * period).abs() <= PERIOD_FIT * n * period;
+    if n == 1.0 {
+        return period_fits && (inferred.phase_s - wrapped(takeoff, period)).abs() <= PHASE_FIT_S;
+    }
+    period_fits
+        && wrapped(inferred.phase_s - takeoff, period).abs() <= PHASE_FIT_S
+        && estimate.steps_for(period, takeoff) == Some(scenario.episode.steps)
+}
+
+impl Plan {
+    /// The scenario's numbers as written.
+    pub(super) fn pinned(scenario: &Scenario) -> Self {
+        let m = &scenario.motion;
+        Self {
+            timing: RecordingTiming {
+                control_period_s: m.control_period_s,
+                phase_s: m.takeoff_s,
+                steps: scenario.episode.steps,
+                origin: TimingOrigin::Pinned,
+                inferred: None,
+                hover_share: None,
+            },
+            boundaries_ns: Vec::new(),
+            hover_radius_m: HOVER_RADIUS_M,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// What `estimate` told, with the scenario's numbers where they fit.
+    pub(super) fn auto(scenario: &Scenario, estimate: &TimingEstimate) -> Self {
+        let m = &scenario.motion;
+        let (period, takeoff) = (m.control_period_s, m.takeoff_s);
+        let mut plan = Self::pinned(scenario);
+        plan.hover_radius_m = (2.0 * estimate.move_threshold_m).max(0.005);
+        plan.timing.inferred = estimate.inferred.clone();
+        match &estimate.inferred {
+            None => {
+                plan.timing.origin = TimingOrigin::ScenarioFallback;
+                plan.warnings.push(format!(
+                    "too few moves between cells to infer the recording's control period: resampled with the scenario's (control_period_s = {period} s, takeoff_s = {takeoff} s, {} steps)",
+                    scenario.episode.steps
+                ));
+            }
+            Some(inferred) => {
+                let fits = scenario_fits(scenario, estimate, inferred);
+                let t = &mut plan.timing;
+                if fits {
+                    t.origin = TimingOrigin::ScenarioFits;
+                    t.steps = estimate.steps_for(period, takeoff).unwrap_or(t.steps);
+                } else {
+                    t.origin = TimingOrigin::Inferred;
+                    t.control_period_s = inferred.control_period_s;
+                    t.phase_s = inferred.phase_s;
+                    t.steps = inferred.steps.unwrap_or(t.steps);
+                }
+            }
+        }
+        if !estimate.used_markers {
+            plan.boundaries_ns = estimate.boundaries_ns.clone();
+            if plan.boundaries_ns.is_empty() {
+                plan.warnings.push(format!(
+                    "no /arena/episode markers and no pause or reset between episodes: the poses were cut into episodes of {} steps of {:.3} s after {:.3} s; record with markers if the episodes differ",
+                    plan.timing.steps, plan.timing.control_period_s, plan.timing.phase_s
+                ));
+            }
+        }
+        plan
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrapped;
+
+    #[test]
+    fn take_offs_wrap_into_the_phase_range() {
+        assert_eq!(wrapped(3.0, 6.0), 3.0);
+        assert_eq!(wrapped(0.0, 4.0), 0.0);
+        assert_eq!(wrapped(5.0, 6.0), -1.0);
+        assert_eq!(wrapped(-1.5, 4.0), 2.5);
+    }
+}

@@ -1,0 +1,351 @@
+//! The end of the stream: the episodes (markers, or silences and resets), the
+//! grid of goals fitted to the move events, and what the hovers tell.
+
+use super::fit::{base_period, common_steps, fit_grid, phase};
+use super::lattice::{Lattice, infer_lattice};
+use super::{InferredTiming, Jump, Span, TimingEstimator};
+
+/// Events kept on the grid needed for an inference, at least...
+const MIN_KEPT_EVENTS: usize = 4;
+/// ...and at least this share of all events.
+const MIN_KEPT_SHARE: f64 = 0.5;
+/// A reset is a jump this many times faster than the 99th percentile of moves.
+const JUMP_SPEED_FACTOR: f64 = 4.0;
+/// After a silence of at most a period a robot counts as displaced beyond this
+/// many typical moves (it may have made one move unseen)...
+const DISPLACED_MOVES: f64 = 1.5;
+/// ...and after a longer one beyond this many (it left its cell).
+const DISPLACED_MOVES_LONG: f64 = 0.5;
+/// Without any move seen, a robot counts as displaced beyond this, metres.
+const DISPLACED_FALLBACK_M: f64 = 0.1;
+/// Move lengths needed for their median to stand for a typical move.
+const MIN_MOVE_LENGTHS: u64 = 3;
+
+/// What a stream of poses told about its timing, its episodes and its hovers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimingEstimate {
+    /// The control period, phase and steps, when enough moves told them.
+    pub inferred: Option<InferredTiming>,
+    /// Whether episodes came from `/arena/episode` markers.
+    pub used_markers: bool,
+    /// Episodes: marked, or split at silences and resets (at least 1 with poses).
+    pub episodes: usize,
+    /// Without markers: the start of every episode after the first, ns (a
+    /// silence of the whole swarm after which the robots reappeared elsewhere,
+    /// or a reset).
+    pub boundaries_ns: Vec<u64>,
+    /// The move threshold the noise of the poses called for, metres.
+    pub move_threshold_m: f64,
+    /// Poses per second of a robot (the median interval), when known.
+    pub pose_rate_hz: Option<f64>,
+    /// Where robots hovered: mean position (x, y, z) and seconds.
+    pub hovers: Vec<([f64; 3], f64)>,
+    /// Per episode: seconds from its start to its last pose.
+    durations_s: Vec<f64>,
+    /// Min x, max x, min y, max y of every pose but those of a jump, metres.
+    extent: Option<[f64; 4]>,
+}
+
+impl TimingEstimate {
+    /// Control steps per episode with this period and phase: the most common
+    /// over the episodes; `None` when the episodes could not be told apart.
+    pub fn steps_for(&self, period_s: f64, phase_s: f64) -> Option<u32> {
+        if !self.used_markers && self.boundaries_ns.is_empty() {
+            return None;
+        }
+        common_steps(&self.durations_s, period_s, phase_s)
+    }
+
+    /// The robots' median height while hovering (weighted by time).
+    pub fn hover_height_m(&self) -> Option<f64> {
+        let mut zs: Vec<(f64, f64)> = self.hovers.iter().map(|(p, w)| (p[2], *w)).collect();
+        zs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: f64 = zs.iter().map(|z| z.1).sum();
+        let mut below = 0.0;
+        zs.iter().find_map(|&(z, w)| {
+            below += w;
+            (below >= 0.5 * total).then_some(z)
+        })
+    }
+
+    /// Min x, max x, min y, max y of where the robots were, metres: every
+    /// pose (each episode's first ones, hovers and moves) but those of a jump
+    /// far faster than any move (a glitch or a reset's first pose), and every
+    /// hover position; zeros without any.
+    pub fn extent_m(&self) -> [f64; 4] {
+        let hovers = self.hovers.iter().map(|(p, _)| [p[0], p[0], p[1], p[1]]);
+        self.extent
+            .into_iter()
+            .chain(hovers)
+            .reduce(|e, p| {
+                [
+                    e[0].min(p[0]),
+                    e[1].max(p[1]),
+                    e[2].min(p[2]),
+                    e[3].max(p[3]),
+                ]
+            })
+            .unwrap_or([0.0; 4])
+    }
+
+    /// The grid of cells the robots hovered on (its cell size from the
+    /// hovers, its width and height covering [`Self::extent_m`]), or why none
+    /// was found.
+    pub fn lattice(&self) -> Result<Lattice, String> {
+        infer_lattice(&self.hovers).map(|l| l.covering(self.extent_m()))
+    }
+}
+
+/// An episode boundary: the next episode's first pose, the last pose before it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Boundary {
+    start_ns: u64,
+    last_before_ns: u64,
+}
+
+impl TimingEstimator {
+    /// Seconds from the origin.
+    fn secs(&self, ns: u64) -> f64 {
+        let origin = self.origin_ns.unwrap_or(0);
+        (i128::from(ns) - i128::from(origin)) as f64 / 1e9
+    }
+
+    /// Ends the stream and fits the grid. `fallback_period_s` stands for the
+    /// period where too few moves tell it (the scenario's, if any): in telling
+    /// long silences from short ones, and poses before the first marker from
+    /// an episode of their own.
+    pub fn finish(mut self, fallback_period_s: Option<f64>) -> TimingEstimate {
+        self.close_watch();
+        self.update_threshold();
+        let threshold = self.threshold;
+        for k in 0..self.robots.len() {
+            let seen = self.robots[k].finish(threshold);
+            if let Some(t) = seen.onset {
+                self.add_onset(t);
+            }
+            if let Some(hover) = seen.hover {
+                self.add_hover(hover);
+            }
+        }
+        let mut events: Vec<f64> = self.events.iter().map(|e| median(&e.times)).collect();
+        events.sort_by(f64::total_cmp);
+        let used_markers = self.markers > 0;
+        let min_period = (3.0 * self.merge_s()).max(0.5);
+        let marked_starts: Vec<f64> = self.spans.iter().map(|s| self.secs(s.start_ns)).collect();
+        let gaps: Vec<f64> = events
+            .windows(2)
+            .filter(|w| {
+                !used_markers
+                    || segment_of(&marked_starts, w[0]) == segment_of(&marked_starts, w[1])
+            })
+            .map(|w| w[1] - w[0])
+            .collect();
+        let base = base_period(&gaps, min_period);
+        let spans = if used_markers {
+            self.marked_spans(base.or(fallback_period_s))
+        } else {
+            self.split_spans(base.or(fallback_period_s))
+        };
+        let starts: Vec<f64> = spans.iter().map(|s| self.secs(s.start_ns)).collect();
+        let durations_s: Vec<f64> = spans
+            .iter()
+            .filter_map(|s| s.last_ns.map(|l| l.saturating_sub(s.start_ns) as f64 / 1e9))
+            .collect();
+        let boundaries_ns = if used_markers {
+            Vec::new()
+        } else {
+            spans.iter().skip(1).map(|s| s.start_ns).collect()
+        };
+        let mut estimate = TimingEstimate {
+            inferred: None,
+            used_markers,
+            episodes: spans.len(),
+            boundaries_ns,
+            move_threshold_m: threshold,
+            pose_rate_hz: self.interval_s().map(|i| 1.0 / i),
+            hovers: std::mem::take(&mut self.hovers),
+            durations_s,
+            extent: self.extent,
+        };
+        let Some(base) = base else {
+            return estimate;
+        };
+        let tagged: Vec<(f64, usize)> = events
+            .iter()
+            .map(|&t| (t, segment_of(&starts, t)))
+            .collect();
+        let grid = fit_grid(&tagged, starts.len(), base);
+        let kept = grid.kept_total();
+        if kept < MIN_KEPT_EVENTS || (kept as f64) < MIN_KEPT_SHARE * events.len() as f64 {
+            return estimate;
+        }
+        let Some(phase_s) = phase(&grid, &starts) else {
+            return estimate;
+        };
+        estimate.inferred = Some(InferredTiming {
+            control_period_s: grid.period,
+            phase_s,
+            steps: estimate.steps_for(grid.period, phase_s),
+            moves: self.onsets,
+        });
+        estimate
+    }
+
+    /// The marked episodes; poses before the first marker spanning less than
+    /// a period are the start of the first marked episode.
+    fn marked_spans(&self, period: Option<f64>) -> Vec<Span> {
+        let mut spans = self.spans.clone();
+        if spans.len() >= 2 && !spans[0].marked {
+            let first = spans[0];
+            let span_s = first
+                .last_ns
+                .map_or(0.0, |l| l.saturating_sub(first.start_ns) as f64 / 1e9);
+            if period.is_some_and(|p| span_s < p) {
+                spans[1].start_ns = first.start_ns;
+                spans[1].last_ns = spans[1].last_ns.max(first.last_ns);
+                spans.remove(0);
+            }
+        }
+        spans
+    }
+
+    /// The typical distance of one move (from hover to hover), once a few
+    /// were seen, metres.
+    fn move_length_m(&self) -> Option<f64> {
+        (self.move_lengths.count() >= MIN_MOVE_LENGTHS)
+            .then(|| self.move_lengths.quantile(0.5))
+            .flatten()
+            .filter(|&d| d > 0.0)
+    }
+
+    /// How far a robot must reappear from where it was after a silence of
+    /// `seconds` to count as displaced: one and a half typical moves after
+    /// a silence of at most a `period` (or of unknown period), half a move
+    /// after a longer one; never within ten move thresholds or 2 cm.
+    fn displaced_beyond_m(&self, seconds: f64, period: Option<f64>) -> f64 {
+        let moves = if period.is_none_or(|p| seconds <= p) {
+            DISPLACED_MOVES
+        } else {
+            DISPLACED_MOVES_LONG
+        };
+        let reach = self
+            .move_length_m()
+            .map_or(DISPLACED_FALLBACK_M, |d| moves * d);
+        reach.max(10.0 * self.threshold).max(0.02)
+    }
+
+    /// Silences that end an episode: longer than a few pose intervals
+    /// ([`Self::pause_s`]), after which at least two robots (and half the
+    /// swarm) reappeared displaced ([`Self::displaced_beyond_m`]); one after
+    /// which the robots are where they were is a dropout. With no robot to
+    /// compare, a silence longer than `period` ends one.
+    fn silence_boundaries(&self, period: Option<f64>) -> impl Iterator<Item = Boundary> + '_ {
+        let shortest = self.pause_s();
+        self.silences
+            .iter()
+            .filter(move |s| s.seconds() > shortest)
+            .filter(move |s| match s.displaced_m {
+                Some(d) => d > self.displaced_beyond_m(s.seconds(), period),
+                None => period.is_some_and(|p| s.seconds() > p),
+            })
+            .map(|s| Boundary {
+                start_ns: s.after_ns,
+                last_before_ns: s.before_ns,
+            })
+    }
+
+    /// Episodes without markers: split at silences after which the swarm is
+    /// elsewhere and at resets.
+    fn split_spans(&self, period: Option<f64>) -> Vec<Span> {
+        if self.first_ns > self.last_ns {
+            return Vec::new();
+        }
+        let mut boundaries: Vec<Boundary> = self.silence_boundaries(period).collect();
+        boundaries.extend(self.resets());
+        boundaries.sort_by_key(|b| b.start_ns);
+        let min_gap_ns = (period.unwrap_or(1.0) * 1e9) as u64;
+        let mut kept: Vec<Boundary> = Vec::new();
+        for b in boundaries {
+            match kept.last() {
+                Some(k) if b.start_ns < k.start_ns.saturating_add(min_gap_ns) => {}
+                _ if b.start_ns <= self.first_ns => {}
+                _ => kept.push(b),
+            }
+        }
+        let mut spans = Vec::with_capacity(kept.len() + 1);
+        let mut start = self.first_ns;
+        for b in &kept {
+            spans.push(Span {
+                start_ns: start,
+                last_ns: Some(b.last_before_ns.max(start)),
+                marked: false,
+            });
+            start = b.start_ns;
+        }
+        spans.push(Span {
+            start_ns: start,
+            last_ns: Some(self.last_ns),
+            marked: false,
+        });
+        spans
+    }
+
+    /// Resets: several robots jumping within a few poses of each other, far
+    /// faster than the swarm ever moves.
+    fn resets(&self) -> Vec<Boundary> {
+        let Some(q99) = self.speeds.quantile(0.99) else {
+            return Vec::new();
+        };
+        let mut jumps: Vec<Jump> = self
+            .jumps
+            .iter()
+            .copied()
+            .filter(|j| j.speed > JUMP_SPEED_FACTOR * q99)
+            .collect();
+        jumps.sort_by_key(|j| j.ns);
+        let robots = self.robots.len();
+        let need = robots
+            .min(2)
+            .max((0.3 * robots as f64).ceil() as usize)
+            .max(1);
+        let window_ns = (2.5 * self.interval_s().unwrap_or(0.05) * 1e9) as u64;
+        let mut out = Vec::new();
+        let mut k = 0;
+        while k < jumps.len() {
+            let first = jumps[k];
+            let mut members: Vec<Jump> = vec![first];
+            let mut j = k + 1;
+            while j < jumps.len() && jumps[j].ns <= first.ns.saturating_add(window_ns) {
+                members.push(jumps[j]);
+                j += 1;
+            }
+            let mut who: Vec<usize> = members.iter().map(|m| m.robot).collect();
+            who.sort_unstable();
+            who.dedup();
+            if who.len() >= need {
+                out.push(Boundary {
+                    start_ns: first.ns,
+                    last_before_ns: members.iter().map(|m| m.prev_ns).max().unwrap_or(first.ns),
+                });
+            }
+            k = j;
+        }
+        out
+    }
+}
+
+/// The segment `t` falls into: the last start at or before it (0 before all).
+fn segment_of(starts: &[f64], t: f64) -> usize {
+    starts.partition_point(|&s| s <= t).saturating_sub(1)
+}
+
+/// The median of `values` (0 when empty).
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}

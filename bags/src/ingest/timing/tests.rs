@@ -1,0 +1,191 @@
+//! Unit tests of the estimator on pose streams: bounded memory on a long
+//! stream of many robots, a swarm that moves on every second goal, a reset
+//! without a silence, the extent of a start cell left at once (and its
+//! survey), and arbitrary streams that must never make it panic.
+
+use proptest::prelude::*;
+
+use super::*;
+use swarm_sim::Cell;
+
+use crate::ingest::plan::Plan;
+use crate::ingest::tests::foreign::{Between, Foreign, Profile, temp};
+use crate::{Bag, PoseSource, survey};
+
+fn estimate(f: &Foreign) -> TimingEstimate {
+    let (poses, _, starts) = f.poses();
+    let mut e = TimingEstimator::new();
+    let mut next = 0;
+    for (i, ns, p) in poses {
+        if f.markers && next < starts.len() && ns >= starts[next] {
+            e.episode_start(ns);
+            next += 1;
+        }
+        e.pose(i, ns, p);
+    }
+    e.finish(None)
+}
+
+#[test]
+fn many_robots_at_100_hz_keep_memory_bounded() {
+    let f = Foreign {
+        robots: 40,
+        grid: (20, 20),
+        rate_hz: 100.0,
+        period_s: 2.0,
+        phase_s: 0.5,
+        steps: 60,
+        episodes: 2,
+        profile: Profile::Smoothstep(0.8),
+        seed: 3,
+        ..Foreign::default()
+    };
+    let (poses, _, starts) = f.poses();
+    let mut e = TimingEstimator::new();
+    let mut next = 0;
+    for &(i, ns, p) in &poses {
+        if next < starts.len() && ns >= starts[next] {
+            e.episode_start(ns);
+            next += 1;
+        }
+        e.pose(i, ns, p);
+    }
+    // About one event per goal, one hover per move: nothing per pose.
+    assert!(e.events.len() <= 2 * 60 + 4, "{} events", e.events.len());
+    assert!(
+        e.hovers.len() <= e.onsets + 2 * f.robots,
+        "{} hovers",
+        e.hovers.len()
+    );
+    assert!(
+        e.silences.len() <= 4 && e.jumps.len() <= 4 * f.robots,
+        "{} {}",
+        e.silences.len(),
+        e.jumps.len()
+    );
+    assert!(poses.len() > 400_000);
+    let inferred = e.finish(None).inferred.unwrap();
+    assert!(
+        (inferred.control_period_s - 2.0).abs() < 0.02,
+        "{inferred:?}"
+    );
+    assert!((inferred.phase_s - 0.5).abs() < 0.1, "{inferred:?}");
+    assert_eq!(inferred.steps, Some(60));
+}
+
+#[test]
+fn moves_on_every_second_goal_fit_the_scenarios_period() {
+    let f = Foreign {
+        every: 2,
+        cut_s: 0.0,
+        ..Foreign::default()
+    };
+    let e = estimate(&f);
+    let inferred = e.inferred.clone().unwrap();
+    assert!(
+        (inferred.control_period_s - 8.0).abs() < 0.08,
+        "{inferred:?}"
+    );
+    let fits = f.scenario(f.steps, "control_period_s = 4.0\ntakeoff_s = 0.0");
+    let plan = Plan::auto(&fits, &e);
+    assert_eq!(plan.timing.origin, TimingOrigin::ScenarioFits, "{plan:?}");
+    assert_eq!(
+        (plan.timing.control_period_s, plan.timing.steps),
+        (4.0, f.steps)
+    );
+    // A scenario of another length does not fit: the recording's own timing.
+    let other = f.scenario(f.steps + 3, "control_period_s = 4.0\ntakeoff_s = 0.0");
+    assert_eq!(Plan::auto(&other, &e).timing.origin, TimingOrigin::Inferred);
+}
+
+#[test]
+fn a_reset_without_a_silence_splits() {
+    let f = Foreign {
+        markers: false,
+        between: Between::Reset,
+        robots: 4,
+        seed: 12,
+        ..Foreign::default()
+    };
+    let (_, _, starts) = f.poses();
+    let e = estimate(&f);
+    // No silence: the resets alone split, at each episode's first pose.
+    assert_eq!(e.boundaries_ns, starts[1..], "{e:?}");
+    assert_eq!(e.inferred.and_then(|i| i.steps), Some(f.steps));
+}
+
+#[test]
+fn the_extent_holds_a_start_cell_left_at_once() {
+    // Robot 0 starts in column 9 and leaves it at t = 0 (phase 0), never to
+    // come back, fast enough to be beyond the move threshold at its second
+    // pose (no hover there at all); the others hover in columns 1, 3 and 4.
+    let xs = [9, 8, 7, 6, 5, 6, 7, 8, 7, 6, 5];
+    let cells: Vec<Vec<Cell>> = (0..xs.len())
+        .map(|k| {
+            let k16 = k as i16;
+            vec![
+                Cell::new(xs[k], 4),
+                Cell::new(1, 1 + k16 % 2),
+                Cell::new(3 + (k16 / 2) % 2, 7),
+            ]
+        })
+        .collect();
+    let f = Foreign {
+        cells: Some(vec![cells.clone(), cells]),
+        steps: 10,
+        rate_hz: 20.0,
+        profile: Profile::ConstantSpeed(0.4),
+        cut_s: 0.0,
+        seed: 5,
+        ..Foreign::default()
+    };
+    let e = estimate(&f);
+    // Where the robots hovered ends at column 8...
+    assert_eq!(infer_lattice(&e.hovers).map(|l| l.width), Ok(9));
+    // ...where they were at column 9.
+    assert!((e.extent_m()[1] - 2.85).abs() < 0.01, "{:?}", e.extent_m());
+    let lattice = e.lattice().unwrap();
+    assert!((lattice.cell_x_m - 0.3).abs() < 0.003, "{lattice:?}");
+    assert_eq!((lattice.width, lattice.height), (10, 8), "{lattice:?}");
+    let dir = temp("extent");
+    f.write(&dir);
+    let s = survey(
+        &Bag::open(&dir).unwrap(),
+        &PoseSource::PoseTopics("/robot_*/pose".into()),
+    )
+    .unwrap();
+    assert_eq!(s.lattice, Some(lattice));
+    assert!((s.extent_m[1] - 2.85).abs() < 0.01, "{s:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn arbitrary_streams_never_panic(
+        steps in proptest::collection::vec(
+            (0usize..6, 0u64..3_000_000_000, -5.0f64..5.0, -5.0f64..5.0, -1.0f64..2.0, 0u8..20),
+            0..400,
+        )
+    ) {
+        let mut e = TimingEstimator::new();
+        let mut t = 0u64;
+        for (robot, dt, x, y, z, kind) in steps {
+            t = t.saturating_add(dt);
+            match kind {
+                0 => e.episode_start(t),
+                1 => e.pose(robot, t.saturating_sub(dt / 2), [x, f64::NAN, z]),
+                2 => e.pose(robot, t, [x.round(), y.round(), 0.5]),
+                _ => e.pose(robot, t, [x, y, z]),
+            }
+        }
+        let est = e.finish(Some(4.0));
+        let _ = est.lattice();
+        let _ = (est.hover_height_m(), est.extent_m(), est.steps_for(4.0, 0.0), est.steps_for(0.0, f64::NAN));
+        if let Some(i) = est.inferred {
+            prop_assert!(i.control_period_s.is_finite() && i.control_period_s > 0.0);
+            prop_assert!(i.phase_s.is_finite());
+        }
+    }
+}

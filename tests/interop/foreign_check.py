@@ -1,0 +1,418 @@
+#!/usr/bin/env python3
+"""swarmtwin ingests swarms it never flew (run by .ci/run).
+
+For every preset of `foreign_swarms.py` (bags written by `rosbags`, controllers
+and motion of that module's own), this writes the bag and its truth.json, reads
+the bag back with mcap-ros2-support and rosbags, then checks with the swarmtwin CLI:
+
+- `bag check --json`: the inferred control period within 1 % and the phase within
+  0.1 s of the truth, no gaps, every episode found and kept;
+- `bag export` to CSV and to JSON: every cell and action equal to what the
+  controllers chose, episodes numbered as the bag's markers (or 0.. without);
+- `scenario from-bag`: robots, grid, control period, take-off and episode length;
+  with an aggregation reward written into its `[reward]` table, `reconstruct
+  --algo bc` and `eval --init dataset --bag` (a `normalized_observed` score);
+- a malformed bag written with the `mcap` library (`/cf1/pose` typed PoseStamped
+  carrying nav_msgs/Odometry's schema and data, an episode that is otherwise
+  complete): `bag check` fails without a panic and names `/cf1/pose`, while the
+  same episode written honestly passes.
+
+One line per check; exit status 1 if any failed.
+
+Usage: foreign_check.py SWARMTWIN SCRATCH [--presets a,b] [--no-learn]
+"""
+
+import argparse
+import csv
+import json
+import math
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import foreign_swarms as fs  # noqa: E402
+
+AGGREGATION_REWARD = 'kind = "aggregation"\nthreshold = 1.5\nc = 1.0\n'
+FAILURES = []
+
+
+def report(ok, preset, check, detail, command=None):
+    """Prints one check's line; remembers a failure."""
+    line = f"{'ok  ' if ok else 'FAIL'} {preset:12} {check:18} {detail}"
+    if not ok and command:
+        line += f"\n     command: {' '.join(map(str, command))}"
+    print(line, flush=True)
+    if not ok:
+        FAILURES.append(f"{preset} {check}")
+    return ok
+
+
+def run(command, timeout=600):
+    """Runs a swarmtwin command; returns (exit code, stdout, stderr)."""
+    out = subprocess.run(list(map(str, command)), capture_output=True, text=True, timeout=timeout)
+    return out.returncode, out.stdout, out.stderr
+
+
+def last_line(text, limit=400):
+    lines = [line for line in text.strip().splitlines() if line.strip()]
+    return (lines[-1] if lines else "")[:limit]
+
+
+def robot_ids(truth):
+    """What the pose pattern's `*` stands for in each robot's name."""
+    flags = truth["flags"]
+    pattern = flags[1] if flags else "/cf*/pose"
+    prefix, suffix = pattern.split("*")
+    if pattern.startswith("/"):
+        names = [f"/{r}/pose" for r in truth["robots"]]
+    else:
+        names = truth["robots"]
+    return [n[len(prefix):len(n) - len(suffix)] for n in names]
+
+
+def cell_of(x, y):
+    """The grid cell of a position, metres."""
+    return [int(math.floor(x / fs.CELL_M)), int(math.floor(y / fs.CELL_M))]
+
+
+def read_back(bag, truth):
+    """Per robot, (ns, x, y) of every pose in the bag, read with mcap-ros2-support and
+    cross-checked against rosbags' AnyReader; and the markers as (ns, value)."""
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    robots = truth["robots"]
+    tracks, markers = {r: [] for r in robots}, []
+    for f in sorted(Path(bag).glob("*.mcap")):
+        for m in read_ros2_messages(str(f)):
+            topic, msg = m.channel.topic, m.ros_msg
+            if topic == "/arena/episode":
+                markers.append((m.log_time_ns, msg.data))
+            elif topic == "/tf":
+                for t in msg.transforms:
+                    if t.child_frame_id in tracks:
+                        v = t.transform.translation
+                        tracks[t.child_frame_id].append((m.log_time_ns, v.x, v.y))
+            elif topic.endswith("/pose") and topic.split("/")[1] in tracks:
+                stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                assert stamp == m.log_time_ns == m.publish_time_ns, (topic, stamp, m.log_time_ns)
+                p = msg.pose.position
+                tracks[topic.split("/")[1]].append((stamp, p.x, p.y))
+    count = 0
+    with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            count += 1
+    return tracks, markers, count
+
+
+def verify(folder):
+    """Checks that the bag in `folder` resamples to its truth.json (sampling a quarter
+    period, at most half the take-off, before each next goal). Returns (the first
+    problem or None, the number of messages rosbags deserialised)."""
+    folder = Path(folder)
+    truth = json.loads((folder / "truth.json").read_text())
+    tm = truth["timing"]
+    tracks, markers, count = read_back(folder / "bag", truth)
+    if truth["markers"] and [v for _, v in markers] != truth["episode_ids"]:
+        return f"markers {markers} are not {truth['episode_ids']}", count
+    lead = min(tm["control_period_s"] / 4, tm["phase_s"] / 2)
+    for e, (start, ep) in enumerate(zip(truth["episode_start_ns"], truth["cells"])):
+        for a, robot in enumerate(truth["robots"]):
+            track = tracks[robot]
+            for k, row in enumerate(ep):
+                at = start + round((tm["phase_s"] + k * tm["control_period_s"] - lead) * 1e9)
+                ns, x, y = min(track, key=lambda p: abs(p[0] - at))
+                if abs(ns - at) > 0.5e9 / tm["pose_rate_hz"] + 1 or cell_of(x, y) != row[a]:
+                    return f"episode {e} step {k} {robot}: pose {(ns, x, y)} at {at}, truth {row[a]}", count
+    for ep in truth["cells"]:
+        for row in ep:
+            if len({tuple(c) for c in row}) != len(row):
+                return f"shared cell in {row}", count
+        for prev, row in zip(ep, ep[1:]):
+            if any(abs(p[0] - c[0]) + abs(p[1] - c[1]) > 1 for p, c in zip(prev, row)):
+                return f"a jump between {prev} and {row}", count
+    return None, count
+
+
+def check_bag(binary, bag, truth):
+    """`bag check --json`: timing, gaps, episodes. Returns the quality report or None."""
+    p = truth["preset"]
+    cmd = [binary, "bag", "check", bag, "--scenario", "aggregation", *truth["flags"], "--json"]
+    code, out, err = run(cmd)
+    if not report(code == 0, p, "bag check", f"exit {code} {last_line(err)}", cmd):
+        return None
+    q = json.loads(out)["quality"]
+    tm, want = q.get("timing") or {}, truth["timing"]
+    inferred = tm.get("inferred") or {}
+    origin = f"origin {tm.get('origin')}"
+    for key, truth_key, tol in (("control_period_s", "control_period_s", 0.01 * want["control_period_s"]),
+                                ("phase_s", "phase_s", 0.1)):
+        used, told = tm.get(key), inferred.get(key)
+        ok = all(v is not None and abs(v - want[truth_key]) <= tol for v in (used, told))
+        report(ok, p, key, f"used {used}, inferred from the poses {told} ({origin}); "
+               f"truth {want[truth_key]} (within {tol:.3g})", cmd)
+    gaps = q.get("gaps")
+    report(gaps == [], p, "gaps", f"{len(gaps) if gaps is not None else None} gaps"
+           + (f", first {gaps[:3]}" if gaps else ""), cmd)
+    n = len(truth["cells"])
+    found, kept = q.get("episodes_found"), q.get("episodes_kept")
+    report(found == kept == n, p, "episodes", f"found {found}, kept {kept}, truth {n}"
+           + (f"; missing {q.get('missing_robots')[:3]} shared {q.get('shared_cells')}"
+              if found != n or kept != n else ""), cmd)
+    return q
+
+
+def compare_cells(truth, episodes, cells, actions):
+    """The first difference between exported demonstrations and the truth, or None."""
+    if episodes != truth["episode_ids"]:
+        return f"episodes {episodes}, truth {truth['episode_ids']}"
+    for e, (got, want) in enumerate(zip(cells, truth["cells"])):
+        if len(got) != len(want):
+            return f"episode {episodes[e]}: {len(got)} steps + start, truth {len(want)}"
+        for k, (g, w) in enumerate(zip(got, want)):
+            if g != w:
+                return f"episode {episodes[e]} step {k}: cells {g}, truth {w}"
+    for e, (got, want) in enumerate(zip(actions, truth["actions"])):
+        for k, (g, w) in enumerate(zip(got, want)):
+            if g != w:
+                return f"episode {episodes[e]} step {k}: actions {g}, truth {w}"
+    return None
+
+
+def read_csv(path, steps):
+    episodes, cells, actions, robots = [], {}, {}, {}
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        e, k, a = int(r["episode"]), int(r["step"]), int(r["agent"])
+        if e not in cells:
+            episodes.append(e)
+            cells[e], actions[e] = {}, {}
+        cells[e].setdefault(k, {})[a] = [int(r["x"]), int(r["y"])]
+        if k < steps:
+            actions[e].setdefault(k, {})[a] = int(r["action"]) if r["action"] != "" else None
+        robots[a] = r["robot"]
+
+    def table(d):
+        return [[d[k][a] for a in sorted(d[k])] for k in sorted(d)]
+
+    return (episodes, [table(cells[e]) for e in episodes], [table(actions[e]) for e in episodes],
+            [robots[a] for a in sorted(robots)])
+
+
+def check_export(binary, bag, truth, scratch):
+    p = truth["preset"]
+    steps = truth["timing"]["steps"]
+    names = (truth["robots"], robot_ids(truth))
+    for fmt in ("csv", "json"):
+        out = scratch / f"{p}.{fmt}"
+        cmd = [binary, "bag", "export", bag, "--scenario", "aggregation", *truth["flags"], "--out", out]
+        code, _, err = run(cmd)
+        if not report(code == 0 and out.exists(), p, f"export {fmt}", f"exit {code} {last_line(err)}", cmd):
+            continue
+        if fmt == "csv":
+            episodes, cells, actions, robots = read_csv(out, steps)
+        else:
+            doc = json.loads(out.read_text())
+            demos = doc["demonstrations"]
+            episodes = [d["episode"] for d in demos]
+            cells = [d["cells"] for d in demos]
+            actions = [d["actions"][:steps] for d in demos]
+            robots = doc["robots"]
+            tm = doc.get("timing") or {}
+            report(abs((tm.get("control_period_s") or 0) - truth["timing"]["control_period_s"])
+                   <= 0.01 * truth["timing"]["control_period_s"], p, "export timing",
+                   f"JSON timing {tm}", cmd)
+        problem = compare_cells(truth, episodes, cells, actions)
+        n = sum(len(ep) for ep in truth["cells"]) * len(truth["robots"])
+        report(problem is None, p, f"{fmt} cells", problem or
+               f"{len(episodes)} episodes, all {n} cells and their actions as the controllers chose", cmd)
+        report(robots in names, p, f"{fmt} robots", f"{robots}, truth {names[0]} or {names[1]}", cmd)
+
+
+def with_reward(text, reward):
+    """`text` with its `[reward]` table's body replaced by `reward`, nothing else touched."""
+    lines = text.splitlines(keepends=True)
+    start = next((i for i, line in enumerate(lines) if line.strip() == "[reward]"), None)
+    if start is None:
+        return text.rstrip("\n") + "\n\n[reward]\n" + reward
+    end = next((i for i in range(start + 1, len(lines))
+                if re.match(r"\s*\[", lines[i])), len(lines))
+    return "".join(lines[:start + 1]) + reward + "".join(["\n"] + lines[end:] if end < len(lines) else [])
+
+
+def check_scenario(binary, bag, truth, scratch, learn):
+    p, want = truth["preset"], truth["timing"]
+    toml_path = scratch / f"{p}_from_bag.toml"
+    cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--out", toml_path]
+    code, _, err = run(cmd)
+    if not report(code == 0 and toml_path.exists(), p, "from-bag", f"exit {code} {last_line(err)}", cmd):
+        return
+    s = tomllib.loads(toml_path.read_text())
+    m, g = s.get("motion", {}), s.get("grid", {})
+    got = {"agents.count": s.get("agents", {}).get("count"), "grid": [g.get("width"), g.get("height")],
+           "episode.steps": s.get("episode", {}).get("steps")}
+    # A recording shows the cells the robots were seen in and the fixed entities'
+    # cells, not the arena beyond them: the grid is exactly that extent.
+    visited = [c for ep in truth["cells"] for row in ep for c in row]
+    want_entities = [list(c) for c in fs.ENTITY_CELLS] if truth["entities"] else []
+    seen = visited + want_entities
+    need = [max(c[0] for c in seen) + 1, max(c[1] for c in seen) + 1]
+    expect = {"agents.count": len(truth["robots"]), "grid": need, "episode.steps": want["steps"]}
+    report(got == expect, p, "from-bag shape", f"{got}, truth {expect}", cmd)
+    entities = s.get("entities", {}).get("cells", [])
+    report(entities == want_entities, p, "from-bag entities",
+           f"entities {entities}, truth {want_entities}", cmd)
+    # The arena's true size, given with --grid.
+    wide_path = scratch / f"{p}_from_bag_grid.toml"
+    cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--grid", f"{fs.GRID}x{fs.GRID}",
+           "--out", wide_path]
+    code, _, err = run(cmd)
+    wide = tomllib.loads(wide_path.read_text()) if code == 0 and wide_path.exists() else {}
+    wg, wm = wide.get("grid", {}), wide.get("motion", {})
+    ok = [wg.get("width"), wg.get("height")] == [fs.GRID, fs.GRID]
+    ok &= abs(wm.get("arena_x_m", 0.0) - fs.GRID * fs.CELL_M) < 1e-6
+    report(ok, p, "from-bag --grid", f"exit {code} grid {wg} arena_x_m {wm.get('arena_x_m')}; "
+           f"truth {fs.GRID} x {fs.GRID}, {fs.GRID * fs.CELL_M} m {last_line(err)}", cmd)
+    period, takeoff = m.get("control_period_s"), m.get("takeoff_s", 0.0)
+    ok = period is not None and abs(period - want["control_period_s"]) <= 0.01 * want["control_period_s"]
+    ok &= abs(takeoff - want["phase_s"]) <= 0.1
+    report(ok, p, "from-bag timing", f"control_period_s {period}, takeoff_s {takeoff}; truth "
+           f"{want['control_period_s']}, {want['phase_s']}", cmd)
+    if not learn:
+        return
+    edited = scratch / f"{p}_scenario.toml"
+    edited.write_text(with_reward(toml_path.read_text(), AGGREGATION_REWARD))
+    model = scratch / f"{p}_bc"
+    cmd = [binary, "reconstruct", "--bag", bag, "--scenario", edited, "--algo", "bc", "--seed", "1",
+           "--out", model, *truth["flags"]]
+    t = time.time()
+    code, _, err = run(cmd)
+    took = f"exit {code} in {time.time() - t:.1f} s {last_line(err)}"
+    if not report(code == 0, p, "reconstruct bc", took, cmd):
+        return
+    cmd = [binary, "eval", "--model", model, "--scenario", edited, "--episodes", "20", "--init",
+           "dataset", "--bag", bag, "--seed", "0", "--json"]
+    if truth["flags"] and truth["flags"][0] in run([binary, "eval", "--help"])[1]:
+        cmd += truth["flags"]
+    t = time.time()
+    code, out, err = run(cmd)
+    if not report(code == 0, p, "eval", f"exit {code} in {time.time() - t:.1f} s {last_line(err)}", cmd):
+        return
+    r = json.loads(out)
+    score = r.get("normalized_observed")
+    report(score is not None, p, "eval observed", f"normalized_observed {score}, "
+           f"mean return {r.get('mean_return')}, observed {r.get('observed_mean_return')}, "
+           f"random {r.get('random_mean_return')}", cmd)
+
+
+def write_mcap(path, preset, events, odom_robot=None):
+    """`events` as one .mcap file written with the `mcap` library, every pose topic
+    typed PoseStamped; with `odom_robot`, that robot's channel carries
+    nav_msgs/Odometry's schema text and Odometry messages (the same poses)."""
+    import numpy as np
+    from mcap.writer import Writer as McapWriter
+    store = fs.typestore(preset)
+    m, t = fs.Messages(store), store.types
+    with open(path, "wb") as f:
+        w = McapWriter(f)
+        w.start(profile="ros2", library="foreign_check")
+
+        def schema(msgtype, definition_of=None):
+            text, _ = store.generate_msgdef(definition_of or msgtype, ros_version=2)
+            return w.register_schema(name=msgtype, encoding="ros2msg", data=text.encode())
+
+        pose_schema = schema("geometry_msgs/msg/PoseStamped")
+        odom_schema = schema("geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Odometry")
+        channels = {}
+        for i in range(preset.robots):
+            sid = odom_schema if i == odom_robot else pose_schema
+            channels[i] = w.register_channel(preset.topic(i), "cdr", sid, {"offered_qos_profiles": ""})
+        marker = w.register_channel("/arena/episode", "cdr", schema("std_msgs/msg/UInt32"),
+                                    {"offered_qos_profiles": ""})
+        zeros = np.zeros(36)
+        for ev in events:
+            if ev[0] == "marker":
+                w.add_message(marker, ev[1], m.cdr(m.UInt32(data=ev[2])), ev[1])
+            if ev[0] != "poses":
+                continue
+            for i, p in enumerate(ev[2]):
+                if i == odom_robot:
+                    msg = t["nav_msgs/msg/Odometry"](
+                        header=m.header(ev[1]), child_frame_id=preset.robot_names()[i],
+                        pose=t["geometry_msgs/msg/PoseWithCovariance"](pose=m.pose(*p), covariance=zeros),
+                        twist=t["geometry_msgs/msg/TwistWithCovariance"](
+                            twist=t["geometry_msgs/msg/Twist"](linear=m.Vec3(x=0.0, y=0.0, z=0.0),
+                                                               angular=m.Vec3(x=0.0, y=0.0, z=0.0)),
+                            covariance=zeros))
+                else:
+                    msg = m.pose_stamped(ev[1], p)
+                w.add_message(channels[i], ev[1], m.cdr(msg), ev[1])
+        w.finish()
+
+
+def malformed(binary, scratch):
+    """One complete episode written twice with the `mcap` library: honest (bag check
+    must pass), and with /cf1/pose typed PoseStamped but carrying nav_msgs/Odometry's
+    schema and data (bag check must fail without a panic, naming /cf1/pose)."""
+    import random
+    preset = fs.Preset("malformed", episodes=1, entities=False, controllers=("walker",))
+    _, cells, _ = fs.fly(preset, 3)
+    events, _ = fs.timeline(preset, cells, random.Random(4))
+    folder = scratch / "malformed"
+    folder.mkdir(parents=True)
+    for name, odom in (("honest", None), ("odom_as_pose", 0)):
+        path = folder / f"{name}.mcap"
+        write_mcap(path, preset, events, odom)
+        cmd = [binary, "bag", "check", path, "--scenario", "aggregation", "--json"]
+        code, out, err = run(cmd)
+        text = out + err
+        if odom is None:
+            kept = json.loads(out)["quality"]["episodes_kept"] if code == 0 else None
+            report(code == 0 and kept == 1, "malformed", "control bag", f"exit {code}, "
+                   f"episodes kept {kept} of 1 {last_line(err)}", cmd)
+            continue
+        panicked = code == 101 or "panicked" in text or "RUST_BACKTRACE" in text
+        report(code != 0 and not panicked and "/cf1/pose" in text, "malformed", "bag check",
+               f"exit {code} (want non-zero, not 101), /cf1/pose named: {'/cf1/pose' in text}; "
+               f"{last_line(err) or last_line(out)}", cmd)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("swarmtwin")
+    ap.add_argument("scratch")
+    ap.add_argument("--presets", default=",".join(fs.PRESETS))
+    ap.add_argument("--no-learn", action="store_true", help="skip reconstruct and eval")
+    args = ap.parse_args()
+    binary, scratch = str(Path(args.swarmtwin).resolve()), Path(args.scratch)
+    scratch.mkdir(parents=True, exist_ok=True)
+    started = time.time()
+    for name in args.presets.split(","):
+        t = time.time()
+        bag, truth = fs.write(fs.PRESETS[name], scratch)
+        problem, count = verify(bag.parent)
+        if not report(problem is None, name, "generator", problem or
+                      f"{count} messages; mcap-ros2-support and rosbags read back every truth cell"):
+            continue
+        check_bag(binary, bag, truth)
+        check_export(binary, bag, truth, scratch)
+        check_scenario(binary, bag, truth, scratch, not args.no_learn)
+        print(f"     {name}: {time.time() - t:.1f} s", flush=True)
+    malformed(binary, scratch)
+    print(f"{'FAILED: ' + ', '.join(FAILURES) if FAILURES else 'all checks passed'} "
+          f"({time.time() - started:.0f} s)")
+    return 1 if FAILURES else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,448 @@
+#!/usr/bin/env python3
+"""Foreign swarms: recordings of robots that swarmtwin never flew.
+
+Python controllers with state choose each robot's next cell on the control grid
+(10 x 10 cells of 0.3 m from (0, 0), the five actions of swarm_sim's
+`ACTION_DELTAS`: stay, +x, -x, +y, -y; robots never share a cell, a blocked robot
+stays, nobody leaves the grid or enters the two hovering UAVs' cells). A motion
+profile of this module's own (smoothstep between cell centres over 1.5 s, then
+hover, 1 mm Gaussian noise; a smoothstep climb to 0.5 m during take-off) turns
+the cells into poses, and the `rosbags` library writes them as a rosbag2 MCAP bag.
+Each named preset varies the timing or the naming the way another lab's tools
+would; `truth.json` beside each bag holds what the controllers chose.
+
+Layout of `write`: OUT/PRESET/bag/ (the rosbag2 folder) and OUT/PRESET/truth.json.
+
+Usage:
+  foreign_swarms.py list
+  foreign_swarms.py write PRESET OUT [--seed K] [--episodes N]
+  foreign_swarms.py verify OUT/PRESET     (reads the bag back with mcap and rosbags:
+                                           foreign_check.verify)
+"""
+
+import argparse
+import json
+import math
+import random
+import sys
+from collections import deque
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+GRID = 10
+CELL_M = 0.3
+HOVER_M = 0.5
+MOVE_S = 1.5
+NOISE_M = 0.001
+# The aggregation scenario's two hovering UAVs: published as /arena/entities, and
+# cells the foreign controllers never enter.
+ENTITY_CELLS = ((2, 7), (7, 2))
+HOME_CELLS = ((7, 7), (8, 7), (7, 8))
+# swarm_sim::ACTION_DELTAS: 0 stay, 1 +x, 2 -x, 3 +y, 4 -y.
+ACTION_DELTAS = ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1))
+BAG_START_NS = 1_760_000_000 * 10**9
+
+
+@dataclass(frozen=True)
+class Preset:
+    """One foreign swarm's timing, naming and behaviour."""
+
+    name: str
+    period_s: float = 6.0
+    takeoff_s: float = 3.0
+    rate_hz: float = 20.0
+    steps: int = 50
+    episodes: int = 3
+    robots: int = 3
+    naming: str = "cf"  # "cf": /cf1/pose.. ; "robot": robot_0..
+    source: str = "pose"  # "pose": PoseStamped topics; "tf": TFMessage on /tf
+    markers: bool = True  # /arena/episode before each episode
+    entities: bool = True  # /arena/entities at each episode start
+    first_marker: int = 0  # the first /arena/episode value
+    stop_early_s: float = 0.0  # poses stop this long before each episode's end
+    pause_s: float = 0.05  # no poses between an episode's last pose and the next's first
+    controllers: tuple = ("gatherer",)  # cycled over the robots
+    store: str = "humble"  # rosbags typestore: humble or jazzy
+    description: str = ""
+
+    def robot_names(self):
+        """The robots' names as the bag spells them (frames for tf, topic parts else)."""
+        if self.naming == "cf":
+            return [f"cf{i + 1}" for i in range(self.robots)]
+        return [f"robot_{i}" for i in range(self.robots)]
+
+    def topic(self, i):
+        """Robot i's pose topic (PoseStamped sources)."""
+        return f"/{self.robot_names()[i]}/pose"
+
+    def flags(self):
+        """The swarmtwin flags that name this preset's pose source."""
+        if self.source == "tf":
+            return ["--tf", "robot_*" if self.naming == "robot" else "cf*"]
+        if self.naming == "robot":
+            return ["--topics", "/robot_*/pose"]
+        return []
+
+    def episode_s(self):
+        """Nominal seconds of an episode: take-off and every control step."""
+        return self.takeoff_s + self.steps * self.period_s
+
+
+PRESETS = {p.name: p for p in [
+    Preset("notakeoff", takeoff_s=0.0, controllers=("gatherer",),
+           description="period 6 s, phase 0 (already hovering), markers and entities"),
+    Preset("period4", period_s=4.0, takeoff_s=2.0, markers=False, entities=False, pause_s=4.0,
+           controllers=("homing",), store="jazzy",
+           description="period 4 s, take-off 2 s; no markers, no entities: 4 s pauses"),
+    Preset("hz10", rate_hz=10.0, pause_s=2.0, controllers=("walker",),
+           description="poses at 10 Hz, markers and entities, 2 s pauses"),
+    Preset("lastmissing", stop_early_s=0.3, entities=False, controllers=("gatherer", "walker", "homing"),
+           description="each episode's poses stop 0.3 s before its nominal end; markers only"),
+    Preset("robotnames", naming="robot", first_marker=1, controllers=("homing",), store="jazzy",
+           description="/robot_0/pose.. ; markers counting from 1, entities"),
+    Preset("longpause", markers=False, entities=False, pause_s=10.0, controllers=("walker", "gatherer"),
+           description="no markers, no entities: 10 s pauses (longer than a period)"),
+    Preset("tf", naming="robot", source="tf", markers=False, entities=False, pause_s=5.0,
+           controllers=("walker",),
+           description="TFMessage on /tf, child frames robot_0.. (one message per robot and a "
+                       "foreign frame); no markers: 5 s pauses"),
+]}
+
+
+# ---------------------------------------------------------------- controllers
+
+def inside(c):
+    """Whether cell c is on the grid and not a hovering UAV's."""
+    return 0 <= c[0] < GRID and 0 <= c[1] < GRID and tuple(c) not in ENTITY_CELLS
+
+
+def moved(c, a):
+    dx, dy = ACTION_DELTAS[a]
+    return (c[0] + dx, c[1] + dy)
+
+
+class Walker:
+    """A random walker that avoids the cells it visited in its last few steps."""
+
+    def __init__(self, rng, memory=4):
+        self.rng, self.recent = rng, deque(maxlen=memory)
+
+    def reset(self, cell):
+        self.recent.clear()
+        self.recent.append(cell)
+
+    def act(self, me, cells):
+        if self.rng.random() < 0.15:
+            return 0
+        taken = set(cells) - {me}
+        options = [a for a in range(1, 5) if inside(moved(me, a)) and moved(me, a) not in taken]
+        fresh = [a for a in options if moved(me, a) not in self.recent]
+        pool = fresh or options
+        return self.rng.choice(pool) if pool else 0
+
+    def moved_to(self, cell):
+        self.recent.append(cell)
+
+
+def toward(me, goal, taken):
+    """Greedy action that shortens the way to `goal`, along the longer axis first."""
+    dx, dy = goal[0] - me[0], goal[1] - me[1]
+    steps = []
+    if dx:
+        steps.append((abs(dx), 1 if dx > 0 else 2))
+    if dy:
+        steps.append((abs(dy), 3 if dy > 0 else 4))
+    for _, a in sorted(steps, reverse=True):
+        if inside(moved(me, a)) and moved(me, a) not in taken:
+            return a
+    return 0
+
+
+class Homing:
+    """Goes to the nearest home cell no other robot holds, then waits there for good."""
+
+    def __init__(self, rng, homes=HOME_CELLS):
+        self.rng, self.homes, self.home = rng, homes, None
+
+    def reset(self, cell):
+        self.home = cell if cell in self.homes else None
+
+    def act(self, me, cells):
+        if self.home == me:
+            return 0
+        taken = set(cells) - {me}
+        free = [h for h in self.homes if h not in taken] or list(self.homes)
+        goal = min(free, key=lambda h: (abs(h[0] - me[0]) + abs(h[1] - me[1]), h))
+        return toward(me, goal, taken)
+
+    def moved_to(self, cell):
+        if cell in self.homes:
+            self.home = cell
+
+
+class Gatherer:
+    """Moves toward the others' centroid; gathered (a neighbour within 1.5 cells) it
+    stays; blocked twice in a row it side-steps at random."""
+
+    def __init__(self, rng):
+        self.rng, self.blocked, self.last = rng, 0, None
+
+    def reset(self, cell):
+        self.blocked, self.last = 0, cell
+
+    def act(self, me, cells):
+        others = [c for c in cells if c != me]
+        taken = set(others)
+        if any(math.dist(me, c) <= 1.5 for c in others) and self.rng.random() > 0.05:
+            return 0
+        options = [a for a in range(1, 5) if inside(moved(me, a)) and moved(me, a) not in taken]
+        if self.blocked >= 2 and options:
+            return self.rng.choice(options)
+        cx = sum(c[0] for c in others) / len(others)
+        cy = sum(c[1] for c in others) / len(others)
+        best = min([0, *options], key=lambda a: (math.dist(moved(me, a), (cx, cy)), a))
+        return best
+
+    def moved_to(self, cell):
+        self.blocked = self.blocked + 1 if cell == self.last else 0
+        self.last = cell
+
+
+CONTROLLERS = {"walker": Walker, "homing": Homing, "gatherer": Gatherer}
+
+
+def start_cells(rng, n):
+    """n distinct start cells off the hovering UAVs."""
+    free = [(x, y) for x in range(GRID) for y in range(GRID) if inside((x, y))]
+    return rng.sample(free, n)
+
+
+def run_episode(preset, controllers, rng):
+    """One episode's cells, `[step][agent]` (step 0 the start), and the actions taken."""
+    cells = start_cells(rng, preset.robots)
+    for c, cell in zip(controllers, cells):
+        c.reset(cell)
+    rows, actions = [list(cells)], []
+    for _ in range(preset.steps):
+        wanted = [c.act(cells[i], cells) for i, c in enumerate(controllers)]
+        done = [0] * preset.robots
+        order = list(range(preset.robots))
+        rng.shuffle(order)  # conflicts resolve in a random order each step
+        for i in order:
+            target = moved(cells[i], wanted[i])
+            if wanted[i] and inside(target) and target not in cells:
+                cells[i] = target
+                done[i] = wanted[i]
+        for i, c in enumerate(controllers):
+            c.moved_to(cells[i])
+        rows.append(list(cells))
+        actions.append(done)
+    return rows, actions
+
+
+def fly(preset, seed):
+    """Every episode's cells and actions, from `seed`."""
+    rng = random.Random(seed * 1000 + sum(map(ord, preset.name)))
+    kinds = [preset.controllers[i % len(preset.controllers)] for i in range(preset.robots)]
+    controllers = [CONTROLLERS[k](random.Random(rng.random())) for k in kinds]
+    episodes = [run_episode(preset, controllers, rng) for _ in range(preset.episodes)]
+    return kinds, [e[0] for e in episodes], [e[1] for e in episodes]
+
+
+# ------------------------------------------------------------ motion profile
+
+def centre(c):
+    return ((c[0] + 0.5) * CELL_M, (c[1] + 0.5) * CELL_M)
+
+
+def smoothstep(s):
+    s = min(1.0, max(0.0, s))
+    return s * s * (3.0 - 2.0 * s)
+
+
+def position(preset, cells, agent, t):
+    """Where `agent` is `t` seconds into an episode (no noise): climbing over its start
+    cell during take-off, then the goal of step k set at takeoff + (k - 1) * period."""
+    if t < preset.takeoff_s:
+        x, y = centre(cells[0][agent])
+        return x, y, HOVER_M * smoothstep(t / preset.takeoff_s)
+    k = min(preset.steps, int((t - preset.takeoff_s) // preset.period_s) + 1)
+    since = t - (preset.takeoff_s + (k - 1) * preset.period_s)
+    (ax, ay), (bx, by) = centre(cells[k - 1][agent]), centre(cells[k][agent])
+    s = smoothstep(since / MOVE_S)
+    return ax + (bx - ax) * s, ay + (by - ay) * s, HOVER_M
+
+
+def sample_times(preset):
+    """Seconds into an episode of every pose sample: from 0 at `rate_hz` up to the
+    nominal end, less `stop_early_s`."""
+    last = preset.episode_s() - preset.stop_early_s
+    count = int(math.floor(last * preset.rate_hz + 1e-9)) + 1
+    return [j / preset.rate_hz for j in range(count)]
+
+
+def timeline(preset, all_cells, rng):
+    """The events of the whole recording in time order: ("marker", ns, episode),
+    ("entities", ns) and ("poses", ns, [(x, y, z) per robot]); and each episode's start."""
+    events, starts = [], []
+    t0 = BAG_START_NS
+    times = sample_times(preset)
+    for e, cells in enumerate(all_cells):
+        starts.append(t0)
+        if preset.markers:
+            events.append(("marker", t0, preset.first_marker + e))
+        if preset.entities:
+            events.append(("entities", t0))
+        for t in times:
+            ns = t0 + round(t * 1e9)
+            poses = []
+            for agent in range(preset.robots):
+                x, y, z = position(preset, cells, agent, t)
+                poses.append((x + rng.gauss(0, NOISE_M), y + rng.gauss(0, NOISE_M),
+                              z + rng.gauss(0, NOISE_M)))
+            events.append(("poses", ns, poses))
+        t0 += round((times[-1] + preset.pause_s) * 1e9)
+    return events, starts
+
+
+# ------------------------------------------------------------------- writing
+
+def typestore(preset):
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore({"humble": Stores.ROS2_HUMBLE, "jazzy": Stores.ROS2_JAZZY}[preset.store])
+
+
+class Messages:
+    """Builds this preset's messages from a rosbags typestore."""
+
+    def __init__(self, store):
+        self.store, t = store, store.types
+        self.Time, self.Header = t["builtin_interfaces/msg/Time"], t["std_msgs/msg/Header"]
+        self.Point, self.Quat = t["geometry_msgs/msg/Point"], t["geometry_msgs/msg/Quaternion"]
+        self.Pose, self.PoseStamped = t["geometry_msgs/msg/Pose"], t["geometry_msgs/msg/PoseStamped"]
+        self.PoseArray, self.UInt32 = t["geometry_msgs/msg/PoseArray"], t["std_msgs/msg/UInt32"]
+        self.TF, self.TS = t["tf2_msgs/msg/TFMessage"], t["geometry_msgs/msg/TransformStamped"]
+        self.Transform, self.Vec3 = t["geometry_msgs/msg/Transform"], t["geometry_msgs/msg/Vector3"]
+
+    def header(self, ns, frame="world"):
+        return self.Header(stamp=self.Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame)
+
+    def pose(self, x, y, z):
+        return self.Pose(position=self.Point(x=x, y=y, z=z),
+                         orientation=self.Quat(x=0.0, y=0.0, z=0.0, w=1.0))
+
+    def pose_stamped(self, ns, p):
+        return self.PoseStamped(header=self.header(ns), pose=self.pose(*p))
+
+    def entities(self, ns):
+        return self.PoseArray(header=self.header(ns),
+                              poses=[self.pose(*centre(c), HOVER_M) for c in ENTITY_CELLS])
+
+    def tf(self, ns, child, p):
+        t = self.TS(header=self.header(ns), child_frame_id=child,
+                    transform=self.Transform(translation=self.Vec3(x=p[0], y=p[1], z=p[2]),
+                                             rotation=self.Quat(x=0.0, y=0.0, z=0.0, w=1.0)))
+        return self.TF(transforms=[t])
+
+    def cdr(self, msg):
+        return self.store.serialize_cdr(msg, msg.__msgtype__)
+
+
+def write_bag(preset, events, path):
+    """Writes `events` as a rosbag2 MCAP bag at `path` (which must not exist)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    store = typestore(preset)
+    m = Messages(store)
+    names = preset.robot_names()
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conn = {}
+
+        def put(topic, msg, ns):
+            if topic not in conn:
+                conn[topic] = w.add_connection(topic, msg.__msgtype__, typestore=store)
+            w.write(conn[topic], ns, m.cdr(msg))
+
+        for n, ev in enumerate(events):
+            if ev[0] == "marker":
+                put("/arena/episode", m.UInt32(data=ev[2]), ev[1])
+            elif ev[0] == "entities":
+                put("/arena/entities", m.entities(ev[1]), ev[1])
+            elif preset.source == "tf":
+                for name, p in zip(names, ev[2]):
+                    put("/tf", m.tf(ev[1], name, p), ev[1])
+                if n % round(preset.rate_hz) == 0:  # a frame no robot has, now and then
+                    put("/tf", m.tf(ev[1], "base_station", (1.5, -0.4, 0.0)), ev[1])
+            else:
+                for i, p in enumerate(ev[2]):
+                    put(preset.topic(i), m.pose_stamped(ev[1], p), ev[1])
+
+
+def truth_of(preset, seed, kinds, cells, actions, starts):
+    return {
+        "preset": preset.name,
+        "description": preset.description,
+        "seed": seed,
+        "timing": {"control_period_s": preset.period_s, "phase_s": preset.takeoff_s,
+                   "steps": preset.steps, "pose_rate_hz": preset.rate_hz,
+                   "stop_early_s": preset.stop_early_s, "pause_s": preset.pause_s},
+        "robots": preset.robot_names(),
+        "controllers": kinds,
+        "flags": preset.flags(),
+        "markers": preset.markers,
+        "entities": preset.entities,
+        "episode_ids": [preset.first_marker + e if preset.markers else e
+                        for e in range(preset.episodes)],
+        "episode_start_ns": starts,
+        "cells": [[[list(c) for c in row] for row in ep] for ep in cells],
+        "actions": actions,
+        "preset_fields": asdict(preset),
+    }
+
+
+def write(preset, out, seed=7):
+    """Writes OUT/PRESET/bag and OUT/PRESET/truth.json; returns (bag path, truth)."""
+    folder = Path(out) / preset.name
+    folder.mkdir(parents=True, exist_ok=False)
+    kinds, cells, actions = fly(preset, seed)
+    events, starts = timeline(preset, cells, random.Random(seed + 1))
+    bag = folder / "bag"
+    write_bag(preset, events, bag)
+    truth = truth_of(preset, seed, kinds, cells, actions, starts)
+    (folder / "truth.json").write_text(json.dumps(truth, indent=1))
+    return bag, truth
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list")
+    w = sub.add_parser("write")
+    w.add_argument("preset", choices=sorted(PRESETS))
+    w.add_argument("out")
+    w.add_argument("--seed", type=int, default=7)
+    w.add_argument("--episodes", type=int)
+    v = sub.add_parser("verify")
+    v.add_argument("folder")
+    args = ap.parse_args()
+    if args.cmd == "list":
+        for p in PRESETS.values():
+            print(f"{p.name:12} {p.description}")
+        return 0
+    if args.cmd == "write":
+        preset = PRESETS[args.preset]
+        if args.episodes:
+            preset = replace(preset, episodes=args.episodes)
+        bag, truth = write(preset, args.out, args.seed)
+        print(f"{bag}: {len(truth['cells'])} episodes of {preset.steps} steps, robots {truth['robots']}")
+        return 0
+    from foreign_check import verify  # the reading back lives with the checks
+    problem, count = verify(args.folder)
+    if problem:
+        print(f"FAIL {args.folder}: {problem}")
+        return 1
+    print(f"ok {args.folder}: {count} messages read back; every sample in its truth cell")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
