@@ -128,6 +128,32 @@ pub fn subscription<M: RosMessage + serde::de::DeserializeOwned + 'static>(
         .map_err(|e| anyhow::anyhow!("subscribing to {topic}: {e:?}"))
 }
 
+/// rmw's `ros_discovery_info`: each DDS participant's ROS nodes with their
+/// readers and writers, as ROS 2's graph tools read it (to tell which node wrote
+/// a message). Reliable, transient local and keep all, as rmw's own reader; the
+/// DDS topic has no `rt/` prefix, so `ros2 topic list` never shows it. Read
+/// here rather than through ros2-client's spinner, which also opens a `/clock`
+/// reader typed `builtin_interfaces/msg/Time` outside any node: an endpoint no
+/// ROS user expects.
+pub fn discovery_info(
+    context: &Context,
+    node: &mut Node,
+) -> anyhow::Result<Subscription<ros2_client::entities_info::ParticipantEntitiesInfo>> {
+    let qos = QosProfile::default()
+        .reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(50)))
+        .durability(Durability::TransientLocal)
+        .history(History::KeepAll);
+    let topic = context
+        .create_topic(
+            ros2_client::builtin_topics::ros_discovery::TOPIC_NAME.to_string(),
+            MessageTypeName::new("rmw_dds_common", "ParticipantEntitiesInfo"),
+            &qos,
+        )
+        .map_err(|e| anyhow::anyhow!("creating the ros_discovery_info topic: {e:?}"))?;
+    node.create_subscription(&topic, Some(qos))
+        .map_err(|e| anyhow::anyhow!("subscribing to ros_discovery_info: {e:?}"))
+}
+
 /// Best effort, volatile, keep last `depth` (a subscription that hears any writer).
 pub fn best_effort(depth: usize) -> QosProfile {
     QosProfile::default()

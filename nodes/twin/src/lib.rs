@@ -203,27 +203,27 @@ fn open_topics(node: &mut Node, ns: &str, n: usize) -> anyhow::Result<Topics> {
     Ok(Topics { poses, goals })
 }
 
-/// Who wrote each goal, learned from discovery while one node commands (no
-/// lookups otherwise).
-fn learn_writers(node: &mut Node, commander: &Commander) -> anyhow::Result<Writers> {
+/// Who wrote each goal, learned from `ros_discovery_info` while one node
+/// commands (no lookups otherwise).
+fn learn_writers(
+    context: &ros2_client::Context,
+    node: &mut Node,
+    commander: &Commander,
+) -> anyhow::Result<Writers> {
     let writers = Writers::default();
     if let Commander::Node(_) = commander {
-        let spinner = node
-            .spinner()
-            .map_err(|e| anyhow::anyhow!("starting the node's spinner: {e:?}"))?;
+        let sub = ros::discovery_info(context, node)?;
+        let learned = writers.clone();
         tokio::spawn(async move {
-            let _ = spinner.spin().await;
-        });
-        if let Some(events) = node.status_receiver() {
-            let learned = writers.clone();
-            tokio::spawn(async move {
-                while let Ok(event) = events.recv().await {
-                    if let ros2_client::NodeEvent::ParticipantEntities(info) = event {
-                        learned.learn(&info);
-                    }
+            let stream = sub.async_stream();
+            futures::pin_mut!(stream);
+            while let Some(item) = stream.next().await {
+                // A sample that does not decode says nothing about who wrote what.
+                if let Ok((info, _)) = item {
+                    learned.learn(&info);
                 }
-            });
-        }
+            }
+        });
     }
     Ok(writers)
 }
@@ -238,7 +238,7 @@ async fn serve(
     let mut node = ros::node(&context, "swarmtwin_twin")?;
     let n = scenario.n_agents();
     let topics = open_topics(&mut node, ns, n)?;
-    let writers = learn_writers(&mut node, &commander)?;
+    let writers = learn_writers(&context, &mut node, &commander)?;
     let starts = start_cells(scenario, args.seed);
     let twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
     if !args.quiet {
