@@ -17,7 +17,7 @@ pub enum BagError {
         source: std::io::Error,
     },
     /// The MCAP layer refused a file (bad magic, CRC, truncation, ...).
-    #[error("{path}: not a readable MCAP file{at}", at = offset.map_or(String::new(), |o| format!(" (near byte {o})")))]
+    #[error("{path}: not a readable MCAP file{at} (a recording cut short reads so: `swarmtwin bag recover` saves its intact records)", at = offset.map_or(String::new(), |o| format!(" (near byte {o})")))]
     Mcap {
         /// The file.
         path: PathBuf,

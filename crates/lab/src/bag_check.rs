@@ -52,7 +52,7 @@ pub fn check_bag(
     let options = ingest_options(source)?;
     let (demos, quality) = ingest(&bag, scenario, &options)?;
     if quality.robots.is_empty() {
-        return Err(no_robots(bag_path, &options));
+        return Err(no_robots(&bag, bag_path, source));
     }
     Ok(CheckReport {
         bag: bag_path.display().to_string(),
@@ -71,6 +71,12 @@ pub fn why_none(q: &QualityReport) -> String {
         return "no episode found (no pose of a robot lies on the arena)".into();
     }
     let mut why = Vec::new();
+    if q.off_arena > 0 {
+        why.push(format!(
+            "{} poses off the arena (is the arena the swarm's? it starts at (0, 0); `scenario from-bag` reads the swarm's)",
+            q.off_arena
+        ));
+    }
     if let Some(g) = q.gaps.first() {
         why.push(format!(
             "{} samples without a pose within 0.5 s (first: robot {} in episode {} at step {}; the timing line of `bag check` says when samples were taken)",
@@ -80,22 +86,19 @@ pub fn why_none(q: &QualityReport) -> String {
             g.step
         ));
     }
-    if !q.missing_robots.is_empty() {
+    if let Some((episode, robot)) = q.missing_robots.first() {
+        let mut episodes: Vec<u32> = q.missing_robots.iter().map(|(e, _)| *e).collect();
+        episodes.dedup();
         why.push(format!(
-            "robots missing from {} episodes",
-            q.missing_robots.len()
+            "{} robots missing from episodes (first: {robot} in episode {episode}; {} episodes affected)",
+            q.missing_robots.len(),
+            episodes.len()
         ));
     }
     if q.shared_cells > 0 {
         why.push(format!(
             "{} samples where two robots stood in one cell (is the grid the swarm's?)",
             q.shared_cells
-        ));
-    }
-    if q.off_arena > 0 {
-        why.push(format!(
-            "{} poses off the arena (is the arena the swarm's?)",
-            q.off_arena
         ));
     }
     if q.undecodable > 0 {
@@ -127,7 +130,7 @@ fn timing_line(t: &RecordingTiming) -> String {
         TimingOrigin::Pinned => "pinned by the scenario".to_string(),
         TimingOrigin::ScenarioFits => match &t.inferred {
             Some(i) => format!(
-                "the scenario's, which fit the poses (inferred {:.3} s, phase {:.3} s from {} moves)",
+                "the scenario's, which fit the poses: inferred {:.3} s, phase {:.3} s from {} moves",
                 i.control_period_s, i.phase_s, i.moves
             ),
             None => "the scenario's, which fit the poses".into(),
@@ -140,7 +143,7 @@ fn timing_line(t: &RecordingTiming) -> String {
             "the scenario's: too few moves to infer the swarm's own".into()
         }
     };
-    let fit = t.hover_share.map_or("no samples".into(), |h| {
+    let fit = t.hover_share.map_or("no sample taken".into(), |h| {
         format!(
             "{:.1}% of samples taken while every robot hovered",
             100.0 * h

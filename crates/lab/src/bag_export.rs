@@ -155,7 +155,7 @@ pub fn export(args: &ExportSettings) -> anyhow::Result<()> {
     let (demos, quality) = ingest(&bag, &scenario, &options)
         .with_context(|| format!("ingesting {}", args.bag.display()))?;
     if quality.robots.is_empty() {
-        return Err(no_robots(&args.bag, &options));
+        return Err(no_robots(&bag, &args.bag, &args.source));
     }
     if demos.is_empty() {
         anyhow::bail!(

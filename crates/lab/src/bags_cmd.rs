@@ -162,16 +162,108 @@ pub fn recover(args: &RecoverSettings) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub(crate) fn no_robots(bag_path: &Path, options: &IngestOptions) -> anyhow::Error {
+pub(crate) fn no_robots(bag: &Bag, bag_path: &Path, source: &PoseSource) -> anyhow::Error {
     anyhow::anyhow!(
-        "{}: no robot poses found (looked for {}); name the robots' topics with --topics, --tf or --odom",
+        "{}: no robot poses found (looked for {}); {}",
         bag_path.display(),
-        match &options.source {
+        match source {
             PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
             PoseSource::Tf(p) => format!("/tf child frames {p}"),
             PoseSource::Odometry(p) => format!("Odometry topics {p}"),
-        }
+        },
+        pose_topics_hint(bag)
     )
+}
+
+/// What a bag offers that could be robot poses, as a hint naming the flag to
+/// read it with.
+fn pose_topics_hint(bag: &Bag) -> String {
+    let topics = bag.summary().map(|s| s.topics).unwrap_or_default();
+    let of = |ty: &str| -> Vec<&str> {
+        topics
+            .iter()
+            .filter(|t| t.type_name == ty)
+            .map(|t| t.topic.as_str())
+            .collect()
+    };
+    let mut hints = Vec::new();
+    for (ty, flag) in [
+        ("geometry_msgs/msg/PoseStamped", "--topics"),
+        ("nav_msgs/msg/Odometry", "--odom"),
+    ] {
+        let names = of(ty);
+        if names.is_empty() {
+            continue;
+        }
+        let shown: Vec<&str> = names.iter().take(4).copied().collect();
+        let more = names.len().saturating_sub(shown.len());
+        let listed = if more > 0 {
+            format!("{} and {more} more", shown.join(", "))
+        } else {
+            shown.join(", ")
+        };
+        hints.push(match common_pattern(&names) {
+            Some(p) => format!("it has {ty} on {listed}: try {flag} '{p}'"),
+            None => format!("it has {ty} on {listed}: name them with {flag} PATTERN"),
+        });
+    }
+    if !of("tf2_msgs/msg/TFMessage").is_empty() {
+        hints.push("it has /tf: try --tf with the robots' child frames, e.g. --tf 'cf*'".into());
+    }
+    if hints.is_empty() {
+        "it holds no PoseStamped, Odometry or /tf topic (see `swarmtwin bag info`)".into()
+    } else {
+        hints.join("; ")
+    }
+}
+
+/// A pattern with one `*` that matches every name of `names` (two or more),
+/// the `*` standing for what differs, if what differs holds no `/`.
+fn common_pattern(names: &[&str]) -> Option<String> {
+    let (first, rest) = names.split_first()?;
+    if rest.is_empty() {
+        return None;
+    }
+    let shortest = names.iter().map(|n| n.len()).min()?;
+    let common = |a: &mut dyn Iterator<Item = (u8, u8)>| a.take_while(|(x, y)| x == y).count();
+    let prefix = rest
+        .iter()
+        .map(|s| common(&mut first.bytes().zip(s.bytes())))
+        .min()?;
+    let suffix = rest
+        .iter()
+        .map(|s| common(&mut first.bytes().rev().zip(s.bytes().rev())))
+        .min()?
+        .min(shortest.saturating_sub(prefix + 1));
+    let pattern = format!(
+        "{}*{}",
+        first.get(..prefix)?,
+        first.get(first.len() - suffix..)?
+    );
+    names
+        .iter()
+        .all(|n| swarm_bags::ingest::match_star(&pattern, n).is_some())
+        .then_some(pattern)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::common_pattern;
+
+    #[test]
+    fn a_pattern_names_what_differs() {
+        let p = |names: &[&str]| common_pattern(names);
+        assert_eq!(
+            p(&["/drone_a/pose", "/drone_b/pose"]).as_deref(),
+            Some("/drone_*/pose")
+        );
+        assert_eq!(
+            p(&["/cf1/pose", "/cf2/pose", "/cf10/pose"]).as_deref(),
+            Some("/cf*/pose")
+        );
+        assert_eq!(p(&["/a/x/pose", "/b/y/pose"]), None);
+        assert_eq!(p(&["/cf1/pose"]), None);
+    }
 }
 
 /// The demonstrations of bags and the timing each bag was read with.
@@ -198,7 +290,10 @@ pub fn load_recordings(
         let bag = Bag::open(path)?;
         let (found, quality) = ingest(&bag, scenario, &options)
             .with_context(|| format!("ingesting {}", path.display()))?;
-        usable(path, scenario, &options, &quality, found.len())?;
+        if quality.robots.is_empty() {
+            return Err(no_robots(&bag, path, source));
+        }
+        usable(path, scenario, &quality, found.len())?;
         out.tracks.extend(found.into_iter().map(|d| d.cells));
         out.timing
             .push((path.display().to_string(), quality.timing));
@@ -220,13 +315,9 @@ pub fn load_demonstrations(
 fn usable(
     path: &Path,
     scenario: &Scenario,
-    options: &IngestOptions,
     quality: &QualityReport,
     found: usize,
 ) -> anyhow::Result<()> {
-    if quality.robots.is_empty() {
-        return Err(no_robots(path, options));
-    }
     if quality.entities_mismatch {
         anyhow::bail!(
             "{}: its /arena/entities are not the fixed cells of scenario `{}`; was it recorded in another scenario? (see `swarmtwin bag check`, or write a scenario for this swarm with `swarmtwin scenario from-bag`)",

@@ -279,6 +279,9 @@ pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<()> {
     let bag = Bag::open(&args.bag)?;
     let surveyed =
         survey(&bag, &args.source).with_context(|| format!("surveying {}", args.bag.display()))?;
+    if surveyed.robots.is_empty() {
+        return Err(crate::bags_cmd::no_robots(&bag, &args.bag, &args.source));
+    }
     let name = args.name.clone().unwrap_or_else(|| name_of(&args.bag));
     let text = scenario_text(&args.bag, &surveyed, &name, args.grid)?;
     let origin = args

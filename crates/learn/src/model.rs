@@ -258,7 +258,7 @@ impl ModelCard {
         let fp = scenario_fingerprint(scenario);
         if out.is_empty() && self.scenario_fingerprint != fp {
             out.push(format!(
-                "the scenario's definition changed since training (fingerprint {} vs {fp})",
+                "the scenario's definition changed since training: its grid, agents, fixed entities, episode length, features or reward differ from the one the model learned in (fingerprint {} vs {fp}); evaluate with the scenario file it was trained with, or retrain",
                 self.scenario_fingerprint
             ));
         }

@@ -1,7 +1,7 @@
 //! ROS 2 plumbing shared by the nodes (ros2-client 0.12 on RustDDS): the domain
 //! and discovery range, nodes, the QoS profiles of our topics (reliable, latched,
-//! best effort), publishers and subscriptions of our `swarm_msgs` types, SIGINT
-//! and SIGTERM, and the runtime.
+//! best effort), publishers and subscriptions of our `swarm_msgs` types, rmw's
+//! `ros_discovery_info`, SIGINT and SIGTERM, and the runtime.
 
 use anyhow::Context as _;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;

@@ -179,7 +179,7 @@ fn ingest_demos(
     let mut recordings = load_recordings(bags, scenario, source)?;
     if recordings.tracks.len() < count {
         eprintln!(
-            "reconstruct: the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos); using all of them",
+            "reconstruct: the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos, 400 unless given); using all of them",
             recordings.tracks.len(),
         );
     }
