@@ -12,17 +12,19 @@ Each node is the `swarmtwin` binary (set swarmtwin:=PATH if it is not on PATH).
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess
-from launch.conditions import IfCondition, LaunchConfigurationEquals
-from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.conditions import IfCondition
+from launch.substitutions import EqualsSubstitution, LaunchConfiguration, NotEqualsSubstitution
 
 
 def generate_launch_description():
     exe = LaunchConfiguration("swarmtwin")
     scenario = LaunchConfiguration("scenario")
     scale = LaunchConfiguration("time_scale")
-    record = LaunchConfigurationEquals("mode", "record")
-    replay = LaunchConfigurationEquals("mode", "replay")
-    live = LaunchConfigurationEquals("mode", "live")
+    mode = LaunchConfiguration("mode")
+    record = IfCondition(EqualsSubstitution(mode, "record"))
+    replay = IfCondition(EqualsSubstitution(mode, "replay"))
+    live = IfCondition(EqualsSubstitution(mode, "live"))
+    not_record = IfCondition(NotEqualsSubstitution(mode, "record"))
     return LaunchDescription([
         DeclareLaunchArgument("swarmtwin", default_value="swarmtwin"),
         DeclareLaunchArgument("mode", default_value="record", choices=["record", "replay", "live"]),
@@ -42,9 +44,7 @@ def generate_launch_description():
             output="screen",
             cmd=[exe, "swarm", "--scenario", scenario, "--time-scale", scale, "--delay", "3"]),
         ExecuteProcess(
-            name="swarmtwin_twin", condition=IfCondition(PythonExpression(
-                ["'", LaunchConfiguration("mode"), "' != 'record'"])),
-            output="screen",
+            name="swarmtwin_twin", condition=not_record, output="screen",
             cmd=[exe, "twin", "--scenario", scenario, "--time-scale", scale]),
         ExecuteProcess(
             name="swarmtwin_replay", condition=replay, output="screen",
