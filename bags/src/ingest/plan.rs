@@ -104,6 +104,9 @@ impl Plan {
                 }
             }
         }
+        if let Some(w) = cell_mismatch(scenario, estimate) {
+            plan.warnings.push(w);
+        }
         if !estimate.used_markers {
             plan.boundaries_ns = estimate.boundaries_ns.clone();
             if plan.boundaries_ns.is_empty() {
@@ -115,6 +118,25 @@ impl Plan {
         }
         plan
     }
+}
+
+/// A warning when the robots hover on cells of another size than the
+/// scenario's (`arena / grid` along each axis, by more than a tenth): a grid
+/// changed without its arena, or another swarm's scenario.
+fn cell_mismatch(scenario: &Scenario, estimate: &TimingEstimate) -> Option<String> {
+    let lattice = estimate.lattice().ok()?;
+    let m = &scenario.motion;
+    let ours = (
+        m.arena_x_m / f64::from(scenario.grid.width),
+        m.arena_y_m / f64::from(scenario.grid.height),
+    );
+    let off = |seen: f64, want: f64| (seen - want).abs() > 0.1 * want;
+    (off(lattice.cell_x_m, ours.0) || off(lattice.cell_y_m, ours.1)).then(|| {
+        format!(
+            "the robots hover on cells of {:.3} m x {:.3} m, the scenario's are {:.3} m x {:.3} m ([motion] arena_x_m / [grid] width, arena_y_m / height): change the arena with the grid, or write a scenario for this swarm with `swarmtwin scenario from-bag`",
+            lattice.cell_x_m, lattice.cell_y_m, ours.0, ours.1
+        )
+    })
 }
 
 #[cfg(test)]

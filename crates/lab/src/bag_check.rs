@@ -113,6 +113,9 @@ pub fn why_none(q: &QualityReport) -> String {
             topics.join("; ")
         ));
     }
+    if let Some(w) = q.warnings.first() {
+        why.push(format!("and a warning: {w}"));
+    }
     format!(
         "no complete demonstration in {} episodes: {}",
         q.episodes_found,

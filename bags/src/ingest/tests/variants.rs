@@ -231,3 +231,32 @@ fn a_dropout_within_an_episode_does_not_split_it() {
     assert_eq!(silent.count(), 2 * f.episodes as usize - 1);
     ingests_completely("dropout", &f, 50);
 }
+
+#[test]
+fn a_grid_changed_without_its_arena_is_warned_about() {
+    let f = Foreign::default();
+    let dir = temp("cell_mismatch");
+    f.write(&dir);
+    let options = IngestOptions {
+        source: PoseSource::PoseTopics("/robot_*/pose".into()),
+        ..IngestOptions::default()
+    };
+    let warned = |scenario: &swarm_sim::Scenario| -> Vec<String> {
+        let (_, report) = ingest(&Bag::open(&dir).unwrap(), scenario, &options).unwrap();
+        report
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("hover on cells"))
+            .collect()
+    };
+    let own = f.scenario(f.steps, "control_period_s = 4.0\ntakeoff_s = 0.0");
+    assert!(warned(&own).is_empty(), "{:?}", warned(&own));
+    // The same arena cut into two more columns and rows: smaller cells.
+    let mut wider = own.clone();
+    wider.grid.width += 2;
+    wider.grid.height += 2;
+    let w = warned(&wider);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("change the arena with the grid"), "{}", w[0]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
