@@ -37,6 +37,15 @@ pub struct RecoverReport {
 /// The `.mcap` files really in `dir` (whatever `metadata.yaml` lists), and
 /// what reading every intact record of them found.
 fn scan(dir: &Path) -> Result<(Bag, crate::reader::ReadReport), BagError> {
+    if dir.is_file() && dir.extension().is_some_and(|e| e == "mcap") {
+        let bag = Bag {
+            path: dir.to_path_buf(),
+            files: vec![dir.to_path_buf()],
+            metadata: None,
+        };
+        let read = bag.read(Damage::ReadUpTo, |_| Ok(()))?;
+        return Ok((bag, read));
+    }
     if !dir.is_dir() {
         return Err(BagError::NotABag {
             path: dir.to_path_buf(),
@@ -73,6 +82,12 @@ fn qos_of(channel: &ChannelInfo) -> Vec<QosProfile> {
 /// Checks `dir` and, if a file is damaged or `metadata.yaml` is missing or
 /// incomplete, rewrites the bag from every intact record.
 pub fn recover(dir: &Path) -> Result<RecoverReport, BagError> {
+    if dir.is_file() {
+        return Err(BagError::NotABag {
+            path: dir.to_path_buf(),
+            problem: "a lone .mcap file is recovered into a new bag folder: add --out DIR (the file is left untouched)".into(),
+        });
+    }
     let (scan, read) = scan(dir)?;
     let files = scan.files.clone();
     let mut report = RecoverReport {
@@ -183,7 +198,7 @@ pub fn recover_into(dir: &Path, out: &Path) -> Result<RecoverReport, BagError> {
         bag: out.display().to_string(),
         files: scan.files.len(),
         damaged: damaged(&read),
-        metadata_missing: !dir.join(metadata::FILE_NAME).exists(),
+        metadata_missing: dir.is_file() || !dir.join(metadata::FILE_NAME).exists(),
         messages: copied,
         rewritten: true,
         originals_kept_in: Some(dir.display().to_string()),

@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 use ros2_client::{Context, Node, Publisher};
 use serde_json::Value;
 use swarm_e2e::{
-    Watched, json, node_command, path_str as s, spawn_watched, stderr, stdout, swarmtwin, temp_dir,
-    test_domain, topic_summary as topic,
+    Watched, json, node_command, one_line_error, path_str as s, spawn_watched, stderr, stdout,
+    swarmtwin, temp_dir, test_domain, topic_summary as topic,
 };
 use swarm_msgs::geometry_msgs::PoseStamped;
 use swarm_msgs::topics::pose_message;
@@ -452,5 +452,18 @@ fn bag_recover_leaves_a_sound_bag_alone() {
     assert_eq!(std::fs::read(pool.join("pool_0.mcap")).unwrap(), before);
     let missing = swarmtwin(&["bag", "recover", s(&dir.join("nothing"))]);
     assert_eq!(missing.status.code(), Some(1));
+    // A lone .mcap cut short (copied out of its folder) is recovered into a new
+    // folder, and only with --out: the file itself is left as it is.
+    let lone = dir.join("lone.mcap");
+    std::fs::write(&lone, &before[..before.len() * 3 / 5]).unwrap();
+    let err = one_line_error(&["bag", "recover", s(&lone)]);
+    assert!(err.contains("add --out DIR"), "{err}");
+    let out = dir.join("rescued");
+    let r = json(&["bag", "recover", s(&lone), "--out", s(&out), "--json"]);
+    assert_eq!(r["rewritten"], true, "{r}");
+    assert!(r["messages"].as_u64().unwrap() > 0, "{r}");
+    assert_eq!(std::fs::read(&lone).unwrap().len(), before.len() * 3 / 5);
+    let info = json(&["bag", "info", s(&out), "--json"]);
+    assert_eq!(info["messages"], r["messages"], "{info}");
     let _ = std::fs::remove_dir_all(&dir);
 }
