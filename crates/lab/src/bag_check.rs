@@ -79,8 +79,9 @@ pub fn why_none(q: &QualityReport) -> String {
     }
     if let Some(g) = q.gaps.first() {
         why.push(format!(
-            "{} samples without a pose within 0.5 s (first: robot {} in episode {} at step {}; the timing line of `bag check` says when samples were taken)",
+            "{} samples without a pose within {} s (first: robot {} in episode {} at step {}; the timing line of `bag check` says when samples were taken)",
             q.gaps.len(),
+            swarm_bags::IngestOptions::default().tolerance_s,
             g.robot,
             g.episode,
             g.step
