@@ -88,9 +88,11 @@ pub struct Definition {
     pub text: &'static str,
     /// Message types this one uses as fields.
     pub dependencies: &'static [&'static Definition],
-    /// The ROS 2 type description hash (`RIHS01_...`) from the type's
-    /// `share/<pkg>/msg/<Type>.json`, which rosbag2 writes into `metadata.yaml`;
-    /// `None` where we had no description to read it from (`tf2_msgs`).
+    /// The ROS 2 type description hash (`RIHS01_` and 64 hex digits), as the
+    /// type's `share/<pkg>/msg/<Type>.json` gives it: rosbag2 writes it into
+    /// `metadata.yaml`, and rmw announces it in each endpoint's DDS user data,
+    /// where `ros2 topic info -v` reads it. `tests/fixtures/type_hashes.txt`
+    /// pins every one; `None` would mean a type whose hash we do not know.
     pub type_hash: Option<&'static str>,
 }
 

@@ -16,6 +16,6 @@ ros_message!(
     TF_MESSAGE,
     "tf2_msgs",
     "TFMessage",
-    "",
+    "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
     [TRANSFORM_STAMPED]
 );

@@ -31,6 +31,13 @@ pub const TF_TOPIC: &str = "/tf";
 pub const METRICS_TOPIC: &str = "/compare/metrics";
 /// The markers replay publishes (`visualization_msgs/msg/MarkerArray`).
 pub const MARKERS_TOPIC: &str = "/viz/markers";
+/// A reconstruction's progress (`diagnostic_msgs/msg/DiagnosticArray`, reliable).
+pub const RECONSTRUCT_STATUS_TOPIC: &str = "/reconstruct/status";
+/// The model folder a reconstruction wrote, as an absolute path
+/// (`std_msgs/msg/String`, latched).
+pub const RECONSTRUCT_MODEL_TOPIC: &str = "/reconstruct/model";
+/// The reconstruction node's name.
+pub const RECONSTRUCT_NODE: &str = "swarmtwin_reconstruct";
 /// The twin's namespace unless a command says otherwise.
 pub const TWIN_NAMESPACE: &str = "/twin";
 /// The replay node's name; the twin obeys only this node unless told otherwise.

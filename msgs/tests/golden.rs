@@ -111,6 +111,21 @@ macro_rules! golden_tests {
             tested.sort();
             assert_eq!(on_disk, tested);
         }
+
+        /// Every type carries the RIHS01 hash its ROS 2 type description gives.
+        #[test]
+        fn type_hashes_match_the_type_descriptions() {
+            let expected = type_hashes();
+            let ours: Vec<(&str, Option<&str>)> = vec![$((
+                <$ty as RosMessage>::TYPE_NAME,
+                <$ty as RosMessage>::DEFINITION.type_hash,
+            )),*];
+            for (type_name, hash) in &ours {
+                let theirs = expected.get(*type_name).map(String::as_str);
+                assert_eq!(*hash, theirs, "{type_name}");
+            }
+            assert_eq!(ours.len(), expected.len(), "types in type_hashes.txt");
+        }
     };
 }
 
@@ -142,6 +157,23 @@ golden_tests! {
     mesh_file: MeshFile,
     marker: Marker,
     marker_array: MarkerArray,
+}
+
+/// `fixtures/type_hashes.txt`: type name to `RIHS01_` and 64 hex digits.
+fn type_hashes() -> std::collections::HashMap<String, String> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/type_hashes.txt");
+    let text = std::fs::read_to_string(path).expect("type_hashes.txt");
+    let mut hashes = std::collections::HashMap::new();
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        let (type_name, hash) = line.split_once(' ').expect("`type hash` line");
+        let hex = hash.strip_prefix("RIHS01_").expect("RIHS01 hash");
+        assert!(
+            hex.len() == 64 && hex.bytes().all(|b| b.is_ascii_hexdigit()),
+            "{line}"
+        );
+        hashes.insert(type_name.to_string(), hash.to_string());
+    }
+    hashes
 }
 
 /// The schema's root text is the `.msg` file and each dependency appears once.

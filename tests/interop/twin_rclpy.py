@@ -10,17 +10,57 @@ must end within 5 cm of the goal; the twin must log the NaN goals as rejected an
 the far ones as clamped, and keep flying. A second rclpy node, `/intruder`, sends
 goals to the opposite corner on the same topic all along: the twin (started with
 `--commander /goal_sender`) must ignore and log them. Then the goals stop: the
-drone must hold where it is. Run it inside a loopback-only network namespace.
+drone must hold where it is. rclpy's graph (`get_publishers_info_by_topic`,
+`get_subscriptions_info_by_topic`, what `ros2 topic info -v` prints) must show the
+twin's pose writer and goal readers with their type's RIHS01 hash, the one in the
+installed type description, as rclpy's own endpoints show it, rather than INVALID.
+Run it inside a loopback-only network namespace.
 """
 
+import json
 import math
 import subprocess
 import sys
+import sysconfig
 import time
+from pathlib import Path
 
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseArray, PoseStamped
+from rcl_interfaces.msg import Log, ParameterEvent
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+
+def type_hash_of(msg_type) -> str:
+    """The RIHS01 hash of `msg_type`, from its installed type description."""
+    pkg = msg_type.__module__.split(".")[0]
+    desc = Path(sysconfig.get_paths()["data"]) / "share" / pkg / "msg" / f"{msg_type.__name__}.json"
+    return json.loads(desc.read_text())["type_hashes"][0]["hash_string"]
+
+
+def type_hash_failures(node) -> list:
+    """Where rclpy's graph shows an endpoint of the twin (or, as a control, of
+    our own goal_sender) without its type's hash."""
+    failures = []
+    for topic, endpoints, msg_type, owner in (
+            ("/twin/cf1/pose", node.get_publishers_info_by_topic, PoseStamped, "swarmtwin_twin"),
+            ("/twin/cf1/goal_pose", node.get_subscriptions_info_by_topic, PoseStamped,
+             "swarmtwin_twin"),
+            ("/twin/goals", node.get_subscriptions_info_by_topic, PoseArray, "swarmtwin_twin"),
+            # The endpoints every ROS node has, which ros2-client makes itself.
+            ("/rosout", node.get_publishers_info_by_topic, Log, "swarmtwin_twin"),
+            ("/parameter_events", node.get_publishers_info_by_topic, ParameterEvent,
+             "swarmtwin_twin"),
+            ("/twin/cf1/goal_pose", node.get_publishers_info_by_topic, PoseStamped, "goal_sender")):
+        want = type_hash_of(msg_type)
+        found = [e for e in endpoints(topic) if e.node_name == owner]
+        if not found:
+            failures.append(f"{topic}: no endpoint of {owner} in rclpy's graph")
+        for e in found:
+            if str(e.topic_type_hash) != want:
+                failures.append(f"{topic}: {owner}'s endpoint shows type hash "
+                                f"{e.topic_type_hash}, not {want}")
+    return failures
 
 
 def main() -> int:
@@ -69,13 +109,14 @@ def main() -> int:
     while time.time() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
     held = poses[-1].pose.position if poses else None
+    hash_failures = type_hash_failures(node)
     node.destroy_node()
     intruder.destroy_node()
     rclpy.shutdown()
     twin.send_signal(2)
     _, err = twin.communicate(timeout=20)
     log = err.decode(errors="replace")
-    failures = []
+    failures = hash_failures
     if reached is None:
         failures.append("no /twin/cf1/pose heard")
     else:
@@ -98,7 +139,8 @@ def main() -> int:
         print("FAIL", failures, log[-2000:])
         return 1
     print(f"ok: rclpy goals moved the twin to {reached.x:.3f}, {reached.y:.3f}, {reached.z:.3f}; "
-          "NaN goals rejected, far goals clamped, the intruder ignored, hold on silence")
+          "NaN goals rejected, far goals clamped, the intruder ignored, hold on silence; "
+          "the twin's endpoints show their type hashes")
     return 0
 
 

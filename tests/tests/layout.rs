@@ -77,6 +77,7 @@ fn the_nodes_link_the_plumbing_crate_and_ros2_client() {
         "swarm_observer",
         "swarm_twin",
         "swarm_replay",
+        "swarm_reconstruct",
     ] {
         let have = linked(package);
         assert!(have.contains("swarm_ros"), "{package} lacks swarm_ros");

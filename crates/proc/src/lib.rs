@@ -129,8 +129,18 @@ impl Drop for Node {
 /// A process's peak resident memory (VmHWM) in MiB, from `/proc/{process}/status`
 /// (`process` is a pid or `self`); none where there is no such file.
 pub fn peak_rss_mib(process: &str) -> Option<f64> {
+    status_mib(process, "VmHWM:")
+}
+
+/// A process's resident memory now (VmRSS) in MiB, from `/proc/{process}/status`
+/// (`process` is a pid or `self`); none where there is no such file.
+pub fn rss_mib(process: &str) -> Option<f64> {
+    status_mib(process, "VmRSS:")
+}
+
+fn status_mib(process: &str, key: &str) -> Option<f64> {
     let status = std::fs::read_to_string(format!("/proc/{process}/status")).ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
 }

@@ -31,6 +31,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if want(BenchWhich::Observer) {
         observer(args, &mut json)?;
     }
+    // An hour unless --minutes says otherwise: only when asked for by name.
+    if args.which == Some(BenchWhich::Soak) {
+        soak(args, &mut json)?;
+    }
     // Minutes at 100 agents; last, as the memory it leaves held (the allocator
     // keeps it) would count towards any later part's peak.
     if want(BenchWhich::Magail) {
@@ -200,6 +204,36 @@ fn observer(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
         );
     }
     merge(json, serde_json::to_value(&obs)?);
+    Ok(())
+}
+
+/// An hour (or `--minutes`) of recording with bag splitting.
+fn soak(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
+    let s = swarm_observer::soak::bench_soak(
+        args.robots as usize,
+        args.rate_hz,
+        args.minutes,
+        args.split_every_s,
+    )?;
+    if !args.json {
+        println!(
+            "soak: {} robots x {} Hz for {} min over loopback DDS, a new file every {} s: {} of {} lost; {} files, {:.1} MB; longest pause {:.0} ms; observer memory {:.1} MiB at the start, {:.1} after the first minute, {:.1} at the end ({:+.1}%)",
+            s.soak_robots,
+            s.soak_rate_hz,
+            s.soak_minutes,
+            s.soak_split_every_s,
+            s.soak_lost,
+            s.soak_published,
+            s.soak_bag_files,
+            s.soak_bag_mb,
+            s.soak_max_pause_ms,
+            s.soak_rss_start_mib,
+            s.soak_rss_first_minute_mib,
+            s.soak_rss_end_mib,
+            100.0 * s.soak_rss_growth
+        );
+    }
+    merge(json, serde_json::to_value(&s)?);
     Ok(())
 }
 

@@ -30,6 +30,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bag(BagCommand::Recover(args)) => bags_cmd::recover(&args.into()),
         Command::Bag(BagCommand::Export(args)) => bag_export::export(&args.into()),
         Command::Scenario(ScenarioCommand::FromBag(args)) => scenario_cmd::from_bag(&args.into()),
+        Command::Reconstruct(args) if args.node => swarm_reconstruct::run(&args.into()),
         Command::Reconstruct(args) => reconstruct::run(&args.into()),
         Command::Replay(args) => swarm_replay::run(&args.into()),
         Command::Twin(args) => swarm_twin::run(&args.into()),

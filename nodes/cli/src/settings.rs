@@ -101,6 +101,7 @@ impl From<ObserveArgs> for swarm_observer::Settings {
             out: a.out,
             topics: a.topics,
             duration_s: a.duration_s,
+            until_idle_s: a.until_idle_s,
             max_bag_size_mb: a.max_bag_size_mb,
             max_bag_duration_s: a.max_bag_duration_s,
             status_every_s: a.status_every_s,
@@ -128,7 +129,8 @@ impl From<TwinArgs> for swarm_twin::Settings {
 impl From<ReplayArgs> for swarm_replay::Settings {
     fn from(a: ReplayArgs) -> Self {
         Self {
-            model: a.model,
+            model: a.model.unwrap_or_default(),
+            model_topic: a.model_topic,
             bag: a.bag,
             live: a.live,
             source: a.source.into(),
@@ -229,7 +231,17 @@ impl From<ReconstructArgs> for reconstruct::Settings {
             config: a.config,
             source: a.source.into(),
             interrupt: Some(crate::interrupt::checkpoint_on_interrupt),
+            progress: None,
             json: a.json,
+        }
+    }
+}
+
+impl From<ReconstructArgs> for swarm_reconstruct::Settings {
+    fn from(a: ReconstructArgs) -> Self {
+        Self {
+            linger_s: a.linger,
+            lab: a.into(),
         }
     }
 }

@@ -54,21 +54,10 @@ pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Resu
     let _ = std::fs::remove_dir_all(&scratch);
     let bag_dir = scratch.join("bag");
     let domain = 200 + (std::process::id() % 30) as u16;
-    let observer = start_observer(&bag_dir, domain)?;
+    let observer = start_observer(&bag_dir, domain, &[])?;
     let pid = observer.id().to_string();
     let context = ros::context_on(domain, true)?;
-    let mut node = ros::node(&context, "swarmtwin_bench_robots")?;
-    let pubs = (0..robots)
-        .map(|i| {
-            ros::publisher::<PoseStamped>(
-                &mut node,
-                &format!("/bench/cf{}/pose", i + 1),
-                &ros::reliable(10),
-            )
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    // Discovery and matching, before the clock starts.
-    std::thread::sleep(Duration::from_secs(4));
+    let (_node, pubs) = robots_on(&context, robots)?;
     let run = publish(&pubs, rate_hz, seconds, &pid);
     std::thread::sleep(Duration::from_secs(2));
     let peak = run.peak_rss_mib.max(peak_rss_mib(&pid).unwrap_or(0.0));
@@ -92,10 +81,10 @@ pub fn bench_observer(robots: usize, rate_hz: f64, seconds: f64) -> anyhow::Resu
 }
 
 /// Starts this executable as the observer of the robots' topics on `domain`,
-/// recording to `bag_dir`, its output discarded.
-fn start_observer(bag_dir: &Path, domain: u16) -> anyhow::Result<Node> {
+/// recording to `bag_dir` with `extra` flags, its output discarded.
+pub(crate) fn start_observer(bag_dir: &Path, domain: u16, extra: &[&str]) -> anyhow::Result<Node> {
     let exe = std::env::current_exe().context("finding the swarmtwin executable")?;
-    let args = [
+    let mut args = vec![
         OsStr::new("observe"),
         OsStr::new("--out"),
         bag_dir.as_os_str(),
@@ -104,9 +93,50 @@ fn start_observer(bag_dir: &Path, domain: u16) -> anyhow::Result<Node> {
         OsStr::new("--quiet"),
         OsStr::new("--json"),
     ];
+    args.extend(extra.iter().map(OsStr::new));
     let mut cmd = node_command(&exe, domain, &args);
     cmd.stdout(Stdio::null()).stderr(Stdio::null());
     Node::spawn("the benchmark's observer", &mut cmd).context("starting the observer")
+}
+
+/// The benchmark's robots: a node on `context` with a reliable PoseStamped
+/// publisher on `/bench/cf{i}/pose` for each of `robots`, once discovery has
+/// had time to match them with the observer.
+pub(crate) fn robots_on(
+    context: &ros2_client::Context,
+    robots: usize,
+) -> anyhow::Result<(ros2_client::Node, Vec<ros2_client::Publisher<PoseStamped>>)> {
+    let mut node = ros::node(context, "swarmtwin_bench_robots")?;
+    let pubs = (0..robots)
+        .map(|i| {
+            ros::publisher::<PoseStamped>(
+                &mut node,
+                &format!("/bench/cf{}/pose", i + 1),
+                &ros::reliable(10),
+            )
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    // Discovery and matching, before the clock starts.
+    std::thread::sleep(Duration::from_secs(4));
+    Ok((node, pubs))
+}
+
+/// Publishes tick `k`'s pose on each of `pubs`, stamped with the wall clock;
+/// returns how many went out.
+pub(crate) fn publish_tick(pubs: &[ros2_client::Publisher<PoseStamped>], k: u64) -> u64 {
+    let mut published = 0;
+    for (i, p) in pubs.iter().enumerate() {
+        let msg = pose_message(
+            ros::now_ns(),
+            0.01 * i as f64,
+            0.001 * (k % 1000) as f64,
+            0.5,
+        );
+        if p.publish(msg).is_ok() {
+            published += 1;
+        }
+    }
+    published
 }
 
 /// What publishing measured.
@@ -137,17 +167,7 @@ fn publish(
         if let Some(wait) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
-        for (i, p) in pubs.iter().enumerate() {
-            let msg = pose_message(
-                ros::now_ns(),
-                0.01 * i as f64,
-                0.001 * (k % 1000) as f64,
-                0.5,
-            );
-            if p.publish(msg).is_ok() {
-                published += 1;
-            }
-        }
+        published += publish_tick(pubs, k);
         if k % (rate_hz as u64).max(1) == 0 {
             peak = peak.max(peak_rss_mib(pid).unwrap_or(0.0));
         }
@@ -160,7 +180,7 @@ fn publish(
 }
 
 /// Stops the observer as ctrl-c would, so that it finishes its bag.
-fn stop_observer(observer: Node) -> anyhow::Result<()> {
+pub(crate) fn stop_observer(observer: Node) -> anyhow::Result<()> {
     let status = observer
         .interrupt(Duration::from_secs(60))
         .context("waiting for the observer")?;

@@ -6,7 +6,8 @@
 //!
 //! Non-finite poses are rejected before the bag and counted; stamps out of order
 //! and repeated samples are recorded as received and counted. The bag and its
-//! `metadata.yaml` are finished at SIGINT, SIGTERM or `--duration`; chunks reach the
+//! `metadata.yaml` are finished at SIGINT, SIGTERM, `--duration`, or once the swarm
+//! has gone quiet (`--until-idle`: no message for that long after the first); chunks reach the
 //! disk every second, so a killed observer loses at most the last one.
 //!
 //! The core, without DDS: `admission` of each message and its counters,
@@ -25,6 +26,7 @@ mod node;
 mod patterns;
 mod qos;
 mod report;
+pub mod soak;
 
 pub use patterns::{check_pattern, glob_match};
 pub use report::{ObserveReport, TopicReport, print_summary};
@@ -39,6 +41,8 @@ pub struct Settings {
     pub topics: Vec<String>,
     /// Stop after this many seconds (else at SIGINT or SIGTERM).
     pub duration_s: Option<f64>,
+    /// Stop once no message has arrived for this many seconds after the first.
+    pub until_idle_s: Option<f64>,
     /// Start a new .mcap file once the current one reaches this many MB.
     pub max_bag_size_mb: Option<f64>,
     /// Start a new .mcap file once the current one spans this many seconds.

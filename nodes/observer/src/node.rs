@@ -219,6 +219,9 @@ impl Observer {
     }
 
     /// [`Observer::listen_to`] for message type `M`, each sample wrapped by `wrap`.
+    /// `M` is always one of our `swarm_msgs` types, so the reader announces its
+    /// type hash ([`ros::subscription`]); a discovered topic of a type we do not
+    /// carry gets no reader, and so no hash to announce.
     fn listen_as<M>(&mut self, on: Topic<'_>, wrap: fn(M) -> Sample) -> anyhow::Result<TopicId>
     where
         M: RosMessage + serde::de::DeserializeOwned + Send + Sync + 'static,
@@ -303,7 +306,40 @@ struct Topic<'a> {
     qos_list: Vec<QosProfile>,
 }
 
-/// Records until SIGINT, SIGTERM, `--duration` or a failure to write; returns
+/// `--until-idle`: the swarm has gone quiet once no message arrived for `limit`
+/// after the first one.
+struct Idle {
+    limit: Option<Duration>,
+    last: Option<Instant>,
+}
+
+impl Idle {
+    fn new(limit_s: Option<f64>) -> Self {
+        Self {
+            limit: limit_s.map(Duration::from_secs_f64),
+            last: None,
+        }
+    }
+
+    /// Whether there is a limit to watch.
+    fn armed(&self) -> bool {
+        self.limit.is_some()
+    }
+
+    fn heard(&mut self, now: Instant) {
+        self.last = Some(now);
+    }
+
+    /// Whether the limit has passed since the last message (never before the first).
+    fn expired(&self, now: Instant) -> bool {
+        match (self.limit, self.last) {
+            (Some(limit), Some(last)) => now.saturating_duration_since(last) >= limit,
+            _ => false,
+        }
+    }
+}
+
+/// Records until SIGINT, SIGTERM, `--duration`, `--until-idle` or a failure to write; returns
 /// the report and the failure, if any.
 pub(crate) async fn observe(
     args: &Settings,
@@ -336,6 +372,8 @@ pub(crate) async fn observe(
     tokio::pin!(deadline);
     let stop = ros::shutdown_signal();
     tokio::pin!(stop);
+    let mut idle = Idle::new(args.until_idle_s);
+    let mut idle_check = tokio::time::interval(Duration::from_millis(100));
     let mut failure = None;
     let stopped_by = loop {
         tokio::select! {
@@ -343,9 +381,15 @@ pub(crate) async fn observe(
             () = &mut stop => break "signal",
             () = &mut deadline => break "duration",
             Some(r) = rx.recv() => {
+                idle.heard(Instant::now());
                 if let Err(e) = observer.record(r) {
                     failure = Some(e);
                     break "error";
+                }
+            }
+            _ = idle_check.tick(), if idle.armed() => {
+                if idle.expired(Instant::now()) {
+                    break "idle";
                 }
             }
             _ = discovery.tick() => observer.discover(&participant),
@@ -384,5 +428,31 @@ fn finish(
             Err(anyhow::Error::new(e).context(format!("finishing the bag at {}", dir.display())))
         }
         (Err(_), Some(first)) => Ok((report, Some(first))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn idle_waits_for_the_first_message_then_for_the_silence() {
+        let t0 = Instant::now();
+        let mut idle = Idle::new(Some(2.0));
+        assert!(idle.armed());
+        assert!(
+            !idle.expired(t0 + Duration::from_secs(60)),
+            "nothing heard yet"
+        );
+        idle.heard(t0);
+        assert!(!idle.expired(t0 + Duration::from_millis(1999)));
+        assert!(idle.expired(t0 + Duration::from_secs(2)));
+        idle.heard(t0 + Duration::from_secs(3));
+        assert!(
+            !idle.expired(t0 + Duration::from_secs(4)),
+            "a new message restarts it"
+        );
+        assert!(!Idle::new(None).armed());
+        assert!(!Idle::new(None).expired(t0 + Duration::from_secs(9)));
     }
 }

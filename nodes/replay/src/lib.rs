@@ -22,6 +22,7 @@ use swarm_msgs::topics::namespace;
 use swarm_ros as ros;
 use swarm_sim::Scenario;
 
+mod announced;
 pub mod bench;
 mod figures;
 mod fly;
@@ -68,8 +69,11 @@ impl std::fmt::Display for GoalMode {
 /// What `swarmtwin replay` flies.
 #[derive(Debug, Clone)]
 pub struct Settings {
-    /// The model folder to fly.
+    /// The model folder to fly (unless `model_topic` announces it).
     pub model: std::path::PathBuf,
+    /// A topic on which the model folder is announced (`std_msgs/msg/String`,
+    /// latched): wait for it and fly that folder.
+    pub model_topic: Option<String>,
     /// Fly side by side with the episodes of this bag.
     pub bag: Option<std::path::PathBuf>,
     /// Fly side by side with the live swarm instead.
@@ -98,7 +102,17 @@ pub struct Settings {
 
 /// `swarmtwin replay`.
 pub fn run(args: &Settings) -> anyhow::Result<()> {
-    let report = replay(args)?;
+    let report = match &args.model_topic {
+        Some(topic) => {
+            let model = announced::wait_for_model(topic, args.quiet)?;
+            replay(&Settings {
+                model,
+                model_topic: None,
+                ..args.clone()
+            })?
+        }
+        None => replay(args)?,
+    };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {

@@ -1,10 +1,14 @@
 //! ROS 2 plumbing shared by the nodes (ros2-client 0.12 on RustDDS): the domain
 //! and discovery range, nodes, the QoS profiles of our topics (reliable, latched,
-//! best effort), publishers and subscriptions of our `swarm_msgs` types, rmw's
-//! `ros_discovery_info`, SIGINT and SIGTERM, and the runtime.
+//! best effort), publishers and subscriptions of our `swarm_msgs` types (each
+//! announcing its type's RIHS01 hash, as rmw does), rmw's `ros_discovery_info`,
+//! SIGINT and SIGTERM, and the runtime.
 
 use anyhow::Context as _;
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::policy::UserData;
+use ros2_client::dds::rustdds::{
+    DomainParticipantBuilder, QosPolicies, TopicDescription as _, TopicKind,
+};
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
@@ -94,18 +98,56 @@ pub fn type_name<M: RosMessage>() -> anyhow::Result<MessageTypeName> {
     }
 }
 
-/// The ROS topic `topic` of message type `M`.
+/// The DDS user data rmw gives an endpoint whose type has the RIHS01 hash
+/// `hash`: `typehash=RIHS01_<64 hex digits>;`. rmw reads it back from each
+/// remote endpoint's discovery announcement, and `ros2 topic info -v` shows it
+/// as `Topic type hash` (`INVALID` without it).
+pub fn type_hash_user_data(hash: &str) -> UserData {
+    UserData {
+        value: format!("typehash={hash};").into_bytes(),
+    }
+}
+
+/// The DDS QoS of a topic of type `M` with profile `qos`: the profile, plus
+/// `M`'s type hash as user data ([`type_hash_user_data`]) when `swarm_msgs`
+/// knows it (it knows every one of its types').
+pub fn topic_qos<M: RosMessage>(qos: &QosProfile) -> QosPolicies {
+    let dds = QosPolicies::from(qos);
+    match M::DEFINITION.type_hash {
+        Some(hash) => dds.with_user_data(type_hash_user_data(hash)),
+        None => dds,
+    }
+}
+
+/// The ROS topic `topic` of message type `M`, with the DDS QoS [`topic_qos`]
+/// gives it. ros2-client's QoS profile has no user data, so the topic is made
+/// again on the node's DDS participant, under the DDS name and type
+/// ros2-client chose: each writer and reader of it inherits the topic's user
+/// data (the QoS profile it is given has none to override it with).
 fn topic_of<M: RosMessage>(
     node: &mut Node,
     topic: &str,
     qos: &QosProfile,
 ) -> anyhow::Result<ros2_client::dds::rustdds::Topic> {
     let name = Name::parse(topic).map_err(|e| anyhow::anyhow!("topic `{topic}`: {e:?}"))?;
-    node.create_topic(&name, type_name::<M>()?, qos)
-        .map_err(|e| anyhow::anyhow!("creating topic {topic}: {e:?}"))
+    let plain = node
+        .create_topic(&name, type_name::<M>()?, qos)
+        .map_err(|e| anyhow::anyhow!("creating topic {topic}: {e:?}"))?;
+    let participant = plain
+        .participant()
+        .with_context(|| format!("creating topic {topic}: the DDS participant is gone"))?;
+    participant
+        .create_topic(
+            plain.name(),
+            plain.get_type().name().to_string(),
+            &topic_qos::<M>(qos),
+            TopicKind::NoKey,
+        )
+        .map_err(|e| anyhow::anyhow!("creating topic {topic} with its type hash: {e:?}"))
 }
 
-/// A publisher of `M` on `topic` with `qos`.
+/// A publisher of `M` on `topic` with `qos`, announcing `M`'s type hash
+/// ([`topic_qos`]).
 pub fn publisher<M: RosMessage + serde::Serialize>(
     node: &mut Node,
     topic: &str,
@@ -117,7 +159,10 @@ pub fn publisher<M: RosMessage + serde::Serialize>(
         .context("creating a publisher")
 }
 
-/// A subscription to `M` on `topic` with `qos`.
+/// A subscription to `M` on `topic` with `qos`, announcing `M`'s type hash
+/// ([`topic_qos`]). A subscription is always typed by one of our
+/// `swarm_msgs` types, so it has a hash even on a topic found at run time;
+/// a topic of a type we do not carry gets no subscription here at all.
 pub fn subscription<M: RosMessage + serde::de::DeserializeOwned + 'static>(
     node: &mut Node,
     topic: &str,
@@ -134,7 +179,8 @@ pub fn subscription<M: RosMessage + serde::de::DeserializeOwned + 'static>(
 /// DDS topic has no `rt/` prefix, so `ros2 topic list` never shows it. Read
 /// here rather than through ros2-client's spinner, which also opens a `/clock`
 /// reader typed `builtin_interfaces/msg/Time` outside any node: an endpoint no
-/// ROS user expects.
+/// ROS user expects. Announces `rmw_dds_common/msg/ParticipantEntitiesInfo`'s
+/// type hash, as rmw's reader does.
 pub fn discovery_info(
     context: &Context,
     node: &mut Node,
@@ -143,11 +189,23 @@ pub fn discovery_info(
         .reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(50)))
         .durability(Durability::TransientLocal)
         .history(History::KeepAll);
-    let topic = context
+    let plain = context
         .create_topic(
             ros2_client::builtin_topics::ros_discovery::TOPIC_NAME.to_string(),
             MessageTypeName::new("rmw_dds_common", "ParticipantEntitiesInfo"),
             &qos,
+        )
+        .map_err(|e| anyhow::anyhow!("creating the ros_discovery_info topic: {e:?}"))?;
+    // Made again with the type hash, as `topic_of` does for our own types.
+    let topic = context
+        .domain_participant()
+        .create_topic(
+            plain.name(),
+            plain.get_type().name().to_string(),
+            &QosPolicies::from(&qos).with_user_data(type_hash_user_data(
+                ros2_client::builtin_topics::ros_discovery::TYPE_HASH,
+            )),
+            TopicKind::NoKey,
         )
         .map_err(|e| anyhow::anyhow!("creating the ros_discovery_info topic: {e:?}"))?;
     node.create_subscription(&topic, Some(qos))
@@ -211,5 +269,18 @@ mod tests {
         // The DDS type name rmw uses, as Fast DDS expects it.
         let t = type_name::<PoseStamped>().unwrap();
         assert_eq!(t.dds_msg_type(), "geometry_msgs::msg::dds_::PoseStamped_");
+    }
+
+    #[test]
+    fn topics_carry_their_type_hash_as_rmw_writes_it() {
+        let qos = topic_qos::<PoseStamped>(&reliable(10));
+        let hash = PoseStamped::DEFINITION.type_hash.unwrap();
+        let text = String::from_utf8(qos.user_data().unwrap().value).unwrap();
+        assert_eq!(text, format!("typehash={hash};"));
+        // The profile's policies are kept.
+        let plain = QosPolicies::from(&reliable(10));
+        assert_eq!(qos.history(), plain.history());
+        assert_eq!(qos.reliability(), plain.reliability());
+        assert_eq!(qos.durability(), plain.durability());
     }
 }

@@ -11,6 +11,7 @@ use swarm_learn::model::TrainingCard;
 use swarm_sim::{N_ACTIONS, Scenario, Track};
 
 use super::recipe::{Algo, Recipe};
+use super::status::{Phase, Reporter};
 use super::trained::{CardInfo, CurvePlot, Trained, finish_card};
 use crate::progress::bar;
 
@@ -46,14 +47,15 @@ fn loss_curve<N>(trained: &[(N, Vec<f32>)]) -> (String, CurvePlot) {
     (csv, plot)
 }
 
-/// Clones `demos` as `recipe.bc` says; `data` is the card's (see
+/// Clones `demos` as `recipe.bc` says, telling `reporter` when it starts and
+/// what its policy scored; `data` is the card's (see
 /// [`super::trained::card_data`]).
 pub(super) fn clone(
     scenario: &Scenario,
     demos: &[Track],
     recipe: &Recipe,
     data: serde_json::Value,
-    quiet: bool,
+    reporter: &mut Reporter,
 ) -> anyhow::Result<Trained> {
     let config = &recipe.bc;
     let n = scenario.n_agents();
@@ -61,8 +63,9 @@ pub(super) fn clone(
         (config.epochs * n) as u64,
         format!("reconstruct {} (bc)", scenario.name),
         "agent-epochs",
-        quiet,
+        reporter.quiet,
     );
+    reporter.phase(Phase::Training, 0, 0);
     let start = Instant::now();
     let trained = bc::train(
         scenario,
@@ -87,6 +90,7 @@ pub(super) fn clone(
     let best = selector
         .best()
         .context("BC finished without scoring its policy")?;
+    reporter.scored(best.distance);
     let wall_time_s = start.elapsed().as_secs_f64();
     let mut sizes = vec![scenario.obs_dim()];
     sizes.extend(std::iter::repeat_n(config.hidden, config.layers.max(1)));

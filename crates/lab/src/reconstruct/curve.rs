@@ -91,6 +91,11 @@ impl Curve {
         self.returns.push(s.true_return);
     }
 
+    /// Rows so far (iterations, those of a restored curve included).
+    pub(super) fn rows(&self) -> u64 {
+        self.returns.len() as u64
+    }
+
     /// The mean true return of the last 10 rows (0 for none).
     pub(super) fn final_true_return(&self) -> f64 {
         let tail: Vec<f64> = self.returns.iter().rev().take(10).copied().collect();

@@ -14,18 +14,19 @@ use swarm_sim::{N_ACTIONS, Scenario};
 use super::curve::Curve;
 use super::job::Checkpointing;
 use super::recipe::Recipe;
+use super::status::{Phase, Reporter};
 use super::trained::{CardInfo, CurvePlot, Trained, finish_card};
 use crate::progress::bar;
 
-/// Trains `trainer` to `recipe`'s episode budget and cards the result as
-/// `card` says; with `checkpointing`, continues its curve, saves checkpoints
-/// and stops with one when interrupted.
+/// Trains `trainer` to `recipe`'s episode budget, reporting each iteration to
+/// `reporter`, and cards the result as `card` says; with `checkpointing`,
+/// continues its curve, saves checkpoints and stops with one when interrupted.
 pub(super) fn imitate(
     scenario: &Scenario,
     mut trainer: impl Imitator,
     card: CardInfo,
     recipe: &Recipe,
-    quiet: bool,
+    reporter: &mut Reporter,
     mut checkpointing: Option<Checkpointing>,
 ) -> anyhow::Result<Trained> {
     let budget = recipe.imitation.episodes;
@@ -33,7 +34,7 @@ pub(super) fn imitate(
         budget,
         format!("reconstruct {} ({})", scenario.name, card.algo),
         "episodes",
-        quiet,
+        reporter.quiet,
     );
     let mut curve = Curve::new(checkpointing.as_mut().and_then(|c| c.curve.take()));
     let start = Instant::now();
@@ -44,6 +45,7 @@ pub(super) fn imitate(
         .and_then(|c| c.interrupt)
         .map(|install| install());
     bar.set_position(trainer.generator().episodes());
+    reporter.phase(Phase::Training, trainer.generator().episodes(), budget);
     while !trainer.done() {
         let stop = interrupted
             .as_ref()
@@ -64,6 +66,7 @@ pub(super) fn imitate(
         let s = trainer.iterate()?;
         let wall = curve.wall_before + start.elapsed().as_secs_f64();
         curve.push(&s, wall);
+        reporter.iteration(curve.rows(), &s);
         bar.set_position(s.episodes);
         bar.set_message(format!("true return {:.2}", s.true_return));
         if let Some(c) = &checkpointing

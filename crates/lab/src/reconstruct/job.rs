@@ -13,6 +13,7 @@ use swarm_sim::Scenario;
 
 use super::imitate::imitate;
 use super::recipe::{Algo, Recipe};
+use super::status::{Phase, Reporter};
 use super::trained::{CardInfo, card_data, demos_digest, save_trained};
 use super::{InterruptHandler, ReconstructReport, Settings, ingest_demos, report, source_card};
 use crate::model_io::CARD;
@@ -84,6 +85,14 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
     }
     let (checkpoint, curve, job) = crate::model_io::load_magail_checkpoint(run)?;
     let scenario = Scenario::resolve(&job.scenario)?;
+    let mut reporter = Reporter::new(
+        false,
+        args.progress.clone(),
+        &scenario.name,
+        Algo::MaGail.name(),
+    );
+    let budget = checkpoint.state.config.episodes;
+    reporter.phase(Phase::Loading, 0, budget);
     let bags = job.bags.clone();
     let recordings = ingest_demos(&bags, &scenario, &job.source(), job.demos as usize)
         .with_context(|| format!("resuming {} needs the bags it started from", run.display()))?;
@@ -114,7 +123,7 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
         trainer,
         card,
         &recipe,
-        false,
+        &mut reporter,
         Some(Checkpointing {
             run,
             every_s: args.checkpoint_every_s,
@@ -124,5 +133,6 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
         }),
     )?;
     save_trained(run, &scenario, &trained)?;
+    reporter.done(&trained, run);
     Ok(report(&scenario, Algo::MaGail, demos.len(), &trained, run))
 }

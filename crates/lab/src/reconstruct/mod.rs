@@ -4,18 +4,21 @@
 //! This module holds the command's settings and report and the fresh run;
 //! `recipe` says what trains, `trained` dispatches it and writes the model
 //! folder, `imitate` is the adversarial learners' loop with its `curve`,
-//! `clone` is BC, and `job` holds checkpoints and `--resume`.
+//! `clone` is BC, `job` holds checkpoints and `--resume`, and `status` the
+//! [`Progress`] a watching caller (the ROS node) receives.
 
 mod clone;
 mod curve;
 mod imitate;
 mod job;
 mod recipe;
+mod status;
 mod trained;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::Sender;
 
 use anyhow::{Context, bail};
 use serde::Serialize;
@@ -27,9 +30,11 @@ use crate::model_io::CARD;
 
 pub use job::{Checkpointing, ResumeJob};
 pub use recipe::{Algo, DEFAULT_EPISODES, Preset, Recipe};
+pub use status::{Phase, Progress};
 pub use trained::{CurvePlot, Trained, demos_digest, save_trained, train};
 
 use job::resume;
+use status::Reporter;
 use trained::train_checkpointed;
 
 /// What `reconstruct --json` prints.
@@ -93,6 +98,10 @@ pub struct Settings {
     pub source: PoseSource,
     /// Called when a checkpointing run starts (none: ctrl-c stops at once).
     pub interrupt: Option<InterruptHandler>,
+    /// Where to send a [`Progress`] when each phase starts, after every
+    /// training iteration and when the model is written (none: the progress
+    /// bar alone).
+    pub progress: Option<Sender<Progress>>,
     /// Print one JSON object instead of a line.
     pub json: bool,
 }
@@ -106,6 +115,12 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         bail!("reconstruct needs --scenario and --out (or --resume DIR)");
     };
     let scenario = Scenario::resolve(name)?;
+    let mut reporter = Reporter::new(
+        false,
+        args.progress.clone(),
+        &scenario.name,
+        args.algo.name(),
+    );
     if out.join(CARD).exists() {
         bail!(
             "{} already holds a model; choose another --out (nothing was overwritten)",
@@ -126,6 +141,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         args.episodes,
         args.seed,
     )?;
+    reporter.phase(Phase::Loading, 0, budget(&recipe));
     let mut bags = Vec::new();
     for bag in &args.bags {
         let full = std::fs::canonicalize(bag)
@@ -155,7 +171,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         demos,
         &recipe,
         source_card(&recordings),
-        false,
+        &mut reporter,
         Some(Checkpointing {
             run: out,
             every_s: args.checkpoint_every_s,
@@ -165,7 +181,16 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         }),
     )?;
     save_trained(out, &scenario, &trained)?;
+    reporter.done(&trained, out);
     Ok(report(&scenario, args.algo, demos.len(), &trained, out))
+}
+
+/// The learner-episode budget of `recipe` (0 for BC, which never flies).
+fn budget(recipe: &Recipe) -> u64 {
+    match recipe.algo {
+        Algo::Bc => 0,
+        Algo::MaGail | Algo::PsAirl => recipe.imitation.episodes,
+    }
 }
 
 /// The first `count` demonstrations of `bags`, and the timing each bag was read

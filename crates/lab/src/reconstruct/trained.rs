@@ -16,6 +16,7 @@ use super::clone::clone;
 use super::imitate::imitate;
 use super::job::Checkpointing;
 use super::recipe::{Algo, Recipe};
+use super::status::{Phase, Reporter};
 use crate::model_io::save_model;
 use crate::plot::Series;
 
@@ -77,7 +78,8 @@ pub fn train(
     data: serde_json::Value,
     quiet: bool,
 ) -> anyhow::Result<Trained> {
-    train_checkpointed(scenario, demos, recipe, data, quiet, None)
+    let mut reporter = Reporter::new(quiet, None, &scenario.name, recipe.algo.name());
+    train_checkpointed(scenario, demos, recipe, data, &mut reporter, None)
 }
 
 /// The card's `data`: where the demonstrations came from, how many, and their
@@ -93,16 +95,20 @@ pub(super) fn card_data(
     }))
 }
 
-/// [`train`], checkpointing an MA-GAIL run as `checkpointing` says.
+/// [`train`], reporting to `reporter` and checkpointing an MA-GAIL run as
+/// `checkpointing` says.
 pub(super) fn train_checkpointed(
     scenario: &Scenario,
     demos: &[Track],
     recipe: &Recipe,
     data: serde_json::Value,
-    quiet: bool,
+    reporter: &mut Reporter,
     checkpointing: Option<Checkpointing>,
 ) -> anyhow::Result<Trained> {
     let data = card_data(demos, data)?;
+    if recipe.algo != Algo::Bc && recipe.imitation.warm_start_epochs > 0 {
+        reporter.phase(Phase::WarmStart, 0, recipe.imitation.episodes);
+    }
     match recipe.algo {
         Algo::MaGail => {
             let trainer = Magail::new(scenario, demos, recipe.imitation.clone(), recipe.seed)?;
@@ -111,7 +117,7 @@ pub(super) fn train_checkpointed(
                 config: serde_json::to_value(&recipe.imitation)?,
                 data,
             };
-            imitate(scenario, trainer, card, recipe, quiet, checkpointing)
+            imitate(scenario, trainer, card, recipe, reporter, checkpointing)
         }
         Algo::PsAirl => {
             let config = PsAirlConfig {
@@ -123,9 +129,9 @@ pub(super) fn train_checkpointed(
                 config: serde_json::to_value(&config)?,
                 data,
             };
-            imitate(scenario, trainer, card, recipe, quiet, None)
+            imitate(scenario, trainer, card, recipe, reporter, None)
         }
-        Algo::Bc => clone(scenario, demos, recipe, data, quiet),
+        Algo::Bc => clone(scenario, demos, recipe, data, reporter),
     }
 }
 

@@ -185,6 +185,14 @@ pub struct ReconstructArgs {
     /// Print one JSON object on stdout instead of a line.
     #[arg(long)]
     pub json: bool,
+    /// Runs as the ROS 2 node swarmtwin_reconstruct, publishing progress on
+    /// /reconstruct/status and the model folder, latched, on /reconstruct/model.
+    #[arg(long)]
+    pub node: bool,
+    /// With --node: seconds to stay up once the model is announced, for late
+    /// subscribers (default: until ctrl-c or SIGTERM).
+    #[arg(long, value_name = "SECONDS", requires = "node", value_parser = super::validators::non_negative_seconds)]
+    pub linger: Option<f64>,
 }
 
 /// `swarmtwin experiment ...`
@@ -233,6 +241,11 @@ pub enum BenchWhich {
     /// The replay node's control tick at 3 and 100 agents, goals published over
     /// loopback DDS (opens DDS sockets on a private domain, discovery on loopback).
     Replay,
+    /// An hour of recording (`--minutes`): `--robots` x `--rate-hz` to the
+    /// observer with bag splitting on; messages lost, the observer's memory
+    /// minute by minute, files written, the longest pause. Not part of a plain
+    /// `bench` (opens DDS sockets on a private domain, discovery on loopback).
+    Soak,
 }
 
 /// `swarmtwin bench`
@@ -266,6 +279,12 @@ pub struct BenchArgs {
     /// Seconds `bench observer` publishes for.
     #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
     pub observer_seconds: f64,
+    /// Minutes `bench soak` records for.
+    #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
+    pub minutes: f64,
+    /// `bench soak`: the observer starts a new bag file every this many seconds.
+    #[arg(long = "split-every", default_value_t = 60.0, value_parser = positive_seconds)]
+    pub split_every_s: f64,
     /// Control ticks timed at each swarm size by `bench replay`.
     #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u32).range(10..=1_000_000))]
     pub ticks: u32,

@@ -62,6 +62,10 @@ pub struct ObserveArgs {
     /// Stop after this many seconds (else at SIGINT or SIGTERM).
     #[arg(long = "duration", value_parser = positive_seconds_any)]
     pub duration_s: Option<f64>,
+    /// Stop once no message has arrived for this many seconds after the first
+    /// one: the swarm has flown its episodes and gone quiet.
+    #[arg(long = "until-idle", value_parser = positive_seconds_any)]
+    pub until_idle_s: Option<f64>,
     /// Start a new .mcap file once the current one reaches this many MB.
     #[arg(long = "max-bag-size", value_parser = positive_seconds_any)]
     pub max_bag_size_mb: Option<f64>,
@@ -113,10 +117,16 @@ pub struct TwinArgs {
 /// `swarmtwin replay`.
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("against").required(true).args(["bag", "live"])))]
+#[command(group(clap::ArgGroup::new("model_from").required(true).args(["model", "model_topic"])))]
 pub struct ReplayArgs {
     /// The model folder to fly (`reconstruct --out`).
     #[arg(long)]
-    pub model: PathBuf,
+    pub model: Option<PathBuf>,
+    /// Fly the model folder announced on this topic (`std_msgs/msg/String`,
+    /// latched), e.g. /reconstruct/model from `reconstruct --node`: waits for
+    /// the announcement, then flies.
+    #[arg(long = "model-topic")]
+    pub model_topic: Option<String>,
     /// Fly side by side with the episodes of this bag, from their initial states.
     #[arg(long)]
     pub bag: Option<PathBuf>,

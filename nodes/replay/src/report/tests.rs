@@ -159,6 +159,7 @@ fn settings() -> Settings {
     Settings {
         source: swarm_bags::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into()),
         model: "model".into(),
+        model_topic: None,
         bag: None,
         live: false,
         scenario: None,
