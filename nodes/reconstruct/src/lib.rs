@@ -46,6 +46,9 @@ pub struct Settings {
 /// subscribers already matched (reliable writers resend what was lost).
 const FAILURE_GRACE: Duration = Duration::from_secs(1);
 
+/// How often a lingering node publishes its final status again.
+const STATUS_AGAIN: Duration = Duration::from_secs(2);
+
 /// What the node's loop waits on.
 enum Event {
     Progress(Box<Progress>),
@@ -128,7 +131,7 @@ async fn serve(args: &Settings) -> anyhow::Result<()> {
         }
     };
     match result {
-        Ok(()) => linger(&last, args.linger_s, &mut events).await,
+        Ok(()) => linger(&topics, &last, args.linger_s, &mut events).await,
         Err(e) => {
             topics.status(failure(&last, &format!("{e:#}"), ros::now_ns()));
             tokio::time::sleep(FAILURE_GRACE).await;
@@ -203,8 +206,11 @@ fn interrupted() -> anyhow::Result<()> {
     }
 }
 
-/// After the model is announced: stays up until a signal or `linger_s`.
+/// After the model is announced: stays up until a signal or `linger_s`,
+/// publishing the final status again every [`STATUS_AGAIN`] (diagnostics are
+/// periodic in ROS: `ros2 topic echo` started now still sees the outcome).
 async fn linger(
+    topics: &Topics,
     last: &Progress,
     linger_s: Option<f64>,
     events: &mut mpsc::UnboundedReceiver<Event>,
@@ -221,9 +227,17 @@ async fn linger(
         "reconstruct: {model} announced on {RECONSTRUCT_MODEL_TOPIC}; staying up {until} for late subscribers"
     );
     let signal = async {
-        while let Some(event) = events.recv().await {
-            if matches!(event, Event::Signal) {
-                return;
+        let mut again = tokio::time::interval_at(
+            tokio::time::Instant::now() + STATUS_AGAIN,
+            STATUS_AGAIN,
+        );
+        loop {
+            tokio::select! {
+                event = events.recv() => match event {
+                    Some(Event::Signal) | None => return,
+                    Some(_) => {}
+                },
+                _ = again.tick() => topics.status(status(last, ros::now_ns())),
             }
         }
     };
