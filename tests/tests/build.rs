@@ -1,9 +1,9 @@
-//! The build a newcomer waits for: the README's test command after its build
-//! command compiles no dependency twice. Cargo reuses a compiled dependency only
-//! when its features are the same, so every package the binary links must have
-//! the same features in the binary's build (`cargo build --release`) as in the
-//! workspace's test build (`cargo test --workspace --release`), where the tests'
-//! dev-dependencies can turn on more.
+//! The build a newcomer waits for compiles no dependency twice. Cargo reuses a
+//! compiled dependency only when its features are the same, so every package
+//! the binary links must have the same features in the binary's own build
+//! (`cargo build -p swarmtwin`, which the end-to-end tests run, and
+//! `cargo build --release`) as in the workspace's test build
+//! (`cargo test --workspace`), where the tests' dev-dependencies can turn on more.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::{BTreeMap, BTreeSet};
