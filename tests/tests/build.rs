@@ -43,7 +43,11 @@ fn features(selection: &[&str], edges: &str) -> BTreeMap<String, BTreeSet<String
 fn the_test_build_reuses_the_binarys_dependencies() {
     let binary = features(&["-p", "swarmtwin"], "normal,build");
     let workspace = features(&["--workspace"], "normal,build,dev");
-    assert!(binary.len() > 100, "cargo tree listed {} packages", binary.len());
+    assert!(
+        binary.len() > 100,
+        "cargo tree listed {} packages",
+        binary.len()
+    );
     let differ: Vec<String> = binary
         .iter()
         .filter_map(|(package, f)| {

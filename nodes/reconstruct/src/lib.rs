@@ -227,10 +227,8 @@ async fn linger(
         "reconstruct: {model} announced on {RECONSTRUCT_MODEL_TOPIC}; staying up {until} for late subscribers"
     );
     let signal = async {
-        let mut again = tokio::time::interval_at(
-            tokio::time::Instant::now() + STATUS_AGAIN,
-            STATUS_AGAIN,
-        );
+        let mut again =
+            tokio::time::interval_at(tokio::time::Instant::now() + STATUS_AGAIN, STATUS_AGAIN);
         loop {
             tokio::select! {
                 event = events.recv() => match event {
