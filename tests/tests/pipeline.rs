@@ -161,6 +161,9 @@ fn swarm_to_observer_to_model_to_twin_and_replay() {
             "1",
             "--time-scale",
             "200",
+            // The topics the observer above records, one per drone.
+            "--goals",
+            "per-drone",
             "--out",
             s(&report_dir),
             "--json",

@@ -3,21 +3,12 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use swarm_sim::{EntityKind, Scenario, Summary};
 
-use crate::plot::register_font;
-
-type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
-
-fn finish(path: &Path, result: DrawResult<()>) -> anyhow::Result<()> {
-    result
-        .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("drawing {}", path.display()))
-}
+use crate::plot::{DrawResult, draw_png, register_font};
 
 /// Quartiles of the finite values of `v`: min, q1, median, q3, max (NaNs
 /// for none), as [`Summary`] computes them.
@@ -43,8 +34,7 @@ pub fn box_plots(
 ) -> anyhow::Result<()> {
     register_font();
     let width = (420 * panels.len().max(1) as u32).max(900);
-    let root = BitMapBackend::new(path, (width, 520)).into_drawing_area();
-    let draw = || -> DrawResult<()> {
+    draw_png(path, (width, 520), |root| {
         root.fill(&WHITE)?;
         let root = root.titled(title, ("sans-serif", 18))?;
         let areas = root.split_evenly((1, panels.len().max(1)));
@@ -102,10 +92,8 @@ pub fn box_plots(
                 }
             }
         }
-        root.present()?;
         Ok(())
-    };
-    finish(path, draw())
+    })
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -138,8 +126,7 @@ pub fn grouped_bars(
     groups: &[BarGroup],
 ) -> anyhow::Result<()> {
     register_font();
-    let root = BitMapBackend::new(path, (1350, 520)).into_drawing_area();
-    let draw = || -> DrawResult<()> {
+    draw_png(path, (1350, 520), |root| {
         root.fill(&WHITE)?;
         let (root, legend) = root.split_horizontally(1080);
         let per = groups.first().map_or(1, |g| g.bars.len()).max(1);
@@ -201,10 +188,8 @@ pub fn grouped_bars(
                 BLACK.mix(0.6).stroke_width(1),
             ))?;
         }
-        root.present()?;
         Ok(())
-    };
-    finish(path, draw())
+    })
 }
 
 /// A grid of visit counts, `counts[y * width + x]`, with marked cells.
@@ -224,18 +209,14 @@ pub struct HeatMap {
 /// Heat maps stacked vertically (the paper's Figure 4: expert above learner).
 pub fn heat_maps(path: &Path, title: &str, maps: &[HeatMap]) -> anyhow::Result<()> {
     register_font();
-    let root =
-        BitMapBackend::new(path, (460, 40 + 420 * maps.len().max(1) as u32)).into_drawing_area();
-    let draw = || -> DrawResult<()> {
+    draw_png(path, (460, 40 + 420 * maps.len().max(1) as u32), |root| {
         root.fill(&WHITE)?;
         let root = root.titled(title, ("sans-serif", 20))?;
         for (map, area) in maps.iter().zip(root.split_evenly((maps.len().max(1), 1))) {
             heat_map(&area, map)?;
         }
-        root.present()?;
         Ok(())
-    };
-    finish(path, draw())
+    })
 }
 
 fn heat_map(area: &DrawingArea<BitMapBackend, Shift>, map: &HeatMap) -> DrawResult<()> {
@@ -329,9 +310,7 @@ pub fn traces(
     panels: &[TracePanel],
 ) -> anyhow::Result<()> {
     register_font();
-    let root =
-        BitMapBackend::new(path, (420 * panels.len().max(1) as u32, 470)).into_drawing_area();
-    let draw = || -> DrawResult<()> {
+    draw_png(path, (420 * panels.len().max(1) as u32, 470), |root| {
         root.fill(&WHITE)?;
         let root = root.titled(title, ("sans-serif", 22))?;
         for (panel, area) in panels
@@ -366,10 +345,8 @@ pub fn traces(
                     .map(|&(x, y, mark)| Text::new(mark.to_string(), (x, y), centred(20))),
             )?;
         }
-        root.present()?;
         Ok(())
-    };
-    finish(path, draw())
+    })
 }
 
 /// The fixed entities of `scenario` as figure marks: `(x, y, letter)` with X an

@@ -5,6 +5,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::Context;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -47,8 +48,7 @@ pub fn line_charts(
 ) -> anyhow::Result<()> {
     register_font();
     let height = 50 + 450 * panels.len().max(1) as u32;
-    let root = BitMapBackend::new(path, (900, height)).into_drawing_area();
-    let draw = || -> Result<(), Box<dyn std::error::Error + '_>> {
+    draw_png(path, (900, height), |root| {
         root.fill(&WHITE)?;
         let root = root.titled(title, ("sans-serif", 22))?;
         for ((y_label, series), area) in panels
@@ -57,20 +57,51 @@ pub fn line_charts(
         {
             panel(&area, x_label, y_label, series)?;
         }
-        root.present()?;
         Ok(())
-    };
-    draw()
-        .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("drawing {}", path.display()))
+    })
 }
 
-fn panel<'a>(
-    area: &DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>,
+/// What drawing on a canvas gives: plotters' errors, boxed.
+pub(crate) type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// An RGB canvas of `size` pixels, drawn on by `draw` and written to `path` as
+/// an 8-bit RGB PNG. Plotters draws into our buffer and the `png` crate encodes
+/// it, which keeps the `image` crate (and its decoders) out of the build.
+pub(crate) fn draw_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult<()>,
+) -> anyhow::Result<()> {
+    let (width, height) = size;
+    let mut pixels = vec![0u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        draw(&root)
+            .and_then(|()| root.present().map_err(Into::into))
+            .map_err(|e| anyhow::anyhow!("{e}"))
+            .with_context(|| format!("drawing {}", path.display()))?;
+    }
+    write_png(path, size, &pixels).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `pixels` (`size`, RGB, row by row) as a PNG file at `path`.
+fn write_png(path: &Path, size: (u32, u32), pixels: &[u8]) -> anyhow::Result<()> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut encoder = png::Encoder::new(file, size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(pixels)?;
+    writer.finish()?;
+    Ok(())
+}
+
+fn panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
     x_label: &str,
     y_label: &str,
     series: &[Series],
-) -> Result<(), Box<dyn std::error::Error + 'a>> {
+) -> DrawResult<()> {
     let all = || series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,

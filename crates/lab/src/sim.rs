@@ -1,9 +1,10 @@
-//! `swarmtwin sim`: a scripted or random swarm in the control layer, and its true
-//! episode return.
+//! `swarmtwin sim`: a swarm in the control layer (scripted, random, a zoo member,
+//! an expert or a model folder), and its true episode return beside the random
+//! swarm's on the same starts.
 
 use anyhow::Context;
 use serde::Serialize;
-use swarm_sim::{EpsilonPolicy, Init, Policy, Scenario, Summary, run_episodes};
+use swarm_sim::{EpsilonPolicy, Init, Policy, RandomPolicy, Scenario, Summary, run_episodes};
 
 use crate::Controller;
 
@@ -78,7 +79,8 @@ impl ReturnStats {
 pub struct SimReport {
     /// Scenario name.
     pub scenario: String,
-    /// `scripted` or `random` (or the controller's name).
+    /// The controller's name (`scripted`, `random`, a zoo member, `expert` or
+    /// a model folder).
     pub policy: String,
     /// Episodes run.
     pub episodes: usize,
@@ -93,6 +95,12 @@ pub struct SimReport {
     pub stats: ReturnStats,
     /// Every episode's return, in episode order.
     pub returns: Vec<f64>,
+    /// The random swarm's mean return on the same starts and seed.
+    pub random_mean_return: f64,
+    /// The random swarm's standard deviation of the episode returns.
+    pub random_std_return: f64,
+    /// `mean_return - random_mean_return`.
+    pub above_random: f64,
 }
 
 /// `count` random-start episodes of `inner` with action noise `epsilon`.
@@ -131,6 +139,17 @@ pub fn simulate(args: &Settings) -> anyhow::Result<SimReport> {
     )
     .context("running episodes")?;
     let returns = episode_returns(&episodes);
+    let random = noisy_episodes(
+        &scenario,
+        Box::new(RandomPolicy),
+        0.0,
+        args.episodes as usize,
+        args.seed,
+        false,
+    )
+    .context("running the random swarm's episodes")?;
+    let random = ReturnStats::of(&episode_returns(&random))?;
+    let stats = ReturnStats::of(&returns)?;
     Ok(SimReport {
         scenario: scenario.name.clone(),
         policy: args.policy.name(),
@@ -138,8 +157,11 @@ pub fn simulate(args: &Settings) -> anyhow::Result<SimReport> {
         seed: args.seed,
         epsilon: args.epsilon,
         init: "random",
-        stats: ReturnStats::of(&returns)?,
+        stats,
         returns,
+        random_mean_return: random.mean_return,
+        random_std_return: random.std_return,
+        above_random: stats.mean_return - random.mean_return,
     })
 }
 
@@ -155,5 +177,44 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
         r.policy, r.scenario, r.episodes, r.seed, r.epsilon
     );
     println!("{}", r.stats.line());
+    println!(
+        "random swarm on the same starts: mean {:.3}  std {:.3}; {} above random by {:.3}",
+        r.random_mean_return, r.random_std_return, r.policy, r.above_random
+    );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(scenario: &str, policy: &str) -> Settings {
+        Settings {
+            scenario: scenario.into(),
+            policy: Controller::parse(policy),
+            episodes: 20,
+            seed: 4,
+            epsilon: 0.0,
+            json: true,
+        }
+    }
+
+    #[test]
+    fn sim_reports_the_random_swarm_on_the_same_starts() {
+        let random = simulate(&settings("obstacle_avoidance", "random")).unwrap();
+        assert_eq!(random.above_random, 0.0);
+        assert_eq!(random.random_mean_return, random.stats.mean_return);
+        for name in swarm_sim::zoo::names_for(&Scenario::resolve("obstacle_avoidance").unwrap()) {
+            let r = simulate(&settings("obstacle_avoidance", name)).unwrap();
+            assert_eq!(r.policy, name);
+            assert_eq!(r.random_mean_return, random.stats.mean_return, "{name}");
+            assert!(r.above_random > 0.0, "{name}: {}", r.above_random);
+        }
+    }
+
+    #[test]
+    fn sim_refuses_a_member_of_another_goal() {
+        let err = simulate(&settings("homing", "patrol")).unwrap_err();
+        assert!(err.to_string().contains("convoy"), "{err}");
+    }
 }

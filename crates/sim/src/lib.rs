@@ -1,6 +1,7 @@
 //! The swarmtwin simulator: the control layer of the paper (a Dec-POMDP grid world
 //! with observations, cohesion features and the three scenario rewards), the
-//! scripted and random swarms, and the motion layer the twin flies.
+//! scripted and random swarms, a zoo of stateful controllers to reconstruct, and
+//! the motion layer the twin flies.
 //!
 //! Pure and synchronous: no files (scenarios are parsed from text the caller reads,
 //! or from the embedded copies), no sockets, no clocks; every random draw comes from
@@ -25,6 +26,7 @@ pub mod scenario;
 pub mod scripted;
 pub mod stats;
 pub mod tracks;
+pub mod zoo;
 
 pub use env::{ACTION_DELTAS, Cell, EnvError, N_ACTIONS, VecEnv};
 pub use episode::{Episode, Init, run_episodes};

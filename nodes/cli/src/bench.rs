@@ -237,10 +237,22 @@ fn soak(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// MA-GAIL throughput by swarm size.
+/// MA-GAIL throughput by swarm size, and MA-GAIL with the paper's preset
+/// against its generator alone.
 fn magail(args: &BenchArgs, json: &mut Json) -> anyhow::Result<()> {
-    let m = bench_magail(args.magail_episodes)?;
+    let m = bench_magail(args.magail_episodes, args.magail_paper_episodes)?;
     if !args.json {
+        println!(
+            "MA-GAIL, paper preset, aggregation, {} learner episodes: {:.1} s ({} discriminator trainings); its generator's PS-MAPPO alone on the environment's reward: {:.1} s; MA-GAIL / PS-MAPPO {:.2} (CPU time {:.1} s / {:.1} s = {:.2})",
+            m.magail_paper_episodes,
+            m.magail_paper_wall_s,
+            m.magail_paper_disc_trainings,
+            m.magail_paper_mappo_wall_s,
+            m.magail_over_mappo,
+            m.magail_paper_cpu_s,
+            m.magail_paper_mappo_cpu_s,
+            m.magail_over_mappo_cpu
+        );
         for f in &m.magail {
             println!(
                 "MA-GAIL {:<18} {:>4} agents: {:>9.0} agent-steps/s ({:.1} s for {} episodes; peak memory {:.0} MiB)",

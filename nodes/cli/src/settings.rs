@@ -11,21 +11,12 @@ use swarm_lab::{
 use crate::args::{
     Algo, BagCheckArgs, BagExportArgs, BagInfoArgs, BagRecoverArgs, DemosArgs, EvalArgs,
     ExperimentArgs, GoalsOut, InitArg, ObserveArgs, PoseSourceArgs, Preset, ReconstructArgs,
-    ReplayArgs, ScenarioFromBagArgs, SimArgs, SimPolicy, SwarmArgs, TrainExpertArgs, TwinArgs,
+    ReplayArgs, ScenarioFromBagArgs, SimArgs, SwarmArgs, TrainExpertArgs, TwinArgs,
 };
 
 impl From<PoseSourceArgs> for PoseSource {
     fn from(a: PoseSourceArgs) -> Self {
         PoseSource::from_flags(a.topics, a.tf, a.odom)
-    }
-}
-
-impl From<SimPolicy> for Controller {
-    fn from(p: SimPolicy) -> Self {
-        match p {
-            SimPolicy::Scripted => Controller::Scripted,
-            SimPolicy::Random => Controller::Random,
-        }
     }
 }
 
@@ -70,7 +61,7 @@ impl From<SimArgs> for sim::Settings {
     fn from(a: SimArgs) -> Self {
         Self {
             scenario: a.scenario,
-            policy: a.policy.into(),
+            policy: Controller::parse(&a.policy),
             episodes: a.episodes,
             seed: a.seed,
             epsilon: a.epsilon,

@@ -3,8 +3,14 @@
 //! A tick is what `replay` does between reading where the twin stands and having
 //! published every drone's next goal: take the twin's cells into the planner,
 //! run the policy on the observations, resolve the moves as the control layer
-//! does, guard the goals, and publish one PoseStamped per drone over loopback DDS
-//! to a second participant (the twin's side) that takes them. The twin here is
+//! does, guard the goals, and publish them over loopback DDS to a second
+//! participant (the twin's side) that takes them: one PoseArray for the swarm
+//! (`replay --goals swarm`, the default) or one PoseStamped per drone
+//! (`--goals per-drone`). Published means that every goal's DDS write has
+//! returned: the sample is in its writer's send buffer and rustdds's event loop
+//! has been told; the datagrams leave on that loop's thread, outside the tick.
+//! Timing starts once every goal topic has delivered a warm-up goal, and the
+//! twin's side counts only the goals stamped after that. The twin here is
 //! perfect (it arrives where it was sent), so every tick is on plan; the network
 //! is an untrained actor of the shipped shape (inference costs the same).
 
@@ -93,14 +99,43 @@ fn untrained(scenario: &Scenario) -> anyhow::Result<PolicyModel> {
     Ok(PolicyModel::from_parts(card, &record)?)
 }
 
+/// What the twin's side of the bench heard.
+struct Tally {
+    /// Goals heard on each topic (a drone's, or the swarm's array), warm-up
+    /// included.
+    heard: Vec<AtomicU64>,
+    /// Goals stamped at or after `from_ns`: the timed ones.
+    timed: AtomicU64,
+    /// Where the timed goals begin (no goal counts as timed until it is set).
+    from_ns: AtomicU64,
+}
+
+impl Tally {
+    /// Takes in `goals` goals heard on topic `topic`, stamped `stamp_ns`.
+    fn take(&self, topic: usize, goals: u64, stamp_ns: u64) {
+        self.heard[topic].fetch_add(goals, Ordering::Relaxed);
+        if stamp_ns >= self.from_ns.load(Ordering::Relaxed) {
+            self.timed.fetch_add(goals, Ordering::Relaxed);
+        }
+    }
+
+    /// Goals heard so far on each topic.
+    fn heard(&self) -> Vec<u64> {
+        self.heard
+            .iter()
+            .map(|h| h.load(Ordering::Relaxed))
+            .collect()
+    }
+}
+
 /// The twin's side of the bench: a participant that takes every goal.
 struct TwinSide {
     /// Kept while the goals go out.
     _node: ros2_client::Node,
     /// Runs a task per topic.
     runtime: tokio::runtime::Runtime,
-    /// Goals received.
-    received: Arc<AtomicU64>,
+    /// What it heard.
+    tally: Arc<Tally>,
 }
 
 /// The twin's side on the participant `twin`: it takes every goal of `n`
@@ -114,20 +149,28 @@ fn goal_counter(
 ) -> anyhow::Result<TwinSide> {
     let mut twin_node = ros::node(twin, "swarmtwin_bench_twin")?;
     let qos = ros::reliable(10);
-    let received = Arc::new(AtomicU64::new(0));
+    let topics = match how {
+        GoalMode::PerDrone => n,
+        GoalMode::Swarm => 1,
+    };
+    let tally = Arc::new(Tally {
+        heard: (0..topics).map(|_| AtomicU64::new(0)).collect(),
+        timed: AtomicU64::new(0),
+        from_ns: AtomicU64::new(u64::MAX),
+    });
     let runtime = ros::runtime()?;
     match how {
         GoalMode::PerDrone => {
             for i in 0..n {
                 let sub =
                     ros::subscription::<PoseStamped>(&mut twin_node, &goal_topic(ns, i), &qos)?;
-                let count = received.clone();
+                let tally = tally.clone();
                 runtime.spawn(async move {
                     let stream = sub.async_stream();
                     futures::pin_mut!(stream);
                     while let Some(item) = stream.next().await {
-                        if item.is_ok() {
-                            count.fetch_add(1, Ordering::Relaxed);
+                        if let Ok((goal, _)) = item {
+                            tally.take(i, 1, goal.header.stamp.as_nanos());
                         }
                     }
                 });
@@ -135,13 +178,14 @@ fn goal_counter(
         }
         GoalMode::Swarm => {
             let sub = ros::subscription::<PoseArray>(&mut twin_node, &swarm_goal_topic(ns), &qos)?;
-            let count = received.clone();
+            let tally = tally.clone();
             runtime.spawn(async move {
                 let stream = sub.async_stream();
                 futures::pin_mut!(stream);
                 while let Some(item) = stream.next().await {
                     if let Ok((array, _)) = item {
-                        count.fetch_add(array.poses.len() as u64, Ordering::Relaxed);
+                        let stamp = array.header.stamp.as_nanos();
+                        tally.take(0, array.poses.len() as u64, stamp);
                     }
                 }
             });
@@ -150,8 +194,47 @@ fn goal_counter(
     Ok(TwinSide {
         _node: twin_node,
         runtime,
-        received,
+        tally,
     })
+}
+
+/// Whether `done` holds within `limit` (asked every millisecond).
+fn within(limit: Duration, mut done: impl FnMut() -> bool) -> bool {
+    let began = Instant::now();
+    loop {
+        if done() {
+            return true;
+        }
+        if began.elapsed() > limit {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// Discovery and matching, before the clock starts: warm-up goals go out until
+/// one round reaches the twin's side on every topic; the goals published after
+/// this are the timed ones.
+fn matched(goals: &GoalPublisher, side: &TwinSide, n: usize) -> anyhow::Result<()> {
+    let warm_up = vec![nalgebra::Vector3::zeros(); n];
+    let began = Instant::now();
+    while began.elapsed() < Duration::from_secs(60) {
+        let before = side.tally.heard();
+        if goals.publish(&warm_up) < n as u64 {
+            anyhow::bail!("publishing the warm-up goals failed");
+        }
+        let all_heard = || {
+            let now = side.tally.heard();
+            now.iter().zip(&before).all(|(now, was)| now > was)
+        };
+        if within(Duration::from_millis(500), all_heard) {
+            side.tally.from_ns.store(ros::now_ns(), Ordering::Relaxed);
+            return Ok(());
+        }
+    }
+    anyhow::bail!(
+        "the bench's two participants did not match on every goal topic within 60 s: is loopback up (run it inside launch_scripts/loopback_only.sh)?"
+    )
 }
 
 /// Milliseconds of each timed tick: the whole tick, its planning, its
@@ -234,15 +317,18 @@ fn ticks_of(
     let goals = GoalPublisher::new(&mut node, ns, n, how)?;
     let twin = ros::context_on(domain, true)?;
     let side = goal_counter(&twin, ns, n, how)?;
-    // Discovery and matching, before the clock starts.
-    std::thread::sleep(Duration::from_secs(3));
+    matched(&goals, &side, n)?;
     let Timings {
         mut times,
         mut plans,
         mut sends,
     } = timed_ticks(scenario, &model, &goals, ticks)?;
-    std::thread::sleep(Duration::from_millis(500));
-    let received = side.received.load(Ordering::Relaxed);
+    // Every timed goal delivered, or as many as arrive in 10 s.
+    let expected = (times.len() * n) as u64;
+    within(Duration::from_secs(10), || {
+        side.tally.timed.load(Ordering::Relaxed) >= expected
+    });
+    let received = side.tally.timed.load(Ordering::Relaxed);
     side.runtime.shutdown_background();
     for v in [&mut times, &mut plans, &mut sends] {
         v.sort_by(f64::total_cmp);
@@ -290,6 +376,6 @@ pub fn bench_replay(ticks: usize) -> anyhow::Result<ReplayBench> {
         replay_tick_p99_ms_n100_swarm_goals: p99(100, "swarm"),
         replay: figures,
         replay_peak_rss_mib: swarm_lab::bench::own_peak_rss_mib(),
-        replay_setting: "the twin's cells in, the planner's policy and move resolution, goals guarded, then published over loopback DDS to a second participant, reliable: one PoseStamped per drone (goals per-drone, replay's default) or one PoseArray (goals swarm, replay --goals swarm); a perfect twin, an untrained actor of the default shape, a tick every 2 ms",
+        replay_setting: "the twin's cells in, the planner's policy and move resolution, goals guarded, then published (every DDS write returned) over loopback DDS to a second participant, reliable: one PoseArray (goals swarm, replay's default) or one PoseStamped per drone (replay --goals per-drone); timed once every goal topic has delivered; a perfect twin, an untrained actor of the default shape, a tick every 2 ms",
     })
 }

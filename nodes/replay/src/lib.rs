@@ -1,10 +1,12 @@
 //! `swarmtwin replay`: flies a learned policy on the twin, side by side with the
 //! swarm it learned from. At each control step it reads the twin's poses, builds
 //! the policy's observation from the cells they stand in, and publishes the next
-//! goal of every drone on `{namespace}/cf{i}/goal_pose` (again every 100 ms, so
-//! that the twin's watchdog knows replay is alive). Each episode starts from the
-//! recorded episode's initial cells (`--bag`) or the live swarm's current cells
-//! (`--live`): replay flies the twin there first.
+//! goal of every drone: one PoseArray on `{namespace}/goals` (`poses[i]` for
+//! `cf{i+1}`), or with `--goals per-drone` a PoseStamped on each
+//! `{namespace}/cf{i}/goal_pose`; again every 100 ms, so that the twin's watchdog
+//! knows replay is alive. Each episode starts from the recorded episode's
+//! initial cells (`--bag`) or the live swarm's current cells (`--live`): replay
+//! flies the twin there first.
 //!
 //! It publishes `/compare/metrics` (both swarms' true return so far, the distance
 //! between their feature distributions, their coverage overlap) and `/viz/markers`

@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 use ros2_client::{Publisher, Subscription};
 use swarm_msgs::builtin_interfaces::Time;
 use swarm_msgs::diagnostic_msgs::DiagnosticArray;
-use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
+use swarm_msgs::geometry_msgs::{Point, Pose, PoseArray, PoseStamped};
 use swarm_msgs::std_msgs::Header;
 use swarm_msgs::topics::{
     MARKERS_TOPIC, METRICS_TOPIC, WORLD_FRAME, goal_topic, pose_message, pose_topic,
@@ -71,7 +71,14 @@ impl GoalPublisher {
                     },
                     poses: goals
                         .iter()
-                        .map(|g| pose_message(stamp, g.x, g.y, g.z).pose)
+                        .map(|g| Pose {
+                            position: Point {
+                                x: g.x,
+                                y: g.y,
+                                z: g.z,
+                            },
+                            ..Pose::default()
+                        })
                         .collect(),
                 };
                 if publisher.publish(array).is_ok() {
@@ -168,7 +175,8 @@ impl Link {
 
     /// Publishes `goals` now and keeps resending them every 100 ms.
     pub fn send_goals(&mut self, goals: &[Vector3<f64>]) {
-        self.current_goals = goals.to_vec();
+        self.current_goals.clear();
+        self.current_goals.extend_from_slice(goals);
         self.republish();
     }
 

@@ -6,10 +6,12 @@
 //! lives here, in the lab, because the simulation and learning crates never read
 //! a clock. The benchmarks over DDS live with their nodes.
 //!
-//! This module holds the control-layer, motion-layer, PS-MAPPO and MA-GAIL
-//! benchmarks and the machine they ran on; `bag` holds the bag benchmark.
+//! This module holds the control-layer, motion-layer and PS-MAPPO benchmarks
+//! and the machine they ran on; `bag` holds the bag benchmark and `magail` the
+//! MA-GAIL one.
 
 mod bag;
+mod magail;
 
 use std::time::{Duration, Instant};
 
@@ -17,9 +19,10 @@ use anyhow::Context;
 use serde::Serialize;
 use swarm_sim::episode::init_stream;
 use swarm_sim::motion::ticks_for;
-use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, Track, VecEnv};
+use swarm_sim::{Cell, MotionWorld, N_ACTIONS, Rng, Scenario, VecEnv};
 
 pub use bag::{BagBench, bench_bag};
+pub use magail::{MagailBench, MagailFigure, bench_magail};
 
 /// Control-layer throughput in one scenario.
 #[derive(Debug, Serialize)]
@@ -236,37 +239,6 @@ pub fn bench_env(envs: u32, seconds: f64) -> anyhow::Result<EnvBench> {
     })
 }
 
-/// MA-GAIL throughput at one swarm size.
-#[derive(Debug, Serialize)]
-pub struct MagailFigure {
-    /// Scenario.
-    pub scenario: String,
-    /// Agents (and discriminators).
-    pub agents: usize,
-    /// Learner agent-steps per wall second, rollouts, discriminator trainings and
-    /// generator updates included.
-    pub agent_steps_per_s: f64,
-    /// Wall seconds of the run.
-    pub wall_s: f64,
-    /// This run's peak resident memory, MiB.
-    pub peak_rss_mib: f64,
-}
-
-/// What `bench magail` measures.
-#[derive(Debug, Serialize)]
-pub struct MagailBench {
-    /// `aggregation` (3 agents) and the larger swarms, in order of size.
-    pub magail: Vec<MagailFigure>,
-    /// Agent-steps per second at 100 agents over that at 3.
-    pub magail_throughput_n100_over_n3: f64,
-    /// Learner episodes per run.
-    pub magail_episodes: u64,
-    /// How: the default preset without the BC warm start (so the figure is the
-    /// adversarial loop's), on 8 random-swarm demonstrations; one discriminator
-    /// head per agent, the heads grouped into two networks trained side by side.
-    pub magail_setting: &'static str,
-}
-
 /// The machine the figures come from.
 #[derive(Debug, Serialize)]
 pub struct Machine {
@@ -310,56 +282,4 @@ impl Machine {
 /// This process's peak resident memory so far (VmHWM), MiB.
 pub fn own_peak_rss_mib() -> f64 {
     swarm_proc::peak_rss_mib("self").unwrap_or(0.0)
-}
-
-/// Times MA-GAIL for `episodes` learner episodes at 3, 10, 30 and 100 agents.
-pub fn bench_magail(episodes: u64) -> anyhow::Result<MagailBench> {
-    let mut scenarios = vec![Scenario::resolve("aggregation")?];
-    scenarios.extend(Scenario::large()?);
-    let mut figures = Vec::new();
-    for scenario in &scenarios {
-        let demos: Vec<Track> = swarm_sim::run_episodes(
-            scenario,
-            &mut swarm_sim::RandomPolicy,
-            8,
-            3,
-            &swarm_sim::Init::Random,
-            true,
-        )?
-        .into_iter()
-        .filter_map(|e| e.cells)
-        .collect();
-        let config = swarm_learn::magail::MagailConfig {
-            episodes,
-            warm_start_epochs: 0,
-            ..swarm_learn::magail::MagailConfig::default()
-        };
-        swarm_proc::reset_peak_rss();
-        let start = Instant::now();
-        let mut run = swarm_learn::magail::Magail::new(scenario, &demos, config, 1)?;
-        while !run.done() {
-            run.iterate()?;
-        }
-        let wall = start.elapsed().as_secs_f64();
-        let steps = run.episodes() * u64::from(scenario.episode.steps) * scenario.n_agents() as u64;
-        figures.push(MagailFigure {
-            scenario: scenario.name.clone(),
-            agents: scenario.n_agents(),
-            agent_steps_per_s: steps as f64 / wall,
-            wall_s: wall,
-            peak_rss_mib: own_peak_rss_mib(),
-        });
-    }
-    let rate = |n: usize| {
-        figures
-            .iter()
-            .find(|f| f.agents == n)
-            .map_or(f64::NAN, |f| f.agent_steps_per_s)
-    };
-    Ok(MagailBench {
-        magail_throughput_n100_over_n3: rate(100) / rate(3),
-        magail: figures,
-        magail_episodes: episodes,
-        magail_setting: "default preset (learner memory 512 MiB), no warm start, 8 random-swarm demonstrations; n discriminator heads as grouped networks in 2 blocks on 2 threads",
-    })
 }

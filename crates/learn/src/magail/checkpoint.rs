@@ -7,9 +7,10 @@ use burn::tensor::Bytes;
 use serde::{Deserialize, Serialize};
 use swarm_sim::{Rng, Scenario, Track};
 
-use super::discriminators::Block;
+use super::discriminators::{Block, Discriminators};
 use super::{Magail, MagailConfig};
 use crate::LearnError;
+use crate::backend::training_device;
 use crate::distance::Snapshot;
 use crate::mappo::{Checkpoint, Mappo, load_record, optim_bytes, record_bytes};
 
@@ -19,7 +20,7 @@ pub struct MagailCheckpoint {
     /// The generator's checkpoint.
     pub generator: Checkpoint,
     /// The discriminators' burn records, one per block of heads (one grouped
-    /// network each, [`super::DISC_WORKERS`] blocks).
+    /// network each, blocks of `heads / DISC_WORKERS` heads).
     pub discriminators: Vec<Vec<u8>>,
     /// Each block's optimizer state.
     pub disc_optims: Vec<Vec<u8>>,
@@ -94,6 +95,19 @@ impl Magail {
         let mut me = Self::new(scenario, demos, fresh, state.seed)?;
         me.config = state.config.clone();
         me.generator = Mappo::resume(scenario, &checkpoint.generator)?;
+        let saved = checkpoint.discriminators.len();
+        if saved > 0 && saved != me.discriminators.blocks.len() {
+            // Written with another split of the heads into blocks (the split
+            // never changes the results): continue in the checkpoint's.
+            let (heads, h) = (me.discriminators.heads(), me.config.disc_hidden);
+            me.discriminators = Discriminators::in_blocks(
+                heads,
+                heads.div_ceil(saved),
+                &[me.input_dim, h, h, 1],
+                &mut Rng::new(0),
+                &training_device(),
+            );
+        }
         restore_blocks(&mut me.discriminators.blocks, checkpoint)?;
         if checkpoint.learner.len() != me.n_agents {
             return Err(LearnError::Checkpoint(format!(

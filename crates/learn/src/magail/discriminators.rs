@@ -1,6 +1,7 @@
 //! MA-GAIL's discriminators `D_1..D_n`: grouped networks trained on threads of
 //! their own, the binary cross-entropy loss on their logits, and the rewards
-//! they give the learners (`log D - log(1 - D)`, the logit).
+//! they give the learners (`log D - log(1 - D)`, the logit), scored on the
+//! same threads right after any training.
 
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
@@ -14,9 +15,10 @@ use crate::backend::{inference_device, training_device};
 use crate::nets::GroupedMlp;
 use crate::tensors::values;
 
-/// Threads the discriminators train on: the heads are split into this many
-/// blocks (two, for the two cores this project targets). Heads share nothing,
-/// so the split changes the wall time, never the results.
+/// Cores the discriminators are shared out for (two, the cores this project
+/// targets): the heads are split into blocks of `heads / DISC_WORKERS` (at least
+/// one), each block trained and scoring on a thread of its own. Heads share
+/// nothing, so the split changes the wall time, never the results.
 pub const DISC_WORKERS: usize = 2;
 
 /// Discriminator heads `first..first + net.groups()`: one grouped network, so each
@@ -30,22 +32,44 @@ pub(super) struct Block {
     pub(super) optim: ModuleOptimizer,
 }
 
-/// The discriminators: `n` heads (one with `shared_discriminator`) in
-/// [`DISC_WORKERS`] blocks, each trained on a thread of its own.
+/// The discriminators: `n` heads (one with `shared_discriminator`) in blocks
+/// of [`block_size`], each trained on a thread of its own.
 pub(super) struct Discriminators {
     pub(super) blocks: Vec<Block>,
 }
 
+/// Heads per block for `heads` heads: an even share of [`DISC_WORKERS`]
+/// threads, rounded down. An even count makes [`DISC_WORKERS`] blocks; an odd
+/// one a block more for the rest, so that 3 heads train as three blocks of one,
+/// the three threads sharing the two cores, rather than as two heads on one
+/// thread while the other idles for half the training.
+pub(super) fn block_size(heads: usize) -> usize {
+    (heads / DISC_WORKERS).max(1)
+}
+
 impl Discriminators {
-    /// `heads` heads of `sizes`, drawn from `rng` in head order (as `heads`
-    /// separate networks made one after another would be).
+    /// `heads` heads of `sizes` in blocks of [`block_size`], drawn from `rng` in
+    /// head order (as `heads` separate networks made one after another would
+    /// be).
     pub(super) fn new(
         heads: usize,
         sizes: &[usize],
         rng: &mut Rng,
         device: &burn::tensor::Device,
     ) -> Self {
-        let per_block = heads.div_ceil(DISC_WORKERS.min(heads).max(1)).max(1);
+        Self::in_blocks(heads, block_size(heads), sizes, rng, device)
+    }
+
+    /// As [`Discriminators::new`], in blocks of `per_block` heads (a checkpoint
+    /// written with another split continues in its own).
+    pub(super) fn in_blocks(
+        heads: usize,
+        per_block: usize,
+        sizes: &[usize],
+        rng: &mut Rng,
+        device: &burn::tensor::Device,
+    ) -> Self {
+        let per_block = per_block.max(1);
         let blocks = (0..heads)
             .step_by(per_block)
             .map(|first| Block {
@@ -214,55 +238,51 @@ impl Magail {
     pub fn rewards(&self) -> Result<Vec<f32>, LearnError> {
         let r = self.generator.rollout();
         let inputs = rollout_inputs(r, self.config.transitions, self.config.inputs);
-        self.rewards_on(r.steps, r.lanes, &inputs)
-    }
-
-    pub(super) fn rewards_on(
-        &self,
-        steps: usize,
-        lanes: usize,
-        inputs: &[f32],
-    ) -> Result<Vec<f32>, LearnError> {
-        let (fd, n) = (self.input_dim, self.n_agents);
-        let heads = self.discriminators.heads();
-        let mut out = vec![0.0f32; steps * lanes];
+        let scoring = self.scoring(r.steps, r.lanes, &inputs);
+        let mut out = vec![0.0f32; r.steps * r.lanes];
         for block in &self.discriminators.blocks {
-            // Head `k` scores agent `k`'s rows (every agent's with one head);
-            // lanes hold the agents in turn, so each head gets as many rows.
-            let mine = block.first..block.first + block.net.groups();
-            let mut rows = Vec::with_capacity(inputs.len() / heads * mine.len());
-            let mut slots = Vec::with_capacity(steps * lanes / heads * mine.len());
-            for k in mine {
-                // Agent `k`'s lanes are every `n`th from `k`; one head takes all.
-                let (first, stride) = if heads == 1 { (0, 1) } else { (k, n) };
-                for t in 0..steps {
-                    for lane in (first..lanes).step_by(stride) {
-                        let i = t * lanes + lane;
-                        rows.extend_from_slice(&inputs[i * fd..(i + 1) * fd]);
-                        slots.push(i);
-                    }
-                }
-            }
-            let net = block.net.valid();
-            let groups = net.groups();
-            let logits = values(net.forward(grouped(rows, groups, fd, &inference_device())))?;
-            for (slot, logit) in slots.into_iter().zip(logits) {
-                out[slot] = logit;
-            }
+            let (slots, logits) = score_block(block, &scoring)?;
+            scatter(&mut out, &slots, &logits);
         }
         Ok(out)
     }
 
-    /// Trains every discriminator on mini-batches of its expert and learner
-    /// rows, one thread per block; returns the accuracy on the last batch (NaN
-    /// while a pool is empty).
-    pub(super) fn train_discriminators(&mut self) -> Result<f64, LearnError> {
+    /// What scoring a rollout's `inputs` (`[t][lane][input]`) needs.
+    fn scoring<'a>(&self, steps: usize, lanes: usize, inputs: &'a [f32]) -> Scoring<'a> {
+        Scoring {
+            inputs,
+            steps,
+            lanes,
+            fd: self.input_dim,
+            agents: self.n_agents,
+            heads: self.discriminators.heads(),
+        }
+    }
+
+    /// The discriminators' part of an iteration, one thread per block: with
+    /// `train`, every discriminator trains on mini-batches of its expert and
+    /// learner rows; then each scores its agents' rows of the rollout's `inputs`
+    /// (`[t][lane][input]`, `steps x lanes` rows). Returns the accuracy on the
+    /// last training batch (none without `train`; NaN while a pool is empty)
+    /// and the rewards, `[t][lane]`.
+    pub(super) fn train_and_reward(
+        &mut self,
+        train: bool,
+        steps: usize,
+        lanes: usize,
+        inputs: &[f32],
+    ) -> Result<(Option<f64>, Vec<f32>), LearnError> {
         let (fd, half) = (self.input_dim, (self.config.disc_batch / 2).max(1));
         let heads = self.discriminators.heads();
-        let (steps, lr) = (self.config.disc_steps, self.config.disc_lr);
+        let schedule = Schedule {
+            fd,
+            half,
+            steps: self.config.disc_steps,
+            lr: self.config.disc_lr,
+        };
         // One shared discriminator sees every agent's learner rows.
         let everyone: Vec<f32>;
-        let learner: Vec<&[f32]> = if heads == 1 && self.n_agents > 1 {
+        let learner: Vec<&[f32]> = if heads == 1 && self.n_agents > 1 && train {
             everyone = self.learner.concat();
             vec![&everyone]
         } else {
@@ -274,48 +294,140 @@ impl Magail {
             .zip(&learner)
             .map(|(e, l)| (e.len() / fd, l.len() / fd))
             .collect();
-        let mut accuracy = f64::NAN;
         // Every agent gathers rows at the same pace: all heads have rows or none.
-        if pools.iter().all(|&(ne, nl)| ne > 0 && nl > 0) {
-            let batches = draw_batches(&mut self.rng, &pools, steps, half);
-            let results = std::thread::scope(|scope| {
-                let jobs: Vec<_> = self
-                    .discriminators
-                    .blocks
-                    .iter_mut()
-                    .map(|block| {
-                        let mine = block.first..block.first + block.net.groups();
+        let batches = (train && pools.iter().all(|&(ne, nl)| ne > 0 && nl > 0))
+            .then(|| draw_batches(&mut self.rng, &pools, schedule.steps, half));
+        let scoring = self.scoring(steps, lanes, inputs);
+        let jobs: Vec<BlockJob<'_>> = self
+            .discriminators
+            .blocks
+            .iter()
+            .map(|block| {
+                let mine = block.first..block.first + block.net.groups();
+                BlockJob {
+                    training: batches.as_ref().map(|batches| {
                         let rows = BlockRows {
                             batches: &batches[mine.clone()],
                             expert: &expert[mine.clone()],
                             learner: &learner[mine],
                         };
-                        let schedule = Schedule {
-                            fd,
-                            half,
-                            steps,
-                            lr,
-                        };
-                        scope.spawn(move || train_block(block, rows, schedule))
-                    })
-                    .collect();
-                jobs.into_iter()
-                    .map(|job| {
-                        job.join().unwrap_or_else(|_| {
-                            Err(LearnError::Backend(
-                                "a discriminator training thread panicked".into(),
-                            ))
-                        })
-                    })
-                    .collect::<Result<Vec<_>, _>>()
-            })?;
-            let (correct, total) = results
-                .iter()
-                .fold((0, 0), |(c, t), &(c2, t2)| (c + c2, t + t2));
-            accuracy = correct as f64 / total.max(1) as f64;
+                        (rows, schedule)
+                    }),
+                    scoring,
+                }
+            })
+            .collect();
+        let results = run_blocks(&mut self.discriminators.blocks, &jobs)?;
+        let mut rewards = vec![0.0f32; steps * lanes];
+        let (mut correct, mut total) = (0, 0);
+        for (classified, slots, logits) in results {
+            correct += classified.0;
+            total += classified.1;
+            scatter(&mut rewards, &slots, &logits);
         }
+        if !train {
+            return Ok((None, rewards));
+        }
+        let accuracy = if batches.is_some() {
+            correct as f64 / total.max(1) as f64
+        } else {
+            f64::NAN
+        };
         self.keep_learner_buffer();
         self.disc_updates += 1;
-        Ok(accuracy)
+        Ok((Some(accuracy), rewards))
+    }
+}
+
+/// A rollout's discriminator inputs and how they are laid out: `steps x lanes`
+/// rows of `fd`, lane `l` being agent `l % agents`, scored by `heads` heads.
+#[derive(Clone, Copy)]
+struct Scoring<'a> {
+    inputs: &'a [f32],
+    steps: usize,
+    lanes: usize,
+    fd: usize,
+    agents: usize,
+    heads: usize,
+}
+
+/// What one block does in an iteration: train (when due), then score.
+struct BlockJob<'a> {
+    training: Option<(BlockRows<'a>, Schedule)>,
+    scoring: Scoring<'a>,
+}
+
+/// A block's result: its last batch classified (correct, of how many), and
+/// the rollout rows it scored with their logits.
+type BlockResult = ((usize, usize), Vec<usize>, Vec<f32>);
+
+/// Runs `jobs[b]` on `blocks[b]`, each block on a thread of its own (the last
+/// on this one).
+fn run_blocks(blocks: &mut [Block], jobs: &[BlockJob<'_>]) -> Result<Vec<BlockResult>, LearnError> {
+    let run = |block: &mut Block, job: &BlockJob<'_>| -> Result<BlockResult, LearnError> {
+        let classified = match job.training {
+            Some((rows, schedule)) => train_block(block, rows, schedule)?,
+            None => (0, 0),
+        };
+        let (slots, logits) = score_block(block, &job.scoring)?;
+        Ok((classified, slots, logits))
+    };
+    let Some((last, others)) = blocks.split_last_mut() else {
+        return Ok(Vec::new());
+    };
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = others
+            .iter_mut()
+            .zip(jobs)
+            .map(|(block, job)| scope.spawn(move || run(block, job)))
+            .collect();
+        let mine = jobs
+            .last()
+            .ok_or_else(|| LearnError::Shape("no job for the last discriminator block".into()))
+            .and_then(|job| run(last, job));
+        let mut results = handles
+            .into_iter()
+            .map(|handle| {
+                handle.join().unwrap_or_else(|_| {
+                    Err(LearnError::Backend(
+                        "a discriminator training thread panicked".into(),
+                    ))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        results.push(mine?);
+        Ok(results)
+    })
+}
+
+/// `block`'s logits on its heads' agents' rows of a rollout, with the rows'
+/// indices (`t * lanes + lane`): head `k` scores agent `k`'s rows (every
+/// agent's with one head); lanes hold the agents in turn, so each head gets as
+/// many rows.
+fn score_block(block: &Block, s: &Scoring<'_>) -> Result<(Vec<usize>, Vec<f32>), LearnError> {
+    let fd = s.fd;
+    let groups = block.net.groups();
+    let mut rows = Vec::with_capacity(s.inputs.len() / s.heads.max(1) * groups);
+    let mut slots = Vec::with_capacity(s.steps * s.lanes / s.heads.max(1) * groups);
+    for k in block.first..block.first + groups {
+        // Agent `k`'s lanes are every `n`th from `k`; one head takes all.
+        let (first, stride) = if s.heads == 1 { (0, 1) } else { (k, s.agents) };
+        for t in 0..s.steps {
+            for lane in (first..s.lanes).step_by(stride) {
+                let i = t * s.lanes + lane;
+                rows.extend_from_slice(&s.inputs[i * fd..(i + 1) * fd]);
+                slots.push(i);
+            }
+        }
+    }
+    let net = block.net.valid();
+    let logits = values(net.forward(grouped(rows, groups, fd, &inference_device())))?;
+    Ok((slots, logits))
+}
+
+/// `out[slots[i]] = logits[i]`.
+fn scatter(out: &mut [f32], slots: &[usize], logits: &[f32]) {
+    for (&slot, &logit) in slots.iter().zip(logits) {
+        out[slot] = logit;
     }
 }

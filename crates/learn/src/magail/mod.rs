@@ -149,12 +149,8 @@ impl Magail {
         let inputs = rollout_inputs(rollout, transitions, kind);
         self.remember(steps, lanes, &inputs);
         let after = self.generator.episodes();
-        let disc_accuracy = if self.config.disc_update_due(before, after) {
-            Some(self.train_discriminators()?)
-        } else {
-            None
-        };
-        let rewards = self.rewards_on(steps, lanes, &inputs)?;
+        let due = self.config.disc_update_due(before, after);
+        let (disc_accuracy, rewards) = self.train_and_reward(due, steps, lanes, &inputs)?;
         update_and_select(
             &mut self.generator,
             &mut self.selector,

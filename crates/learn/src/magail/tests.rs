@@ -1,6 +1,6 @@
 //! MA-GAIL's unit tests: the schedule, the loss and reward signs, the
-//! discriminator inputs, grouped against separate discriminators, and
-//! demonstration sharing.
+//! discriminator inputs, grouped against separate discriminators, demonstration
+//! sharing, and the heads' blocks with the rewards scored on their threads.
 
 use burn::optim::{AdamConfig, GradientsParams};
 
@@ -222,4 +222,123 @@ fn train_alone(
             *head = optim.step(config.disc_lr, head.clone(), grads);
         }
     }
+}
+
+#[test]
+fn heads_are_split_into_blocks_that_share_two_cores_evenly() {
+    let sizes = |heads: usize| -> Vec<usize> {
+        let d = Discriminators::new(heads, &[2, 4, 1], &mut Rng::new(1), &training_device());
+        assert_eq!(d.heads(), heads);
+        d.blocks.iter().map(|b| b.net.groups()).collect()
+    };
+    assert_eq!(sizes(1), [1]);
+    assert_eq!(sizes(2), [1, 1]);
+    // An odd count: a block more, not a thread with twice the other's work.
+    assert_eq!(sizes(3), [1, 1, 1]);
+    assert_eq!(sizes(5), [2, 2, 1]);
+    assert_eq!(sizes(10), [5, 5]);
+    assert_eq!(sizes(100), [50, 50]);
+}
+
+/// The rewards scored on the blocks' threads, after a training or without
+/// one, are those of the blocks scored one after another.
+#[test]
+fn rewards_scored_on_the_block_threads_are_the_sequential_ones() {
+    let scenario = Scenario::resolve("aggregation").unwrap();
+    let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
+        &scenario,
+        &mut swarm_sim::RandomPolicy,
+        2,
+        4,
+        &swarm_sim::Init::Random,
+        true,
+    )
+    .unwrap()
+    .into_iter()
+    .filter_map(|e| e.cells)
+    .collect();
+    let config = MagailConfig {
+        disc_steps: 3,
+        disc_batch: 16,
+        disc_hidden: 16,
+        warm_start_epochs: 0,
+        select_every: 0,
+        mappo: MappoConfig {
+            n_envs: 2,
+            ..MappoConfig::default()
+        },
+        ..MagailConfig::paper()
+    };
+    let mut run = Magail::new(&scenario, &demos, config, 3).unwrap();
+    assert_eq!(run.discriminators.blocks.len(), 3);
+    let r = run.generator.collect().unwrap();
+    let (steps, lanes) = (r.steps, r.lanes);
+    let inputs = rollout_inputs(r, false, DiscInputs::Features);
+    run.remember(steps, lanes, &inputs);
+    for train in [false, true, false] {
+        let (accuracy, threaded) = run.train_and_reward(train, steps, lanes, &inputs).unwrap();
+        assert_eq!(accuracy.is_some(), train);
+        assert!(
+            accuracy.is_none_or(|a| (0.0..=1.0).contains(&a)),
+            "{accuracy:?}"
+        );
+        assert_eq!(threaded, run.rewards().unwrap(), "train {train}");
+        assert!(threaded.iter().all(|v| v.is_finite()));
+    }
+    assert_eq!(run.disc_updates, 1);
+}
+
+/// Heads split two and one (the split before odd counts made a block more)
+/// train as three blocks of one do, and a checkpoint of that split resumes in
+/// it and goes on as the run would have.
+#[test]
+fn another_block_split_changes_nothing_and_its_checkpoint_resumes() {
+    let scenario = Scenario::resolve("aggregation").unwrap();
+    let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
+        &scenario,
+        &mut swarm_sim::RandomPolicy,
+        2,
+        6,
+        &swarm_sim::Init::Random,
+        true,
+    )
+    .unwrap()
+    .into_iter()
+    .filter_map(|e| e.cells)
+    .collect();
+    let config = MagailConfig {
+        first_update: 1,
+        early_every: 1,
+        disc_steps: 4,
+        disc_batch: 16,
+        disc_hidden: 16,
+        warm_start_epochs: 0,
+        select_every: 0,
+        mappo: MappoConfig {
+            n_envs: 2,
+            ..MappoConfig::default()
+        },
+        ..MagailConfig::default()
+    };
+    let mut three = Magail::new(&scenario, &demos, config.clone(), 7).unwrap();
+    let mut two = Magail::new(&scenario, &demos, config.clone(), 7).unwrap();
+    let (fd, h) = (two.input_dim, config.disc_hidden);
+    // The same draws as `Magail::new`'s, in blocks of two heads.
+    two.discriminators = Discriminators::in_blocks(
+        3,
+        2,
+        &[fd, h, h, 1],
+        &mut Rng::stream(7, u64::MAX - 1),
+        &training_device(),
+    );
+    assert_eq!(three.discriminators.blocks.len(), 3);
+    assert_eq!(two.discriminators.blocks.len(), 2);
+    for _ in 0..2 {
+        let (a, b) = (three.iterate().unwrap(), two.iterate().unwrap());
+        assert!(a.disc_trained);
+        assert_eq!(a, b);
+    }
+    let mut resumed = Magail::resume(&scenario, &demos, &two.checkpoint().unwrap()).unwrap();
+    assert_eq!(resumed.discriminators.blocks.len(), 2);
+    assert_eq!(resumed.iterate().unwrap(), three.iterate().unwrap());
 }

@@ -131,7 +131,10 @@ pub struct DemosArgs {
     /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long)]
     pub scenario: String,
-    /// `scripted`, `random`, `expert` (the shipped expert) or a model folder.
+    /// `scripted`, `random`, `expert` (the shipped expert), a zoo member
+    /// (aggregation: `patrol`, `timer`; homing: `convoy`, `persistent`;
+    /// obstacle_avoidance: `sweeper`, `wanderer`) or a model folder (`./NAME` for
+    /// a folder that shares a member's name).
     #[arg(long, default_value = "expert")]
     pub policy: String,
     /// Episodes to record.

@@ -8,24 +8,18 @@ use clap::{Args, Subcommand, ValueEnum};
 use super::bags::PoseSourceArgs;
 use super::validators::{positive_seconds, unit_interval};
 
-/// Which controller flies the swarm in `sim`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SimPolicy {
-    /// The hand-written reference controller of the scenario.
-    Scripted,
-    /// Uniformly random actions (epsilon = 1).
-    Random,
-}
-
 /// `swarmtwin sim`
 #[derive(Debug, Args)]
 pub struct SimArgs {
     /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long)]
     pub scenario: String,
-    /// Controller.
-    #[arg(long, value_enum, default_value_t = SimPolicy::Scripted)]
-    pub policy: SimPolicy,
+    /// Controller: `scripted`, `random`, `expert` (the shipped one), a zoo member
+    /// (aggregation: `patrol`, `timer`; homing: `convoy`, `persistent`;
+    /// obstacle_avoidance: `sweeper`, `wanderer`) or a model folder (a name wins
+    /// over a folder of the same name: write `./NAME` for the folder).
+    #[arg(long, default_value = "scripted")]
+    pub policy: String,
     /// Episodes to run.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
     pub episodes: u32,
@@ -236,7 +230,8 @@ pub enum BenchWhich {
     /// The observer over loopback DDS: robots x rate for a while, drops, latency,
     /// memory (opens DDS sockets on a private domain, discovery on loopback).
     Observer,
-    /// MA-GAIL throughput at 3, 10, 30 and 100 agents (minutes at 100).
+    /// MA-GAIL throughput at 3, 10, 30 and 100 agents (minutes at 100), and
+    /// MA-GAIL with the paper's preset against its generator's PS-MAPPO alone.
     Magail,
     /// The replay node's control tick at 3 and 100 agents, goals published over
     /// loopback DDS (opens DDS sockets on a private domain, discovery on loopback).
@@ -270,6 +265,10 @@ pub struct BenchArgs {
     /// Learner episodes per MA-GAIL run in `bench magail`.
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(32..=100_000))]
     pub magail_episodes: u64,
+    /// Learner episodes of `bench magail`'s MA-GAIL run with the paper's preset
+    /// and of its generator's PS-MAPPO alone (the paper's budget by default).
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(32..=100_000))]
+    pub magail_paper_episodes: u64,
     /// Robots (PoseStamped topics) that `bench observer` publishes.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub robots: u32,

@@ -17,7 +17,7 @@ pub use bags::{
 };
 pub use lab::{
     Algo, BenchArgs, BenchWhich, EvalArgs, ExperimentArgs, ExperimentCommand, InitArg, Preset,
-    ReconstructArgs, SimArgs, SimPolicy, TrainExpertArgs,
+    ReconstructArgs, SimArgs, TrainExpertArgs,
 };
 pub use nodes::{DemoArgs, GoalsOut, ObserveArgs, ReplayArgs, SwarmArgs, TwinArgs};
 
@@ -55,7 +55,8 @@ pub enum Command {
     Replay(ReplayArgs),
     /// The twin simulator node: /twin/cf{i}/goal_pose in, /twin/cf{i}/pose out
     Twin(TwinArgs),
-    /// Run a scripted or random swarm in the control layer and print its true return
+    /// Run a swarm (scripted, random, a zoo member, an expert or a model) in the
+    /// control layer and print its true return beside the random swarm's
     Sim(SimArgs),
     /// Train a PS-MAPPO expert for a scenario until its return plateaus
     TrainExpert(TrainExpertArgs),
@@ -68,4 +69,29 @@ pub enum Command {
     Experiment(ExperimentCommand),
     /// Benchmarks; with no argument, all of them as one JSON object
     Bench(BenchArgs),
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::Cli;
+
+    /// The help of every command that takes a controller names every member of
+    /// the zoo.
+    #[test]
+    fn controller_help_lists_the_zoo() {
+        let mut cli = Cli::command();
+        for command in ["sim", "demos", "swarm"] {
+            let sub = cli.find_subcommand_mut(command).unwrap();
+            let help = sub.render_long_help().to_string();
+            for member in swarm_sim::zoo::MEMBERS {
+                assert!(
+                    help.contains(&format!("`{}`", member.name)),
+                    "{command} --help lacks {}:\n{help}",
+                    member.name
+                );
+            }
+        }
+    }
 }

@@ -15,8 +15,10 @@ pub struct SwarmArgs {
     /// Scenario: aggregation, homing, obstacle_avoidance, the larger aggregation_n10, _n30, _n100, or a scenario .toml file.
     #[arg(long, default_value = "aggregation")]
     pub scenario: String,
-    /// The hidden controller: `expert` (the shipped one), `scripted`, `random` or
-    /// a model folder.
+    /// The hidden controller: `expert` (the shipped one), `scripted`, `random`, a
+    /// zoo member (aggregation: `patrol`, `timer`; homing: `convoy`,
+    /// `persistent`; obstacle_avoidance: `sweeper`, `wanderer`) or a model folder
+    /// (`./NAME` for a folder that shares a member's name).
     #[arg(long, default_value = "expert")]
     pub controller: String,
     /// Episodes to fly (about 300 s of simulated time each).
@@ -155,11 +157,16 @@ pub struct ReplayArgs {
     /// Seed of the policy's random choices.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// How the goals go out: one PoseStamped per drone on
-    /// `{namespace}/cf{i}/goal_pose`, or one PoseArray for the whole swarm on
-    /// `{namespace}/goals` (a message a tick instead of one per drone: for large
-    /// swarms; the twin takes both).
-    #[arg(long, value_enum, default_value_t = GoalsOut::PerDrone)]
+    /// How the goals go out: one PoseArray for the whole swarm on
+    /// `{namespace}/goals`, or one PoseStamped per drone on
+    /// `{namespace}/cf{i}/goal_pose`; the twin takes both.
+    ///
+    /// `swarm` is the default: one message a tick. `per-drone` (the topics
+    /// `ros2 topic echo /twin/cf1/goal_pose` shows) is a reliable DDS exchange
+    /// per drone a tick: at 100 drones on two cores, delivering them takes about
+    /// 3.5 ms of CPU a tick and the tick's p99 is several milliseconds, against
+    /// under 1 ms with the array (`swarmtwin bench replay`).
+    #[arg(long, value_enum, default_value_t = GoalsOut::Swarm)]
     pub goals: GoalsOut,
     /// No progress lines on stderr.
     #[arg(long)]
