@@ -30,7 +30,7 @@ fn swarm_to_observer_to_model_to_twin_and_replay() {
     let (bag, pool, model) = (dir.join("bag"), dir.join("pool"), dir.join("model"));
 
     // 1. The observer records the black-box swarm flying three episodes 100x
-    // faster than real time: 1,200 reliable poses a second, which the observer
+    // faster than real time: 6,000 reliable poses a second, which the observer
     // keeps up with even while the other tests of this file share the cores
     // (at 200x a busy machine cost it a few, and `bag check` below is strict).
     let observer = spawn_node(
