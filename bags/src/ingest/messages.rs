@@ -6,6 +6,7 @@
 //! not decode are counted per topic with the first error.
 
 use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
 use swarm_msgs::nav_msgs::Odometry;
@@ -17,7 +18,7 @@ use swarm_msgs::{RosMessage, decode};
 use super::report::UndecodableTopic;
 use super::{Clock, PoseSource, QualityReport, match_star, schema};
 use crate::error::BagError;
-use crate::reader::MessageRef;
+use crate::reader::{ChannelInfo, MessageRef};
 
 /// What one message held, as ingestion reads it.
 #[derive(Debug, Clone, Copy)]
@@ -68,6 +69,9 @@ struct Checked {
     unused: Option<String>,
 }
 
+/// A channel met, by its address, and the type its messages are read as.
+type ChannelKey = (usize, &'static str);
+
 /// Decodes the messages ingestion reads, and keeps what was odd about them.
 #[derive(Debug)]
 pub(super) struct Decoder<'o> {
@@ -78,6 +82,11 @@ pub(super) struct Decoder<'o> {
     warnings: Vec<String>,
     /// Per topic, its channels as checked (one per schema met).
     checked: HashMap<String, Vec<Checked>>,
+    /// What [`Decoder::unused`] said of each channel met, by the channel's
+    /// address and the type it was read as: the check compares the schema text
+    /// (about a kilobyte), and a bag has millions of messages on a few channels.
+    /// The `Arc` held here keeps the address from being reused.
+    by_channel: HashMap<ChannelKey, (Arc<ChannelInfo>, Option<String>)>,
 }
 
 impl<'o> Decoder<'o> {
@@ -90,6 +99,7 @@ impl<'o> Decoder<'o> {
             undecodable_topics: BTreeMap::new(),
             warnings: Vec::new(),
             checked: HashMap::new(),
+            by_channel: HashMap::new(),
         }
     }
 
@@ -156,6 +166,19 @@ impl<'o> Decoder<'o> {
     /// `M`'s the first time the channel is met (a warning when it is not the
     /// type's); `Some(why not)` when they are not.
     fn unused<M: RosMessage>(&mut self, m: &MessageRef) -> Option<String> {
+        let key = (Arc::as_ptr(m.channel) as usize, M::TYPE_NAME);
+        if let Some((_, unused)) = self.by_channel.get(&key) {
+            return unused.clone();
+        }
+        let unused = self.check_channel::<M>(m);
+        self.by_channel
+            .insert(key, (Arc::clone(m.channel), unused.clone()));
+        unused
+    }
+
+    /// [`Decoder::unused`] for a channel not met before: the first channel of
+    /// its topic, type and schema is checked, the others find it.
+    fn check_channel<M: RosMessage>(&mut self, m: &MessageRef) -> Option<String> {
         let c = &m.channel;
         let known = self.checked.get(c.topic.as_str()).and_then(|all| {
             all.iter()
