@@ -11,6 +11,23 @@ use crate::mappo::{MappoConfig, Rollout};
 use crate::tensors::{scalar, values, vector};
 use swarm_sim::Cell;
 
+/// `count` episodes of the random swarm in `scenario` from `seed`, as
+/// demonstrations `[episode][step][agent]`.
+fn random_demos(scenario: &Scenario, count: usize, seed: u64) -> Vec<Vec<Vec<Cell>>> {
+    swarm_sim::run_episodes(
+        scenario,
+        &mut swarm_sim::RandomPolicy,
+        count,
+        seed,
+        &swarm_sim::Init::Random,
+        true,
+    )
+    .unwrap()
+    .into_iter()
+    .filter_map(|e| e.cells)
+    .collect()
+}
+
 #[test]
 fn the_schedule_is_the_papers() {
     let c = MagailConfig::default();
@@ -81,18 +98,7 @@ fn rollout_inputs_pair_each_step_with_the_one_before() {
 #[test]
 fn grouped_discriminators_train_as_separate_ones() {
     let scenario = Scenario::resolve("aggregation").unwrap();
-    let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
-        &scenario,
-        &mut swarm_sim::RandomPolicy,
-        4,
-        3,
-        &swarm_sim::Init::Random,
-        true,
-    )
-    .unwrap()
-    .into_iter()
-    .filter_map(|e| e.cells)
-    .collect();
+    let demos = random_demos(&scenario, 4, 3);
     let config = MagailConfig {
         first_update: 1,
         early_every: 1,
@@ -245,18 +251,7 @@ fn heads_are_split_into_blocks_that_share_two_cores_evenly() {
 #[test]
 fn rewards_scored_on_the_block_threads_are_the_sequential_ones() {
     let scenario = Scenario::resolve("aggregation").unwrap();
-    let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
-        &scenario,
-        &mut swarm_sim::RandomPolicy,
-        2,
-        4,
-        &swarm_sim::Init::Random,
-        true,
-    )
-    .unwrap()
-    .into_iter()
-    .filter_map(|e| e.cells)
-    .collect();
+    let demos = random_demos(&scenario, 2, 4);
     let config = MagailConfig {
         disc_steps: 3,
         disc_batch: 16,
@@ -294,18 +289,7 @@ fn rewards_scored_on_the_block_threads_are_the_sequential_ones() {
 #[test]
 fn another_block_split_changes_nothing_and_its_checkpoint_resumes() {
     let scenario = Scenario::resolve("aggregation").unwrap();
-    let demos: Vec<Vec<Vec<Cell>>> = swarm_sim::run_episodes(
-        &scenario,
-        &mut swarm_sim::RandomPolicy,
-        2,
-        6,
-        &swarm_sim::Init::Random,
-        true,
-    )
-    .unwrap()
-    .into_iter()
-    .filter_map(|e| e.cells)
-    .collect();
+    let demos = random_demos(&scenario, 2, 6);
     let config = MagailConfig {
         first_update: 1,
         early_every: 1,
