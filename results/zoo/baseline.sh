@@ -7,10 +7,14 @@
 # the observed yardstick (`normalized_observed`: random 0, controller 1).
 #
 # Resumable: a step whose output exists is skipped. ONLY="homing:convoy ..."
-# runs a subset; BIN picks the binary, OUT the folder.
+# runs a subset; BIN picks the binary, OUT the folder. Learner ablations:
+# LEARN="--memory visited,time" is added to both reconstructions, MAGAIL="--config
+# FILE" to MA-GAIL's alone, and BAGS=DIR reuses the bags of an earlier OUT.
 set -euo pipefail
 BIN=${BIN:-target/release/swarmtwin}
 OUT=${OUT:-zoo_baseline}
+LEARN=${LEARN:-}
+MAGAIL=${MAGAIL:-}
 ALL="aggregation:scripted aggregation:patrol aggregation:timer \
 homing:scripted homing:convoy homing:persistent \
 obstacle_avoidance:scripted obstacle_avoidance:sweeper obstacle_avoidance:wanderer"
@@ -28,18 +32,21 @@ for pair in ${ONLY:-$ALL}; do
   mkdir -p "$d"
   echo "== $s $c ($(date +%H:%M:%S))"
   [ -s "$d/sim.json" ] || step sim sh -c "'$BIN' sim --scenario $s --policy $c --episodes 200 --seed 0 --json > '$d/sim.json'"
-  if [ ! -f "$d/bag/metadata.yaml" ]; then
-    rm -rf "$d/bag"
-    step demos sh -c "'$BIN' demos --scenario $s --policy $c --count 400 --seed 11 --out '$d/bag' > '$d/demos.log'"
+  bag=$d/bag
+  if [ -n "${BAGS:-}" ] && [ -f "$BAGS/$s-$c/bag/metadata.yaml" ]; then
+    bag=$BAGS/$s-$c/bag
+  elif [ ! -f "$bag/metadata.yaml" ]; then
+    rm -rf "$bag"
+    step demos sh -c "'$BIN' demos --scenario $s --policy $c --count 400 --seed 11 --out '$bag' > '$d/demos.log'"
   fi
   for algo in bc ma-gail; do
     m=$d/$algo
     if [ ! -f "$m/card.json" ]; then
       rm -rf "$m"
-      extra=""; [ $algo = ma-gail ] && extra="--seed 1"
-      step "$algo" sh -c "'$BIN' reconstruct --bag '$d/bag' --scenario $s --algo $algo $extra --out '$m' > '$d/$algo.log' 2>&1"
+      extra="$LEARN"; [ $algo = ma-gail ] && extra="$extra --seed 1 $MAGAIL"
+      step "$algo" sh -c "'$BIN' reconstruct --bag '$bag' --scenario $s --algo $algo $extra --out '$m' > '$d/$algo.log' 2>&1"
     fi
-    [ -s "$d/eval_$algo.json" ] || step "eval_$algo" sh -c "'$BIN' eval --model '$m' --scenario $s --init random --episodes 200 --seed 0 --bag '$d/bag' --json > '$d/eval_$algo.json'"
+    [ -s "$d/eval_$algo.json" ] || step "eval_$algo" sh -c "'$BIN' eval --model '$m' --scenario $s --init random --episodes 200 --seed 0 --bag '$bag' --json > '$d/eval_$algo.json'"
   done
 done
 

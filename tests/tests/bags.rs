@@ -413,3 +413,101 @@ fn reconstruct_baselines_and_configs() {
     assert!(!dir.join("r2").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A learner with memory cues from the command line: the wanderer's bag,
+/// `reconstruct --memory`, a card that lists the cues, and `eval` and `sim`
+/// flying the model in the scenario as it is (without cues). A cue that does
+/// not exist is refused by name.
+#[test]
+fn reconstruct_with_memory_cues() {
+    let dir = temp_dir("bags-memory");
+    let bag = dir.join("pool");
+    let b = bag.to_str().unwrap();
+    json(&[
+        "demos",
+        "--scenario",
+        "obstacle_avoidance",
+        "--policy",
+        "wanderer",
+        "--count",
+        "20",
+        "--seed",
+        "3",
+        "--out",
+        b,
+        "--json",
+    ]);
+    let model = dir.join("bc");
+    let m = model.to_str().unwrap();
+    json(&[
+        "reconstruct",
+        "--bag",
+        b,
+        "--scenario",
+        "obstacle_avoidance",
+        "--algo",
+        "bc",
+        "--memory",
+        "visited,last_move,visited",
+        "--out",
+        m,
+        "--json",
+    ]);
+    let card: Value =
+        serde_json::from_str(&std::fs::read_to_string(model.join("card.json")).unwrap()).unwrap();
+    assert_eq!(
+        card["observation"]["memory"],
+        serde_json::json!(["visited", "last_move"])
+    );
+    let plain: Value = card["observation"]["dim"].clone();
+    assert_eq!(plain.as_u64().unwrap(), 2 * (3 + 3) + 4 + 5);
+    assert!(
+        card["observation"]["layout"]
+            .as_str()
+            .unwrap()
+            .contains("last_move"),
+        "{card}"
+    );
+    let e = json(&[
+        "eval",
+        "--model",
+        m,
+        "--scenario",
+        "obstacle_avoidance",
+        "--episodes",
+        "10",
+        "--init",
+        "dataset",
+        "--bag",
+        b,
+        "--json",
+    ]);
+    assert!(e["mean_return"].as_f64().unwrap().is_finite(), "{e}");
+    let s = json(&[
+        "sim",
+        "--scenario",
+        "obstacle_avoidance",
+        "--policy",
+        m,
+        "--episodes",
+        "5",
+        "--json",
+    ]);
+    assert!(s["mean_return"].as_f64().unwrap().is_finite(), "{s}");
+    let out = swarmtwin(&[
+        "reconstruct",
+        "--bag",
+        b,
+        "--scenario",
+        "obstacle_avoidance",
+        "--memory",
+        "heading",
+        "--out",
+        dir.join("x").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("`heading` is not a memory cue"), "{err}");
+    assert!(err.contains("visited, time, last_move"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

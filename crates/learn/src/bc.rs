@@ -8,6 +8,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::activation::log_softmax;
 use serde::{Deserialize, Serialize};
+use swarm_sim::tracks::walk_track;
 use swarm_sim::{N_ACTIONS, Rng, Scenario, Track, VecEnv};
 
 use crate::backend::training_device;
@@ -66,19 +67,18 @@ pub fn pairs(
     let mut env = VecEnv::new(scenario, 1);
     let (mut obs, mut actions) = (Vec::new(), Vec::new());
     for (d, cells) in demos.iter().enumerate() {
-        for (t, pair) in cells.windows(2).enumerate() {
-            let Some(action) = pair[0]
+        walk_track(&mut env, cells, |t, env| {
+            let next = cells.get(t + 1).and_then(|row| row.get(agent));
+            if let Some(action) = cells[t]
                 .get(agent)
-                .zip(pair[1].get(agent))
+                .zip(next)
                 .and_then(|(a, b)| a.action_to(*b))
-            else {
-                continue;
-            };
-            env.reset_with(std::slice::from_ref(&pair[0]))
-                .map_err(|e| LearnError::Shape(format!("demonstration {d}, step {t}: {e}")))?;
-            obs.extend_from_slice(&env.observations()[agent * od..(agent + 1) * od]);
-            actions.push(action);
-        }
+            {
+                obs.extend_from_slice(&env.observations()[agent * od..(agent + 1) * od]);
+                actions.push(action);
+            }
+        })
+        .map_err(|(t, e)| LearnError::Shape(format!("demonstration {d}, step {t}: {e}")))?;
     }
     Ok((obs, actions))
 }
@@ -219,4 +219,46 @@ mod tests {
             mean(run_episodes(&scenario, &mut RandomPolicy, 100, 4, &Init::Random, false).unwrap());
         assert!(bc > random + 50.0, "bc {bc} vs random {random}");
     }
+    /// A swarm whose members remember where they have been (the zoo's
+    /// `wanderer`) is cloned better by networks that see the `visited` cue
+    /// than by networks that see the current state alone: with the same
+    /// demonstrations and training, fewer revisits and collisions.
+    #[test]
+    fn the_visited_cue_clones_an_explorer_with_memory() {
+        use swarm_sim::{Init, MemoryCue, run_episodes, zoo};
+        let plain = Scenario::resolve("obstacle_avoidance").unwrap();
+        let mut remembering = plain.clone();
+        remembering.agents.memory = vec![MemoryCue::Visited];
+        let mut wanderer = zoo::by_name("wanderer", &plain).unwrap();
+        let demos: Vec<_> = run_episodes(&plain, wanderer.as_mut(), 200, 1, &Init::Random, true)
+            .unwrap()
+            .into_iter()
+            .map(|e| e.cells.unwrap())
+            .collect();
+        let config = BcConfig {
+            epochs: 10,
+            ..BcConfig::default()
+        };
+        let mean_return = |scenario: &Scenario| -> f64 {
+            let nets: Vec<Mlp> = train(scenario, &demos, &config, 0, &mut |_, _, _| {})
+                .unwrap()
+                .into_iter()
+                .map(|(n, _)| n)
+                .collect();
+            let mut policy = crate::eval::NeuralPolicy::of_actors(&nets, scenario.obs_dim(), false);
+            let eps = run_episodes(scenario, &mut policy, 200, 4, &Init::Random, false).unwrap();
+            assert!(policy.error.is_none());
+            eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len() as f64
+        };
+        let (without, with) = (mean_return(&plain), mean_return(&remembering));
+        assert!(
+            with > without + MEMORY_MARGIN,
+            "with the visited cue {with:.2}, without {without:.2}"
+        );
+    }
+
+    /// What the `visited` cue must add to the cloned wanderer's mean return
+    /// (measured: -18.1 without it, -5.5 with it; random -17.4, the wanderer
+    /// itself -0.7).
+    const MEMORY_MARGIN: f64 = 5.0;
 }

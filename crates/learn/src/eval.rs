@@ -1,7 +1,7 @@
 //! True-reward evaluation: a neural policy flying the control layer, and the
 //! normalised score `(model - random) / (expert - random)`.
 
-use swarm_sim::{Episode, Init, N_ACTIONS, Policy, Rng, Scenario, VecEnv, run_episodes};
+use swarm_sim::{Episode, Init, MemoryCue, N_ACTIONS, Policy, Rng, Scenario, VecEnv, run_episodes};
 
 use crate::LearnError;
 use crate::backend::inference_device;
@@ -73,6 +73,12 @@ pub fn policy_logits(
 pub struct NeuralPolicy<'a> {
     actors: &'a [Mlp],
     obs_dim: usize,
+    /// The memory cues the actor was trained to see, when they may differ from
+    /// the environment's (a model flown in any copy of its world); none: the
+    /// environment's observations as they are (a trainer's actor).
+    memory: Option<Vec<MemoryCue>>,
+    /// Observations with `memory`'s cues.
+    seen: Vec<f32>,
     /// Sample actions instead of taking the most likely one.
     pub stochastic: bool,
     /// The first backend error met (a policy cannot return one mid-episode).
@@ -92,7 +98,10 @@ impl<'a> NeuralPolicy<'a> {
 
     /// `model`'s policy, sampling actions when `stochastic`.
     pub fn of_model(model: &'a PolicyModel, stochastic: bool) -> Self {
-        Self::of_actors(model.actors(), model.card.observation.dim, stochastic)
+        Self {
+            memory: Some(model.card.observation.memory.clone()),
+            ..Self::of_actors(model.actors(), model.card.observation.dim, stochastic)
+        }
     }
 
     /// An actor's policy on observations of `obs_dim`.
@@ -105,6 +114,8 @@ impl<'a> NeuralPolicy<'a> {
         Self {
             actors,
             obs_dim,
+            memory: None,
+            seen: Vec::new(),
             stochastic,
             error: None,
         }
@@ -124,7 +135,14 @@ pub const SAMPLE: &str = "sample";
 impl Policy for NeuralPolicy<'_> {
     fn act(&mut self, env: &VecEnv, rngs: &mut [Rng], actions: &mut [u8]) {
         let rows = env.n_envs() * env.n_agents();
-        match policy_logits(self.actors, env.observations(), rows, self.obs_dim) {
+        let observations = match &self.memory {
+            Some(cues) if cues.as_slice() != env.memory() => {
+                env.observations_with(cues, &mut self.seen);
+                &self.seen
+            }
+            _ => env.observations(),
+        };
+        match policy_logits(self.actors, observations, rows, self.obs_dim) {
             Ok(logits) => {
                 for (lane, slot) in actions.iter_mut().enumerate() {
                     let row = &logits[lane * N_ACTIONS..(lane + 1) * N_ACTIONS];

@@ -5,7 +5,7 @@
 use burn::module::Module;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use swarm_sim::{GridMap, N_ACTIONS, Scenario};
+use swarm_sim::{GridMap, MemoryCue, N_ACTIONS, Scenario};
 
 use crate::LearnError;
 use crate::backend::{BACKEND_NAME, inference_device};
@@ -22,6 +22,10 @@ pub struct LayoutCard {
     pub dim: usize,
     /// Their order and scaling.
     pub layout: String,
+    /// The memory cues the values end with, in order (`agents.memory` of the
+    /// scenario it was trained in); none for features.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub memory: Vec<MemoryCue>,
 }
 
 /// How grid cells map to the motion layer.
@@ -129,29 +133,44 @@ pub fn scenario_fingerprint(scenario: &Scenario) -> String {
 
 /// The observation layout of a scenario, in words.
 pub fn observation_card(scenario: &Scenario) -> LayoutCard {
-    if let Some(k) = scenario.agents.observe_nearest {
-        return LayoutCard {
-            dim: scenario.obs_dim(),
-            layout: format!(
-                "own (x, y); then (x, y) of the {k} nearest other agents or fixed entities within {} cells (Chebyshev), nearest first, ties by id (agents before fixed entities); each / (grid - 1); (-1, -1) for empty slots",
-                scenario.agents.perception_range
-            ),
-        };
-    }
-    LayoutCard {
-        dim: scenario.obs_dim(),
-        layout: format!(
+    let entities = match scenario.agents.observe_nearest {
+        Some(k) => format!(
+            "own (x, y); then (x, y) of the {k} nearest other agents or fixed entities within {} cells (Chebyshev), nearest first, ties by id (agents before fixed entities); each / (grid - 1); (-1, -1) for empty slots",
+            scenario.agents.perception_range
+        ),
+        None => format!(
             "own (x, y); then (x, y) of the {} other agents by id and the {} fixed entities by id; each / (grid - 1); (-1, -1) beyond {} cells (Chebyshev)",
             scenario.n_agents() - 1,
             scenario.n_fixed(),
             scenario.agents.perception_range
         ),
+    };
+    let cues: Vec<&str> = scenario
+        .agents
+        .memory
+        .iter()
+        .map(|c| match c {
+            MemoryCue::Visited => "visited: for the cells right, left, forward and backward, 1 if this agent stood there this episode, 0 if not, -1 off the grid",
+            MemoryCue::Time => "time: the fraction of the episode elapsed",
+            MemoryCue::LastMove => "last_move: the action that made this agent's last move, one-hot over stop, right, left, forward, backward (stop when blocked or at the start)",
+        })
+        .collect();
+    let layout = if cues.is_empty() {
+        entities
+    } else {
+        format!("{entities}; then memory cues: {}", cues.join("; "))
+    };
+    LayoutCard {
+        dim: scenario.obs_dim(),
+        layout,
+        memory: scenario.agents.memory.clone(),
     }
 }
 
 /// The feature layout of a scenario, in words.
 pub fn feature_card(scenario: &Scenario) -> LayoutCard {
     LayoutCard {
+        memory: Vec::new(),
         dim: scenario.feature_dim(),
         layout: format!(
             "-dist(i, j) / grid diagonal for the {} other agents ({}) then the {} fixed entities by id",
@@ -210,8 +229,18 @@ impl ModelCard {
         }
     }
 
-    /// Every way this card disagrees with `scenario`; empty when it fits.
+    /// `scenario` as this model observes it: with the memory cues it was
+    /// trained with (what a model remembers is its own, not the world's).
+    pub fn observed(&self, scenario: &Scenario) -> Scenario {
+        let mut seen = scenario.clone();
+        seen.agents.memory.clone_from(&self.observation.memory);
+        seen
+    }
+
+    /// Every way this card disagrees with `scenario` (its world; the memory
+    /// cues are the card's); empty when it fits.
     pub fn mismatches(&self, scenario: &Scenario) -> Vec<String> {
+        let scenario = &self.observed(scenario);
         let mut out = Vec::new();
         if self.card_version != CARD_VERSION {
             out.push(format!(
@@ -382,5 +411,50 @@ mod tests {
         assert_eq!(scenario_fingerprint(&scenario), "sha256:0de23280654d894d");
         scenario.episode.steps = 51;
         assert_ne!(scenario_fingerprint(&scenario), "sha256:0de23280654d894d");
+    }
+    /// A model trained with memory cues carries them to any copy of its world:
+    /// the card fits the scenario without cues (as `eval` and `replay` are given
+    /// it) and says which cues to observe; a different world is still refused.
+    #[test]
+    fn a_card_brings_its_memory_cues_to_its_world() {
+        let plain = Scenario::resolve("obstacle_avoidance").unwrap();
+        let mut remembering = plain.clone();
+        remembering.agents.memory = vec![MemoryCue::Visited, MemoryCue::Time];
+        let card_for = |scenario: &Scenario| {
+            let training = TrainingCard {
+                seed: 0,
+                episodes: 0,
+                updates: 0,
+                wall_time_s: 0.0,
+                final_return: None,
+            };
+            let sizes = vec![scenario.obs_dim(), 8, N_ACTIONS];
+            ModelCard::new("bc", scenario, sizes, serde_json::json!({}), training, b"x")
+        };
+        let card = card_for(&remembering);
+        assert_eq!(card.observation.dim, plain.obs_dim() + 5);
+        assert_eq!(card.observation.memory, remembering.agents.memory);
+        assert!(
+            card.observation.layout.contains("visited"),
+            "{}",
+            card.observation.layout
+        );
+        assert!(
+            card.mismatches(&plain).is_empty(),
+            "{:?}",
+            card.mismatches(&plain)
+        );
+        assert!(card.mismatches(&remembering).is_empty());
+        assert_eq!(card.observed(&plain), remembering);
+        let mut moved = plain.clone();
+        moved.entities.cells[0] = [0, 0];
+        assert!(!card.mismatches(&moved).is_empty());
+        // A card without cues (every shipped expert's) flies without them,
+        // whatever the scenario file asks of its own learners.
+        let shipped_like = card_for(&plain);
+        assert!(shipped_like.mismatches(&remembering).is_empty());
+        assert_eq!(shipped_like.observed(&remembering), plain);
+        let text = serde_json::to_string(&shipped_like).unwrap();
+        assert!(!text.contains("memory"), "{text}");
     }
 }

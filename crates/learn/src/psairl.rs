@@ -13,6 +13,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::Tensor;
 use serde::{Deserialize, Serialize};
+use swarm_sim::tracks::walk_track;
 use swarm_sim::{Rng, Scenario, Track, VecEnv};
 
 use crate::LearnError;
@@ -63,18 +64,17 @@ pub fn expert_transitions(
     let (mut s, mut s_next) = (Vec::new(), Vec::new());
     for (d, cells) in demos.iter().enumerate() {
         let mut prev: Option<Vec<f32>> = None;
-        for (t, row) in cells.iter().enumerate() {
-            env.reset_with(std::slice::from_ref(row))
-                .map_err(|e| LearnError::Shape(format!("demonstration {d}, step {t}: {e}")))?;
+        walk_track(&mut env, cells, |_, env| {
             let obs = env.observations().to_vec();
-            if let Some(p) = prev {
+            if let Some(p) = &prev {
                 for agent in 0..scenario.n_agents() {
                     s.extend_from_slice(&p[agent * od..(agent + 1) * od]);
                     s_next.extend_from_slice(&obs[agent * od..(agent + 1) * od]);
                 }
             }
             prev = Some(obs);
-        }
+        })
+        .map_err(|(t, e)| LearnError::Shape(format!("demonstration {d}, step {t}: {e}")))?;
     }
     Ok((s, s_next))
 }

@@ -33,7 +33,7 @@ pub use episode::{Episode, Init, run_episodes};
 pub use motion::{GridMap, MotionConfig, MotionWorld};
 pub use policy::{EpsilonPolicy, Policy, RandomPolicy};
 pub use rng::Rng;
-pub use scenario::{EntityKind, RewardSpec, Scenario, ScenarioError, Timing};
+pub use scenario::{EntityKind, MemoryCue, RewardSpec, Scenario, ScenarioError, Timing};
 pub use scripted::scripted_for;
 pub use stats::Summary;
 pub use tracks::Track;

@@ -31,6 +31,29 @@ pub fn track_return(scenario: &Scenario, track: &[Vec<Cell>]) -> Result<f64, Env
     Ok(f64::from(env.episode_return(0)))
 }
 
+/// Walks `env` (of one environment) through every row of `track`: the first
+/// row starts an episode ([`VecEnv::reset_with`]), each next one is followed
+/// ([`VecEnv::follow`]), and `each(step, env)` sees the environment at every
+/// row. How learners read a demonstration: observations, features and memory
+/// cues as flying it gave them. A refused row gives its step with the error.
+pub fn walk_track(
+    env: &mut VecEnv,
+    track: &[Vec<Cell>],
+    mut each: impl FnMut(usize, &VecEnv),
+) -> Result<(), (usize, EnvError)> {
+    for (step, row) in track.iter().enumerate() {
+        let row = std::slice::from_ref(row);
+        if step == 0 {
+            env.reset_with(row)
+        } else {
+            env.follow(row)
+        }
+        .map_err(|e| (step, e))?;
+        each(step, env);
+    }
+    Ok(())
+}
+
 /// Visits of every grid cell over `tracks` (row-major, `y * width + x`); cells
 /// off the grid are not counted.
 pub fn visit_counts(scenario: &Scenario, tracks: &[Track]) -> Vec<u32> {

@@ -221,11 +221,23 @@ impl From<ReconstructArgs> for reconstruct::Settings {
             preset: a.preset.into(),
             config: a.config,
             source: a.source.into(),
+            memory: dedup(a.memory),
             interrupt: Some(crate::interrupt::checkpoint_on_interrupt),
             progress: None,
             json: a.json,
         }
     }
+}
+
+/// `cues` with each listed once, in the order first given.
+fn dedup(cues: Vec<swarm_sim::MemoryCue>) -> Vec<swarm_sim::MemoryCue> {
+    let mut out = Vec::with_capacity(cues.len());
+    for c in cues {
+        if !out.contains(&c) {
+            out.push(c);
+        }
+    }
+    out
 }
 
 impl From<ReconstructArgs> for swarm_reconstruct::Settings {

@@ -9,13 +9,15 @@ use swarm_bags::PoseSource;
 use swarm_learn::bc::BcConfig;
 use swarm_learn::magail::Magail;
 use swarm_msgs::topics::POSE_PATTERN;
-use swarm_sim::Scenario;
+use swarm_sim::{MemoryCue, Scenario};
 
 use super::imitate::imitate;
 use super::recipe::{Algo, Recipe};
 use super::status::{Phase, Reporter};
 use super::trained::{CardInfo, card_data, demos_digest, save_trained};
-use super::{InterruptHandler, ReconstructReport, Settings, ingest_demos, report, source_card};
+use super::{
+    InterruptHandler, ReconstructReport, Settings, ingest_demos, report, source_card, with_memory,
+};
 use crate::model_io::CARD;
 
 /// What a checkpointing run was asked to do, saved as `job.json` beside the
@@ -39,6 +41,9 @@ pub struct ResumeJob {
     /// Wall seconds trained when the checkpoint was saved.
     #[serde(default)]
     pub wall_s: f64,
+    /// The memory cues the learner observes (`--memory`), over the scenario's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub memory: Vec<MemoryCue>,
 }
 
 impl ResumeJob {
@@ -84,7 +89,7 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
         );
     }
     let (checkpoint, curve, job) = crate::model_io::load_magail_checkpoint(run)?;
-    let scenario = Scenario::resolve(&job.scenario)?;
+    let scenario = with_memory(Scenario::resolve(&job.scenario)?, &job.memory);
     let mut reporter = Reporter::new(
         false,
         args.progress.clone(),

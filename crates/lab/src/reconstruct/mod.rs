@@ -23,7 +23,7 @@ use std::sync::mpsc::Sender;
 use anyhow::{Context, bail};
 use serde::Serialize;
 use swarm_bags::PoseSource;
-use swarm_sim::Scenario;
+use swarm_sim::{MemoryCue, Scenario};
 
 use crate::bags_cmd::{Recordings, load_recordings};
 use crate::model_io::CARD;
@@ -96,6 +96,9 @@ pub struct Settings {
     pub config: Option<PathBuf>,
     /// Where robot poses come from in the bags.
     pub source: PoseSource,
+    /// Memory cues the learner observes, over the scenario's `agents.memory`
+    /// (empty: the scenario's own).
+    pub memory: Vec<MemoryCue>,
     /// Called when a checkpointing run starts (none: ctrl-c stops at once).
     pub interrupt: Option<InterruptHandler>,
     /// Where to send a [`Progress`] when each phase starts, after every
@@ -114,7 +117,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
     let (Some(name), Some(out)) = (&args.scenario, &args.out) else {
         bail!("reconstruct needs --scenario and --out (or --resume DIR)");
     };
-    let scenario = Scenario::resolve(name)?;
+    let scenario = with_memory(Scenario::resolve(name)?, &args.memory);
     let mut reporter = Reporter::new(
         false,
         args.progress.clone(),
@@ -164,6 +167,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         odom,
         demonstrations_digest: demos_digest(demos)?,
         wall_s: 0.0,
+        memory: args.memory.clone(),
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let trained = train_checkpointed(
@@ -183,6 +187,15 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
     save_trained(out, &scenario, &trained)?;
     reporter.done(&trained, out);
     Ok(report(&scenario, args.algo, demos.len(), &trained, out))
+}
+
+/// `scenario` with the learner observing `memory`, when any is given (each
+/// cue once; the command line's parser refuses a repeat).
+pub(crate) fn with_memory(mut scenario: Scenario, memory: &[MemoryCue]) -> Scenario {
+    if !memory.is_empty() {
+        scenario.agents.memory = memory.to_vec();
+    }
+    scenario
 }
 
 /// The learner-episode budget of `recipe` (0 for BC, which never flies).

@@ -18,6 +18,11 @@ pub enum DiscInputs {
     Features,
     /// The policy's raw observation (positions; an ablation).
     Observations,
+    /// Cohesion features, then the memory cues the policy observes
+    /// (`agents.memory`): what the swarm does together and what each agent
+    /// remembers of its own track, so that a discriminator can tell, say, a
+    /// robot that returns to where it has been from one that explores.
+    FeaturesAndMemory,
 }
 
 impl DiscInputs {
@@ -26,6 +31,7 @@ impl DiscInputs {
         match self {
             Self::Features => scenario.feature_dim(),
             Self::Observations => scenario.obs_dim(),
+            Self::FeaturesAndMemory => scenario.feature_dim() + scenario.memory_dim(),
         }
     }
 }

@@ -237,7 +237,12 @@ impl Magail {
     /// The rewards of the last rollout: `D_k`'s logit on agent `k`'s inputs.
     pub fn rewards(&self) -> Result<Vec<f32>, LearnError> {
         let r = self.generator.rollout();
-        let inputs = rollout_inputs(r, self.config.transitions, self.config.inputs);
+        let inputs = rollout_inputs(
+            r,
+            self.config.transitions,
+            self.config.inputs,
+            self.memory_dim,
+        );
         let scoring = self.scoring(r.steps, r.lanes, &inputs);
         let mut out = vec![0.0f32; r.steps * r.lanes];
         for block in &self.discriminators.blocks {

@@ -67,6 +67,8 @@ pub struct Magail {
     n_agents: usize,
     /// Length of a discriminator input (features, or a pair of them).
     input_dim: usize,
+    /// The memory cues' values at the end of each observation.
+    memory_dim: usize,
     disc_updates: u64,
     rng: Rng,
     seed: u64,
@@ -111,6 +113,7 @@ impl Magail {
             learner: vec![Vec::new(); n],
             n_agents: n,
             input_dim: fd,
+            memory_dim: scenario.memory_dim(),
             disc_updates: 0,
             rng,
             config,
@@ -146,7 +149,7 @@ impl Magail {
         let rollout = self.generator.collect()?;
         let true_return = mean(&rollout.episode_returns);
         let (steps, lanes) = (rollout.steps, rollout.lanes);
-        let inputs = rollout_inputs(rollout, transitions, kind);
+        let inputs = rollout_inputs(rollout, transitions, kind, self.memory_dim);
         self.remember(steps, lanes, &inputs);
         let after = self.generator.episodes();
         let due = self.config.disc_update_due(before, after);

@@ -86,11 +86,21 @@ fn rollout_inputs_pair_each_step_with_the_one_before() {
     };
     let f = DiscInputs::Features;
     let o = DiscInputs::Observations;
-    assert_eq!(rollout_inputs(&r, false, f), [1.0, 2.0]);
-    assert_eq!(rollout_inputs(&r, true, f), [0.0, 1.0, 1.0, 2.0]);
+    let m = DiscInputs::FeaturesAndMemory;
+    assert_eq!(rollout_inputs(&r, false, f, 0), [1.0, 2.0]);
+    assert_eq!(rollout_inputs(&r, true, f, 0), [0.0, 1.0, 1.0, 2.0]);
     // Observations are recorded before each step: after step t is t + 1's.
-    assert_eq!(rollout_inputs(&r, false, o), [11.0, 12.0]);
-    assert_eq!(rollout_inputs(&r, true, o), [10.0, 11.0, 11.0, 12.0]);
+    assert_eq!(rollout_inputs(&r, false, o, 0), [11.0, 12.0]);
+    assert_eq!(rollout_inputs(&r, true, o, 0), [10.0, 11.0, 11.0, 12.0]);
+    // With the whole (one-value) observation as the memory cue: each step's
+    // features, then the cue after it.
+    assert_eq!(rollout_inputs(&r, false, m, 1), [1.0, 11.0, 2.0, 12.0]);
+    assert_eq!(
+        rollout_inputs(&r, true, m, 1),
+        [0.0, 10.0, 1.0, 11.0, 1.0, 11.0, 2.0, 12.0]
+    );
+    // Without cues it is the features alone.
+    assert_eq!(rollout_inputs(&r, true, m, 0), [0.0, 1.0, 1.0, 2.0]);
 }
 
 /// The grouped discriminators against `n` separate networks, each trained
@@ -268,7 +278,7 @@ fn rewards_scored_on_the_block_threads_are_the_sequential_ones() {
     assert_eq!(run.discriminators.blocks.len(), 3);
     let r = run.generator.collect().unwrap();
     let (steps, lanes) = (r.steps, r.lanes);
-    let inputs = rollout_inputs(r, false, DiscInputs::Features);
+    let inputs = rollout_inputs(r, false, DiscInputs::Features, 0);
     run.remember(steps, lanes, &inputs);
     for train in [false, true, false] {
         let (accuracy, threaded) = run.train_and_reward(train, steps, lanes, &inputs).unwrap();

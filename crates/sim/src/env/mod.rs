@@ -110,6 +110,15 @@ pub struct VecEnv {
     /// Scratch for the nearest-entity search: (Chebyshev distance, order, x, y).
     candidates: Vec<observe::Candidate>,
     obs_dim: usize,
+    /// Where the memory cues start in an observation.
+    cue_offset: usize,
+    /// The memory cues, in observation order (`agents.memory`).
+    memory: Vec<crate::scenario::MemoryCue>,
+    /// Each agent's last move as the action that made it (0 for none or a
+    /// blocked one), `[env * n_agents + agent]`.
+    last_move: Vec<u8>,
+    /// Scratch for one agent's cue values.
+    cue_scratch: Vec<f32>,
     feat_dim: usize,
     state_dim: usize,
     /// 1 / (width - 1), 1 / (height - 1).

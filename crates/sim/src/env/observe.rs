@@ -3,7 +3,8 @@
 //! eq. 2: minus the normalised distance to every other entity) and the global
 //! state.
 
-use super::VecEnv;
+use super::{ACTION_DELTAS, Cell, N_ACTIONS, VecEnv};
+use crate::scenario::MemoryCue;
 
 /// A seen entity while searching for the nearest: (Chebyshev distance, order
 /// among the other entities, x, y).
@@ -17,6 +18,7 @@ impl VecEnv {
             self.write_state(env, progress);
             for i in 0..self.n_agents {
                 self.observe_agent(env, i);
+                self.write_cues(env, i);
             }
         }
     }
@@ -86,6 +88,66 @@ impl VecEnv {
         if self.sort_agents && a > 2 {
             // Nearest first: features are minus distances, so descending.
             feat[..a - 1].sort_unstable_by(|p, q| q.total_cmp(p));
+        }
+    }
+}
+
+impl VecEnv {
+    /// The memory cues of agent `i` of `env`, after its entity slots.
+    fn write_cues(&mut self, env: usize, i: usize) {
+        if self.memory.is_empty() {
+            return;
+        }
+        let mut values = std::mem::take(&mut self.cue_scratch);
+        values.clear();
+        self.push_cues(env, i, &self.memory, &mut values);
+        let start = (env * self.n_agents + i) * self.obs_dim + self.cue_offset;
+        self.obs[start..start + values.len()].copy_from_slice(&values);
+        self.cue_scratch = values;
+    }
+
+    /// Appends the values of `cues` for agent `i` of `env` to `out`.
+    fn push_cues(&self, env: usize, i: usize, cues: &[MemoryCue], out: &mut Vec<f32>) {
+        let at = self.cell(env, i);
+        let last = usize::from(self.last_move[env * self.n_agents + i]);
+        for cue in cues {
+            match cue {
+                MemoryCue::Visited => {
+                    out.extend(ACTION_DELTAS[1..].iter().map(|&(dx, dy)| {
+                        let next = Cell::new(at.x + dx, at.y + dy);
+                        if !self.on_grid(next) {
+                            -1.0
+                        } else if self.visited(env, i, next) {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    }));
+                }
+                MemoryCue::Time => out.push(self.t as f32 / self.steps.max(1) as f32),
+                MemoryCue::LastMove => {
+                    out.extend((0..N_ACTIONS).map(|a| if a == last { 1.0 } else { 0.0 }));
+                }
+            }
+        }
+    }
+
+    /// The memory cues this environment's observations end with (`agents.memory`).
+    pub fn memory(&self) -> &[MemoryCue] {
+        &self.memory
+    }
+
+    /// Every agent's observation as a policy that remembers `cues` sees it
+    /// (cues that need not be the scenario's): the entity part, then `cues`,
+    /// `[env][agent][value]`, written over `out`.
+    pub fn observations_with(&self, cues: &[MemoryCue], out: &mut Vec<f32>) {
+        out.clear();
+        for env in 0..self.n_envs {
+            for i in 0..self.n_agents {
+                let start = (env * self.n_agents + i) * self.obs_dim;
+                out.extend_from_slice(&self.obs[start..start + self.cue_offset]);
+                self.push_cues(env, i, cues, out);
+            }
         }
     }
 }

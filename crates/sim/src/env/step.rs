@@ -41,6 +41,32 @@ impl VecEnv {
         Ok(())
     }
 
+    /// Advances every environment one step to the cells a recording shows,
+    /// `cells[env][agent]`, as a step that ended there would: the cells are
+    /// visited, each agent's last move is the action that explains it (stop
+    /// when none does), and observations, features and states are recomputed
+    /// (rewards are not). Demonstrations are read this way, so that what an
+    /// agent remembers of its track (`agents.memory`) is what it would
+    /// remember flying it. Past the episode's last step the clock stays there.
+    pub fn follow(&mut self, cells: &[Vec<Cell>]) -> Result<(), EnvError> {
+        self.check_starts(cells)?;
+        let a = self.n_agents;
+        let grid = self.width as usize * self.height as usize;
+        for (env, row) in cells.iter().enumerate() {
+            self.occupancy[env * grid..(env + 1) * grid].fill(0);
+            for (agent, cell) in row.iter().enumerate() {
+                let i = env * a + agent;
+                self.last_move[i] = Cell::new(self.x[i], self.y[i])
+                    .action_to(*cell)
+                    .unwrap_or(0);
+                self.place(env, agent, *cell);
+            }
+        }
+        self.t = (self.t + 1).min(self.steps);
+        self.observe_all();
+        Ok(())
+    }
+
     /// Refuses start cells that are too few or too many, off the grid or shared.
     fn check_starts(&self, starts: &[Vec<Cell>]) -> Result<(), EnvError> {
         if starts.len() != self.n_envs {
@@ -86,6 +112,7 @@ impl VecEnv {
         self.visited[env * a * words..(env + 1) * a * words].fill(0);
         self.returns[env * a..(env + 1) * a].fill(0.0);
         self.rewards[env * a..(env + 1) * a].fill(0.0);
+        self.last_move[env * a..(env + 1) * a].fill(0);
     }
 
     fn place(&mut self, env: usize, agent: usize, cell: Cell) {
@@ -156,6 +183,7 @@ impl VecEnv {
             let occupancy = &mut self.occupancy[env * cells..(env + 1) * cells];
             for agent in 0..a {
                 let i = env * a + agent;
+                self.last_move[i] = 0;
                 let (dx, dy) = ACTION_DELTAS[usize::from(actions[i])];
                 if dx == 0 && dy == 0 {
                     continue;
@@ -172,6 +200,7 @@ impl VecEnv {
                 occupancy[to] = agent as u16 + 1;
                 self.x[i] = nx;
                 self.y[i] = ny;
+                self.last_move[i] = actions[i];
             }
         }
     }

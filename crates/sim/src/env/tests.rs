@@ -222,3 +222,101 @@ fn action_to_inverts_the_deltas() {
     }
     assert_eq!(c.action_to(Cell::new(6, 4)), None);
 }
+
+#[test]
+fn memory_cues_by_hand() {
+    use crate::scenario::MemoryCue::{LastMove, Time, Visited};
+    let mut s = scenario("obstacle_avoidance");
+    let base = s.obs_dim();
+    s.agents.memory = vec![Visited, Time, LastMove];
+    assert_eq!(s.obs_dim(), base + 10);
+    let mut env = VecEnv::new(&s, 1);
+    env.reset_with(&[vec![Cell::new(0, 0), Cell::new(5, 5), Cell::new(9, 9)]])
+        .unwrap();
+    let cues = |env: &VecEnv, agent: usize| -> Vec<f32> {
+        let od = s.obs_dim();
+        env.observations()[agent * od + base..(agent + 1) * od].to_vec()
+    };
+    // At (0, 0): right and forward unvisited, left and backward off the grid;
+    // no time gone, no move yet.
+    assert_eq!(
+        cues(&env, 0),
+        [0.0, -1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+    );
+    // Agent 0 moves right, agent 1 forward; agent 2 tries to leave the grid.
+    env.step(&[1, 3, 1]).unwrap();
+    let t = 1.0 / 50.0;
+    assert_eq!(
+        cues(&env, 0),
+        [0.0, 1.0, 0.0, -1.0, t, 0.0, 1.0, 0.0, 0.0, 0.0]
+    );
+    assert_eq!(
+        cues(&env, 1),
+        [0.0, 0.0, 0.0, 1.0, t, 0.0, 0.0, 0.0, 1.0, 0.0]
+    );
+    // Blocked by the wall: the last move reads stop.
+    assert_eq!(
+        cues(&env, 2),
+        [-1.0, 0.0, -1.0, 0.0, t, 1.0, 0.0, 0.0, 0.0, 0.0]
+    );
+    // Back left: the cell it came from and the start are both visited.
+    env.step(&[2, 0, 0]).unwrap();
+    assert_eq!(
+        cues(&env, 0),
+        [1.0, -1.0, 0.0, -1.0, 2.0 * t, 0.0, 0.0, 1.0, 0.0, 0.0]
+    );
+    // A new episode forgets.
+    env.reset_with(&[vec![Cell::new(0, 0), Cell::new(5, 5), Cell::new(9, 9)]])
+        .unwrap();
+    assert_eq!(cues(&env, 0)[..6], [0.0, -1.0, 0.0, -1.0, 0.0, 1.0]);
+}
+
+#[test]
+fn observations_with_give_any_cues_in_any_copy_of_the_world() {
+    use crate::scenario::MemoryCue::{LastMove, Visited};
+    let plain = scenario("homing");
+    let mut with = plain.clone();
+    with.agents.memory = vec![LastMove, Visited];
+    let start = vec![vec![Cell::new(2, 2), Cell::new(7, 1), Cell::new(4, 8)]];
+    let (mut a, mut b) = (VecEnv::new(&plain, 1), VecEnv::new(&with, 1));
+    a.reset_with(&start).unwrap();
+    b.reset_with(&start).unwrap();
+    let mut seen = Vec::new();
+    for actions in [[1, 4, 3], [3, 0, 2], [2, 2, 1]] {
+        a.step(&actions).unwrap();
+        b.step(&actions).unwrap();
+        a.observations_with(&with.agents.memory, &mut seen);
+        assert_eq!(seen, b.observations());
+        b.observations_with(&[], &mut seen);
+        assert_eq!(seen, a.observations());
+    }
+    assert_eq!(b.memory(), with.agents.memory);
+}
+
+proptest::proptest! {
+    /// Following the cells a step reached gives what the step gave:
+    /// observations with every cue, features and states.
+    #[test]
+    fn following_a_track_observes_what_flying_it_did(
+        actions in proptest::collection::vec(0u8..5, 3 * 12),
+        seed in 0u64..1000,
+    ) {
+        use crate::scenario::MemoryCue::{LastMove, Time, Visited};
+        let mut s = scenario("obstacle_avoidance");
+        s.agents.memory = vec![Visited, Time, LastMove];
+        let mut flown = VecEnv::new(&s, 1);
+        flown.reset_random(&mut [Rng::new(seed)]);
+        let start: Vec<Cell> = (0..3).map(|i| flown.cell(0, i)).collect();
+        let mut followed = VecEnv::new(&s, 1);
+        followed.reset_with(&[start]).unwrap();
+        for step in actions.chunks_exact(3) {
+            flown.step(step).unwrap();
+            let cells: Vec<Cell> = (0..3).map(|i| flown.cell(0, i)).collect();
+            followed.follow(&[cells]).unwrap();
+            proptest::prop_assert_eq!(flown.observations(), followed.observations());
+            proptest::prop_assert_eq!(flown.features(), followed.features());
+            proptest::prop_assert_eq!(flown.states(), followed.states());
+            proptest::prop_assert_eq!(flown.t(), followed.t());
+        }
+    }
+}

@@ -12,7 +12,8 @@ mod validate;
 use serde::{Deserialize, Serialize};
 
 pub use spec::{
-    AgentSpec, EntityKind, EntitySpec, EpisodeSpec, FeatureSpec, GridSpec, RewardSpec, Timing,
+    AgentSpec, EntityKind, EntitySpec, EpisodeSpec, FeatureSpec, GridSpec, MemoryCue, RewardSpec,
+    Timing,
 };
 
 use crate::env::Cell;
@@ -192,12 +193,24 @@ impl Scenario {
     }
 
     /// Length of an observation: own (x, y), then (x, y) of every other agent and
-    /// every fixed entity, or of the `observe_nearest` nearest ones.
+    /// every fixed entity, or of the `observe_nearest` nearest ones; then the
+    /// `memory` cues.
     pub fn obs_dim(&self) -> usize {
+        self.entity_obs_dim() + self.memory_dim()
+    }
+
+    /// The observation's part before the memory cues: own (x, y) and the
+    /// entities'.
+    pub fn entity_obs_dim(&self) -> usize {
         match self.agents.observe_nearest {
             Some(k) => 2 + 2 * usize::from(k),
             None => 2 * (self.n_agents() + self.n_fixed()),
         }
+    }
+
+    /// The values the memory cues add to each observation.
+    pub fn memory_dim(&self) -> usize {
+        self.agents.memory.iter().map(|c| c.dim()).sum()
     }
 
     /// Length of a cohesion-feature vector: one distance per other entity.

@@ -56,6 +56,55 @@ pub struct AgentSpec {
     /// shape serves any swarm. Unset: every entity by id (the paper's layout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub observe_nearest: Option<u16>,
+    /// What each agent remembers of its own track this episode, appended to its
+    /// observation in this order (`memory = ["visited", "time"]`). Empty: the
+    /// observation is the current state alone (the paper's setting).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub memory: Vec<MemoryCue>,
+}
+
+/// A memory cue: something an agent's own track this episode tells it, added to
+/// its observation so that a memoryless network can imitate controllers that
+/// keep state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MemoryCue {
+    /// For each 4-neighbour (right, left, forward, backward): 1 if the agent has
+    /// stood on it this episode, 0 if not, -1 off the grid (4 values).
+    Visited,
+    /// The fraction of the episode elapsed (1 value).
+    Time,
+    /// The agent's last move, one-hot over the five actions (stop for the first
+    /// step and for a move that was blocked) (5 values).
+    LastMove,
+}
+
+impl MemoryCue {
+    /// Every cue, in the order `--memory` lists them.
+    pub const ALL: [MemoryCue; 3] = [MemoryCue::Visited, MemoryCue::Time, MemoryCue::LastMove];
+
+    /// How many observation values the cue adds.
+    pub const fn dim(self) -> usize {
+        match self {
+            MemoryCue::Visited => 4,
+            MemoryCue::Time => 1,
+            MemoryCue::LastMove => 5,
+        }
+    }
+
+    /// Its name in scenario files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            MemoryCue::Visited => "visited",
+            MemoryCue::Time => "time",
+            MemoryCue::LastMove => "last_move",
+        }
+    }
+
+    /// The cue called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
 }
 
 /// The fixed entities.

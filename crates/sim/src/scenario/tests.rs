@@ -99,3 +99,33 @@ fn unknown_timing_is_named() {
     assert!(err.starts_with("bad.toml:"), "{err}");
     assert!(err.contains("auto") && err.contains("pinned"), "{err}");
 }
+
+#[test]
+fn memory_cues_are_read_in_order_and_listed_once() {
+    let base = BUILTIN[0].1;
+    let plain = Scenario::from_toml(base, "plain.toml").unwrap();
+    assert!(plain.agents.memory.is_empty());
+    let text = base.replace(
+        "perception_range",
+        "memory = [\"time\", \"visited\"]\nperception_range",
+    );
+    let s = Scenario::from_toml(&text, "memory.toml").unwrap();
+    assert_eq!(s.agents.memory, [MemoryCue::Time, MemoryCue::Visited]);
+    assert_eq!(s.obs_dim(), plain.obs_dim() + 5);
+    assert_eq!(s.entity_obs_dim(), plain.obs_dim());
+    let err = with(|s| {
+        s.replace(
+            "perception_range",
+            "memory = [\"time\", \"time\"]\nperception_range",
+        )
+    });
+    assert!(err.contains("field `agents.memory`"), "{err}");
+    assert!(err.contains("`time` is listed twice"), "{err}");
+    let err = with(|s| {
+        s.replace(
+            "perception_range",
+            "memory = [\"heading\"]\nperception_range",
+        )
+    });
+    assert!(err.contains("bad.toml") && err.contains("visited"), "{err}");
+}

@@ -26,7 +26,7 @@ impl Scenario {
             .map_err(|(field, problem)| bad(&format!("motion.{field}"), problem))
     }
 
-    /// The grid's size, the swarm's size and `observe_nearest`.
+    /// The grid's size, the swarm's size, `observe_nearest` and `memory`.
     fn check_grid_and_swarm(
         &self,
         bad: &impl Fn(&str, String) -> ScenarioError,
@@ -54,6 +54,17 @@ impl Scenario {
             return Err(bad(
                 "agents.observe_nearest",
                 format!("{k} entities; observe 1 to 256 nearest, or leave it out to observe all"),
+            ));
+        }
+        let memory = &self.agents.memory;
+        if let Some(twice) = memory
+            .iter()
+            .enumerate()
+            .find_map(|(i, c)| memory[..i].contains(c).then_some(c))
+        {
+            return Err(bad(
+                "agents.memory",
+                format!("`{}` is listed twice; list each cue once", twice.name()),
             ));
         }
         Ok(())

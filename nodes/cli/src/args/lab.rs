@@ -176,6 +176,13 @@ pub struct ReconstructArgs {
     /// Where robot poses come from in the bags.
     #[command(flatten)]
     pub source: PoseSourceArgs,
+    /// Memory cues the learner observes besides the current state, comma
+    /// separated: `visited` (which neighbouring cells it stood on this episode),
+    /// `time` (the fraction of the episode elapsed), `last_move` (its last
+    /// move); over the scenario's `agents.memory`. For swarms whose
+    /// controllers keep state; the model's card records them.
+    #[arg(long, value_delimiter = ',', value_name = "CUES", value_parser = super::validators::memory_cue)]
+    pub memory: Vec<swarm_sim::MemoryCue>,
     /// Print one JSON object on stdout instead of a line.
     #[arg(long)]
     pub json: bool,

@@ -210,6 +210,15 @@ pub struct DemoArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The hidden swarm's controller: `expert` (the shipped policy), `scripted`,
+    /// a zoo member that keeps state (`swarmtwin swarm --help` lists them), or
+    /// a model folder.
+    #[arg(long, default_value = "expert")]
+    pub controller: String,
+    /// Memory cues the reconstruction's learner observes (`reconstruct
+    /// --memory`), comma separated.
+    #[arg(long, value_delimiter = ',', value_name = "CUES", value_parser = super::validators::memory_cue)]
+    pub memory: Vec<swarm_sim::MemoryCue>,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,

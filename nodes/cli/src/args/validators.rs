@@ -100,6 +100,14 @@ pub(super) fn grid_size(text: &str) -> Result<(u16, u16), String> {
     }
 }
 
+/// A memory cue by name (`--memory`).
+pub(super) fn memory_cue(text: &str) -> Result<swarm_sim::MemoryCue, String> {
+    swarm_sim::MemoryCue::from_name(text.trim()).ok_or_else(|| {
+        let names: Vec<&str> = swarm_sim::MemoryCue::ALL.iter().map(|c| c.name()).collect();
+        format!("`{text}` is not a memory cue; use {}", names.join(", "))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -130,7 +130,8 @@ impl Run<'_> {
         let scale = args.time_scale;
         let t0 = Instant::now();
         eprintln!(
-            "[{name} 1/4 record] swarm (hidden expert) flies {} episodes at {scale}x real time (~{:.0} s); the observer records /cf*/pose and /arena/*",
+            "[{name} 1/4 record] swarm (hidden {}) flies {} episodes at {scale}x real time (~{:.0} s); the observer records /cf*/pose and /arena/*",
+            args.controller,
             args.episodes,
             args.episodes as f64 * episode_s / scale + 3.0
         );
@@ -153,7 +154,7 @@ impl Run<'_> {
                 s("--scenario"),
                 name.to_string(),
                 s("--controller"),
-                s("expert"),
+                args.controller.clone(),
                 s("--episodes"),
                 s(args.episodes),
                 s("--time-scale"),
@@ -226,7 +227,10 @@ impl Run<'_> {
                 s("--out"),
                 model.display().to_string(),
                 s("--json"),
-            ],
+            ]
+            .into_iter()
+            .chain(memory_flag(&args.memory))
+            .collect::<Vec<_>>(),
         )?;
         let demos = trained
             .get("demos")
@@ -297,6 +301,15 @@ impl Run<'_> {
 
         Ok((replayed, replay_s))
     }
+}
+
+/// `--memory CUES` for the reconstruction, when any are asked for.
+fn memory_flag(cues: &[swarm_sim::MemoryCue]) -> Vec<String> {
+    if cues.is_empty() {
+        return Vec::new();
+    }
+    let names: Vec<&str> = cues.iter().map(|c| c.name()).collect();
+    vec![s("--memory"), names.join(",")]
 }
 
 /// `swarmtwin demo`.
