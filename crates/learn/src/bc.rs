@@ -200,25 +200,45 @@ mod tests {
         .into_iter()
         .map(|e| e.cells.unwrap())
         .collect();
+        let bc = cloned_mean_return(&scenario, &demos, 5, 100);
+        let random = mean_return(
+            run_episodes(&scenario, &mut RandomPolicy, 100, 4, &Init::Random, false).unwrap(),
+        );
+        assert!(bc > random + 50.0, "bc {bc} vs random {random}");
+    }
+    /// The mean true return of `episodes` episodes.
+    fn mean_return(episodes: Vec<swarm_sim::Episode>) -> f64 {
+        episodes
+            .iter()
+            .map(|e| f64::from(e.episode_return))
+            .sum::<f64>()
+            / episodes.len() as f64
+    }
+
+    /// BC trained `epochs` epochs on `demos` (seed 0), flown greedy for
+    /// `episodes` episodes from random starts (seed 4): its mean true return.
+    fn cloned_mean_return(
+        scenario: &Scenario,
+        demos: &[Track],
+        epochs: usize,
+        episodes: usize,
+    ) -> f64 {
+        use swarm_sim::{Init, run_episodes};
         let config = BcConfig {
-            epochs: 5,
+            epochs,
             ..BcConfig::default()
         };
-        let nets: Vec<Mlp> = train(&scenario, &demos, &config, 0, &mut |_, _, _| {})
+        let nets: Vec<Mlp> = train(scenario, demos, &config, 0, &mut |_, _, _| {})
             .unwrap()
             .into_iter()
             .map(|(n, _)| n)
             .collect();
-        let mean = |eps: Vec<swarm_sim::Episode>| {
-            eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len() as f64
-        };
         let mut policy = crate::eval::NeuralPolicy::of_actors(&nets, scenario.obs_dim(), false);
-        let bc = mean(run_episodes(&scenario, &mut policy, 100, 4, &Init::Random, false).unwrap());
+        let flown = run_episodes(scenario, &mut policy, episodes, 4, &Init::Random, false).unwrap();
         assert!(policy.error.is_none());
-        let random =
-            mean(run_episodes(&scenario, &mut RandomPolicy, 100, 4, &Init::Random, false).unwrap());
-        assert!(bc > random + 50.0, "bc {bc} vs random {random}");
+        mean_return(flown)
     }
+
     /// A swarm whose members remember where they have been (the zoo's
     /// `wanderer`) is cloned better by networks that see the `visited` cue
     /// than by networks that see the current state alone: with the same
@@ -235,22 +255,10 @@ mod tests {
             .into_iter()
             .map(|e| e.cells.unwrap())
             .collect();
-        let config = BcConfig {
-            epochs: 10,
-            ..BcConfig::default()
-        };
-        let mean_return = |scenario: &Scenario| -> f64 {
-            let nets: Vec<Mlp> = train(scenario, &demos, &config, 0, &mut |_, _, _| {})
-                .unwrap()
-                .into_iter()
-                .map(|(n, _)| n)
-                .collect();
-            let mut policy = crate::eval::NeuralPolicy::of_actors(&nets, scenario.obs_dim(), false);
-            let eps = run_episodes(scenario, &mut policy, 200, 4, &Init::Random, false).unwrap();
-            assert!(policy.error.is_none());
-            eps.iter().map(|e| f64::from(e.episode_return)).sum::<f64>() / eps.len() as f64
-        };
-        let (without, with) = (mean_return(&plain), mean_return(&remembering));
+        let (without, with) = (
+            cloned_mean_return(&plain, &demos, 10, 200),
+            cloned_mean_return(&remembering, &demos, 10, 200),
+        );
         assert!(
             with > without + MEMORY_MARGIN,
             "with the visited cue {with:.2}, without {without:.2}"
