@@ -411,6 +411,21 @@ fn reconstruct_baselines_and_configs() {
     ]);
     assert!(err.contains("twice"), "{err}");
     assert!(!dir.join("r2").exists());
+    let err = one_line_error(&[
+        "experiment",
+        "zoo",
+        "--scenarios",
+        "homing",
+        "--controllers",
+        "sweeper",
+        "--out",
+        dir.join("r3").to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("sweeper") && err.contains("none of the chosen scenarios"),
+        "{err}"
+    );
+    assert!(!dir.join("r3").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

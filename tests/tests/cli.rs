@@ -38,7 +38,7 @@ fn help_lists_every_command() {
     assert!(bag.contains("info") && bag.contains("check"), "{bag}");
     let experiment = stdout(&swarmtwin(&["experiment", "--help"]));
     assert!(
-        experiment.contains("paper") && experiment.contains("sweep"),
+        experiment.contains("paper") && experiment.contains("sweep") && experiment.contains("zoo"),
         "{experiment}"
     );
 }

@@ -39,6 +39,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(&args.into()),
         Command::Experiment(ExperimentCommand::Paper(args)) => experiment::paper(&args.into()),
         Command::Experiment(ExperimentCommand::Sweep(args)) => experiment::sweep(&args.into()),
+        Command::Experiment(ExperimentCommand::Zoo(args)) => experiment::zoo(&args.into()),
     }
 }
 

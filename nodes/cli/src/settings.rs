@@ -11,7 +11,7 @@ use swarm_lab::{
 use crate::args::{
     Algo, BagCheckArgs, BagExportArgs, BagInfoArgs, BagRecoverArgs, DemosArgs, EvalArgs,
     ExperimentArgs, GoalsOut, InitArg, ObserveArgs, PoseSourceArgs, Preset, ReconstructArgs,
-    ReplayArgs, ScenarioFromBagArgs, SimArgs, SwarmArgs, TrainExpertArgs, TwinArgs,
+    ReplayArgs, ScenarioFromBagArgs, SimArgs, SwarmArgs, TrainExpertArgs, TwinArgs, ZooArgs,
 };
 
 impl From<PoseSourceArgs> for PoseSource {
@@ -289,6 +289,16 @@ impl From<ExperimentArgs> for experiment::Settings {
             scenarios: a.scenarios,
             quick: a.quick,
             seeds: a.seeds,
+            controllers: None,
+        }
+    }
+}
+
+impl From<ZooArgs> for experiment::Settings {
+    fn from(a: ZooArgs) -> Self {
+        Self {
+            controllers: a.controllers,
+            ..a.experiment.into()
         }
     }
 }

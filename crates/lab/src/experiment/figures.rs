@@ -67,13 +67,12 @@ pub(super) fn scenario_figures(
     let s = &bench.scenario;
     let map = GridMap::of(s);
     let marks_cells = marks(s);
-    let expert = bench.expert.clone();
     let maps = vec![
         HeatMap {
             title: "expert".into(),
             width: s.grid.width,
             height: s.grid.height,
-            counts: visits(s, &mut NeuralPolicy::as_carded(&expert), &bench.dataset, 10)?,
+            counts: visits(s, bench.demonstrator_policy()?.as_mut(), &bench.dataset, 10)?,
             marks: marks_cells.clone(),
         },
         HeatMap {
@@ -99,7 +98,7 @@ pub(super) fn scenario_figures(
     let panels = vec![
         TracePanel {
             title: "expert".into(),
-            tracks: trace(s, &mut NeuralPolicy::as_carded(&expert), &bench.dataset)?,
+            tracks: trace(s, bench.demonstrator_policy()?.as_mut(), &bench.dataset)?,
             marks: metre_marks.clone(),
         },
         TracePanel {

@@ -1,23 +1,25 @@
-//! `swarmtwin experiment paper` and `experiment sweep`: the paper's evaluation
-//! from scratch with fixed seeds. Expert demonstrations are recorded to bags and
-//! read back (the same path as a live recording), each learner trains, and each
-//! flies 200 episodes from the demonstrations' initial states (the paper's first
-//! setup) and 200 from random ones (its second), beside the expert and the random
-//! swarm on the same starts. Scores are normalised against the expert that
-//! recorded the demonstrations and, beside that, against the demonstrations
-//! themselves (the observed swarm).
+//! `swarmtwin experiment paper`, `experiment sweep` and `experiment zoo`: the
+//! paper's evaluation from scratch with fixed seeds. Demonstrations (of the
+//! shipped experts, or for `zoo` of each stateful controller) are recorded to
+//! bags and read back (the same path as a live recording), each learner trains,
+//! and each flies 200 episodes from the demonstrations' initial states (the
+//! paper's first setup) and 200 from random ones (its second), beside the
+//! demonstrator and the random swarm on the same starts. Scores are normalised
+//! against the demonstrator that recorded the demonstrations and, beside that,
+//! against the demonstrations themselves (the observed swarm).
 //!
 //! This module holds the settings, the budget, the learners ([`Arm`]s) and the
-//! loop over scenarios both experiments share; `runner` trains and flies one
+//! loop over scenarios the experiments share; `runner` trains and flies one
 //! scenario's learners, `results` holds the tables and `results.json`,
-//! `figures` the per-scenario figures, and `paper` and `sweep` the two
-//! experiments.
+//! `figures` the per-scenario figures, and `paper`, `sweep` and `zoo` the
+//! three experiments.
 
 mod figures;
 mod paper;
 mod results;
 mod runner;
 mod sweep;
+mod zoo;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -29,11 +31,13 @@ use swarm_learn::magail::MagailConfig;
 use swarm_learn::model::PolicyModel;
 use swarm_sim::Scenario;
 
+use crate::controller::Controller;
 use crate::reconstruct::{Algo, Preset, Recipe};
 
 pub use paper::paper;
 pub use results::{ArmResult, InitResult, ObservedPool, Results, ScenarioResult};
 pub use sweep::sweep;
+pub use zoo::zoo;
 
 use runner::Bench;
 
@@ -51,8 +55,10 @@ pub struct Settings {
     pub scenarios: Option<Vec<String>>,
     /// Small budgets: a check in minutes, not the paper's setting.
     pub quick: bool,
-    /// Training seeds, 1 to N (default: 3 for paper, 1 for sweep).
+    /// Training seeds, 1 to N (default: 3 for paper and zoo, 1 for sweep).
     pub seeds: Option<u64>,
+    /// `zoo` only: the controllers (default: every zoo member of each scenario).
+    pub controllers: Option<Vec<String>>,
 }
 
 /// How big an experiment is.
@@ -101,6 +107,8 @@ struct Arm {
     recipe: Recipe,
     demos: usize,
     epsilon: f32,
+    /// Its own training seeds, where not the budget's.
+    seeds: Option<Vec<u64>>,
 }
 
 impl Arm {
@@ -118,6 +126,7 @@ impl Arm {
             },
             demos: budget.demos,
             epsilon: 0.0,
+            seeds: None,
         }
     }
 
@@ -145,15 +154,17 @@ struct Plan<'a> {
     scratch: &'a Path,
     /// Where the trained models go, one folder per scenario.
     models_root: &'a Path,
+    /// Learners trained at a time.
+    workers: usize,
 }
 
-/// Runs `plan` in every scenario of `chosen`: the baselines and every learner,
-/// each scenario timed and announced; `each` then sees the scenario's bench, its
-/// results and the kept learner (for its figures) before the scenario's wall
-/// time is taken.
+/// Runs `plan` in every scenario of `chosen`, with its demonstrator: the
+/// baselines and every learner, each bench timed and announced; `each` then
+/// sees the bench, its results and the kept learner (for its figures) before
+/// the bench's wall time is taken. Results are keyed by [`Bench::key`].
 fn run_scenarios(
     plan: &Plan,
-    chosen: Vec<Scenario>,
+    chosen: Vec<(Scenario, Controller)>,
     mut each: impl FnMut(
         &Bench,
         &BTreeMap<String, ArmResult>,
@@ -161,22 +172,23 @@ fn run_scenarios(
     ) -> anyhow::Result<()>,
 ) -> anyhow::Result<BTreeMap<String, ScenarioResult>> {
     let mut scenarios = BTreeMap::new();
-    for scenario in chosen {
+    for (scenario, demonstrator) in chosen {
         let t0 = Instant::now();
-        println!("experiment {}: {} ...", plan.experiment, scenario.name);
         let bench = Bench::new(
             scenario,
+            demonstrator,
             plan.scratch,
             plan.pool_size,
             plan.epsilons,
             plan.budget,
         )?;
-        let models = plan.models_root.join(&bench.scenario.name);
+        println!("experiment {}: {} ...", plan.experiment, bench.key());
+        let models = plan.models_root.join(bench.key());
         let mut algorithms: BTreeMap<String, ArmResult> =
             bench.baseline_rows.iter().cloned().collect();
         let mut learner = None;
-        for arm in plan.arms {
-            let (result, model) = bench.run(arm, plan.budget, &models)?;
+        let trained = bench.run(plan.arms, plan.budget, &models, plan.workers)?;
+        for (arm, (result, model)) in plan.arms.iter().zip(trained) {
             if plan.keep == Some(arm.key.as_str()) {
                 learner = Some(model);
             }
@@ -186,10 +198,11 @@ fn run_scenarios(
         let wall = t0.elapsed().as_secs_f64();
         println!(
             "experiment {}: {} done in {wall:.0} s",
-            plan.experiment, bench.scenario.name
+            plan.experiment,
+            bench.key()
         );
         scenarios.insert(
-            bench.scenario.name.clone(),
+            bench.key(),
             ScenarioResult {
                 wall_time_s: wall,
                 observed: bench.observed,
@@ -222,6 +235,14 @@ fn scenarios_of(args: &Settings) -> anyhow::Result<Vec<Scenario>> {
         out.push(Scenario::resolve(name)?);
     }
     Ok(out)
+}
+
+/// Each scenario with its shipped expert as the demonstrator.
+fn with_experts(scenarios: Vec<Scenario>) -> Vec<(Scenario, Controller)> {
+    scenarios
+        .into_iter()
+        .map(|s| (s, Controller::Expert))
+        .collect()
 }
 
 fn prepare(out: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use super::figures::scenario_figures;
 use super::results::{ArmResult, Report, publish, results};
-use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of};
+use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of, with_experts};
 use crate::figures::{BarGroup, BoxPanel, box_plots, grouped_bars};
 use crate::reconstruct::{Algo, Preset};
 
@@ -122,7 +122,7 @@ impl Panels {
 pub fn paper(args: &Settings) -> anyhow::Result<()> {
     let start = Instant::now();
     let budget = Budget::of(args, 3);
-    let chosen = scenarios_of(args)?;
+    let chosen = with_experts(scenarios_of(args)?);
     let (scratch, models_root) = prepare(&args.out)?;
     let arms = arms(&budget);
     let plan = Plan {
@@ -134,6 +134,9 @@ pub fn paper(args: &Settings) -> anyhow::Result<()> {
         epsilons: &[0.0],
         scratch: &scratch,
         models_root: &models_root,
+        // One learner at a time: the table's training times are of a learner
+        // alone on the machine.
+        workers: 1,
     };
     let mut panels = Panels::default();
     let scenarios = run_scenarios(&plan, chosen, |bench, algorithms, learner| {
@@ -152,6 +155,7 @@ pub fn paper(args: &Settings) -> anyhow::Result<()> {
             title: "The paper's evaluation, reproduced",
             figures: "Figures: `fig1_traces_*.png` (Figure 1), `fig2_returns_dataset_starts.png` (Figure 2), `fig3_normalized_random_starts.png` and `fig3b_normalized_dataset_starts.png` (Figure 3), `fig4_coverage_*.png` (Figure 4).",
             keys: &keys,
+            demonstrators: "the shipped experts",
         },
     )
 }

@@ -133,6 +133,8 @@ pub(super) struct Report<'a> {
     pub(super) title: &'a str,
     /// The paragraph naming the figures.
     pub(super) figures: &'a str,
+    /// Who recorded the demonstrations, for the header: `the shipped experts`.
+    pub(super) demonstrators: &'a str,
     /// The table rows, by key, in order.
     pub(super) keys: &'a [String],
 }
@@ -141,7 +143,7 @@ pub(super) struct Report<'a> {
 /// figures paragraph and the tables) to `out` and says where they are.
 pub(super) fn publish(out: &Path, results: &Results, report: &Report) -> anyhow::Result<()> {
     let mut md = String::new();
-    header(&mut md, report.title, results);
+    header(&mut md, report, results);
     let _ = writeln!(md, "\n{}", report.figures);
     table(&mut md, results, report.keys);
     write_results(out, results, &md)?;
@@ -170,9 +172,9 @@ pub(super) fn results(
     }
 }
 
-fn header(md: &mut String, title: &str, results: &Results) {
+fn header(md: &mut String, report: &Report, results: &Results) {
     let b = &results.budget;
-    let _ = writeln!(md, "# {title}\n");
+    let _ = writeln!(md, "# {}\n", report.title);
     if b.quick {
         let _ = writeln!(
             md,
@@ -182,8 +184,13 @@ fn header(md: &mut String, title: &str, results: &Results) {
     }
     let _ = writeln!(
         md,
-        "Command: `{}`. Demonstrations: the shipped experts, recorded to bags (pool seed {DEMO_SEED}) and read back. Learners: {} learner episodes, seeds {:?}. Evaluation: {} episodes per init, seed {EVAL_SEED}, from the demonstrations' initial states (dataset) and from random ones; normalised = (learner - random) / (expert - random) on the same starts, mean over seeds (per seed in brackets); vs observed = (learner - random) / (observed - random), the observed swarm being the noise-free demonstrations the dataset starts come from, each evaluation episode measured against the demonstration it starts from. Behaviour distance: sliced Wasserstein between cohesion-feature pairs of the learner's swarm and of the demonstrations. Total wall time {:.0} s on this machine.",
-        results.command, b.episodes, b.seeds, b.eval_episodes, results.wall_time_s
+        "Command: `{}`. Demonstrations: {}, recorded to bags (pool seed {DEMO_SEED}) and read back. Learners: {} learner episodes, seeds {:?} unless a row says otherwise. Evaluation: {} episodes per init, seed {EVAL_SEED}, from the demonstrations' initial states (dataset) and from random ones; normalised = (learner - random) / (demonstrator - random) on the same starts, mean over seeds (per seed in brackets); vs observed = (learner - random) / (observed - random), the observed swarm being the noise-free demonstrations the dataset starts come from, each evaluation episode measured against the demonstration it starts from. Behaviour distance: sliced Wasserstein between cohesion-feature pairs of the learner's swarm and of the demonstrations. Total wall time {:.0} s on this machine.",
+        results.command,
+        report.demonstrators,
+        b.episodes,
+        b.seeds,
+        b.eval_episodes,
+        results.wall_time_s
     );
 }
 

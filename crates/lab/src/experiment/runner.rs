@@ -1,7 +1,9 @@
-//! One scenario's bench: the demonstration pools (recorded to bags and read
-//! back), the dataset starts, the baselines (expert and random swarm), the
-//! observed swarm (the noise-free demonstrations' own returns on the same
-//! starts), and the training and evaluation of one learner over every seed.
+//! One scenario's bench: the demonstration pools of its demonstrator (the
+//! shipped expert, or any controller that flies the scenario, such as a zoo
+//! member) recorded to bags and read back, the dataset starts, the baselines
+//! (the demonstrator and the random swarm), the observed swarm (the noise-free
+//! demonstrations' own returns on the same starts), and the training and
+//! evaluation of every learner over its seeds, a given number at a time.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -16,6 +18,7 @@ use swarm_sim::{Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
 
 use super::results::{ArmResult, InitResult, ObservedPool, fmt_opt, normalized_seeds, std};
 use super::{Arm, Budget, DEMO_SEED, EVAL_SEED};
+use crate::controller::Controller;
 use crate::eval::{demonstration_returns, observed_on_starts, observed_over_all};
 use crate::reconstruct::{Recipe, save_trained, train};
 use crate::sim::episode_returns;
@@ -27,8 +30,11 @@ pub(super) struct Bench {
     pools: BTreeMap<String, Vec<Track>>,
     pub(super) dataset: Init,
     reference: FeatureReference,
-    pub(super) expert: PolicyModel,
-    /// `(dataset, random)` mean returns of expert and random swarm.
+    /// Who recorded the demonstrations: the normalisation's 1.
+    pub(super) demonstrator: Controller,
+    /// The demonstrator's network, where it has one.
+    model: Option<PolicyModel>,
+    /// `(dataset, random)` mean returns of demonstrator and random swarm.
     expert_means: (f64, f64),
     random_means: (f64, f64),
     /// The noise-free demonstrations the dataset starts come from: their mean
@@ -41,22 +47,24 @@ fn eps_key(e: f32) -> String {
     format!("{e}")
 }
 
-/// Records `pool_size` episodes of `expert` at each noise level of `epsilons`
-/// to a scratch bag under `scratch` and reads them back as demonstrations.
+/// Records `pool_size` episodes of `demonstrator` at each noise level of
+/// `epsilons` to a scratch bag under `scratch` and reads them back as
+/// demonstrations.
 fn record_pools(
     scenario: &Scenario,
-    expert: &PolicyModel,
+    demonstrator: &Controller,
+    model: Option<&PolicyModel>,
     scratch: &Path,
     pool_size: usize,
     epsilons: &[f32],
 ) -> anyhow::Result<BTreeMap<String, Vec<Track>>> {
     let mut pools = BTreeMap::new();
     for &e in epsilons {
-        let bag = scratch.join(format!("{}_eps{e}", scenario.name));
+        let bag = scratch.join(format!("{}_{}_eps{e}", scenario.name, demonstrator.name()));
         let _ = std::fs::remove_dir_all(&bag);
         let eps = crate::sim::noisy_episodes(
             scenario,
-            Box::new(NeuralPolicy::as_carded(expert)),
+            demonstrator.policy(scenario, model)?,
             e,
             pool_size,
             DEMO_SEED,
@@ -74,18 +82,26 @@ fn record_pools(
 }
 
 impl Bench {
-    /// Records the pools, takes the dataset starts and the behaviour reference
-    /// from the first `budget.demos` noise-free demonstrations, and flies the
-    /// baselines.
+    /// Records `demonstrator`'s pools, takes the dataset starts and the
+    /// behaviour reference from the first `budget.demos` noise-free
+    /// demonstrations, and flies the baselines.
     pub(super) fn new(
         scenario: Scenario,
+        demonstrator: Controller,
         scratch: &Path,
         pool_size: usize,
         epsilons: &[f32],
         budget: &Budget,
     ) -> anyhow::Result<Self> {
-        let (expert, _) = crate::shipped::expert(&scenario.name)?;
-        let pools = record_pools(&scenario, &expert, scratch, pool_size, epsilons)?;
+        let model = demonstrator.model(&scenario)?;
+        let pools = record_pools(
+            &scenario,
+            &demonstrator,
+            model.as_ref(),
+            scratch,
+            pool_size,
+            epsilons,
+        )?;
         let clean = pools
             .get(&eps_key(0.0))
             .context("the experiment needs the noise-free pool")?;
@@ -108,7 +124,8 @@ impl Bench {
             pools,
             dataset,
             reference,
-            expert,
+            demonstrator,
+            model,
             expert_means: (0.0, 0.0),
             random_means: (0.0, 0.0),
             observed,
@@ -118,13 +135,28 @@ impl Bench {
         Ok(me)
     }
 
-    /// Flies the expert and the random swarm `n` episodes from both inits: their
-    /// means (the normalisation's ends) and their rows of the table.
+    /// The demonstrator as a control-layer policy (a fresh one: a stateful
+    /// controller starts every flight with nothing remembered).
+    pub(super) fn demonstrator_policy(&self) -> anyhow::Result<Box<dyn Policy + '_>> {
+        self.demonstrator
+            .policy(&self.scenario, self.model.as_ref())
+    }
+
+    /// [`Bench::fly`] for the demonstrator.
+    fn fly_demonstrator(&self, init: &Init, n: usize) -> anyhow::Result<(Vec<f64>, f64)> {
+        match &self.model {
+            Some(model) => self.fly_model(model, init, n),
+            None => self.fly(self.demonstrator_policy()?.as_mut(), init, n),
+        }
+    }
+
+    /// Flies the demonstrator and the random swarm `n` episodes from both
+    /// inits: their means (the normalisation's ends) and their rows of the
+    /// table.
     fn fly_baselines(&mut self, n_used: usize, n: usize) -> anyhow::Result<()> {
-        let expert_model = self.expert.clone();
         let (ed, er) = (
-            self.fly_model(&expert_model, &self.dataset, n)?,
-            self.fly_model(&expert_model, &Init::Random, n)?,
+            self.fly_demonstrator(&self.dataset, n)?,
+            self.fly_demonstrator(&Init::Random, n)?,
         );
         let (rd, rr) = (
             self.fly(&mut RandomPolicy, &self.dataset, n)?,
@@ -134,8 +166,12 @@ impl Bench {
         let (random_runs, random_d) = ((rd.0, rr.0), (rd.1, rr.1));
         self.expert_means = (mean(&expert_runs.0), mean(&expert_runs.1));
         self.random_means = (mean(&random_runs.0), mean(&random_runs.1));
+        let (key, label) = match self.demonstrator {
+            Controller::Expert => ("expert", "Expert".to_string()),
+            ref other => ("controller", other.name()),
+        };
         let expert_row = self.arm_result(
-            "Expert",
+            &label,
             n_used,
             0.0,
             Vec::new(),
@@ -150,7 +186,7 @@ impl Bench {
             vec![random_runs],
             vec![random_d],
         );
-        self.baseline_rows = vec![("expert".into(), expert_row), ("random".into(), random_row)];
+        self.baseline_rows = vec![(key.into(), expert_row), ("random".into(), random_row)];
         Ok(())
     }
 
@@ -181,6 +217,15 @@ impl Bench {
         match policy.error {
             Some(e) => Err(e.into()),
             None => Ok(out),
+        }
+    }
+
+    /// The bench's key in the results: the scenario's name for its shipped
+    /// expert, `scenario/controller` for any other demonstrator.
+    pub(super) fn key(&self) -> String {
+        match self.demonstrator {
+            Controller::Expert => self.scenario.name.clone(),
+            ref other => format!("{}/{}", self.scenario.name, other.name()),
         }
     }
 
@@ -235,60 +280,178 @@ impl Bench {
         }
     }
 
-    /// Trains `arm` with every seed, saves the models under `models`, evaluates.
-    /// Returns the result and the first seed's model.
-    pub(super) fn run(
-        &self,
-        arm: &Arm,
-        budget: &Budget,
-        models: &Path,
-    ) -> anyhow::Result<(ArmResult, PolicyModel)> {
+    /// Trains one seed of `arm`, saves the model under `models` and flies it
+    /// from both inits.
+    fn run_seed(&self, arm: &Arm, seed: u64, n: usize, models: &Path) -> anyhow::Result<SeedRun> {
         let pool = self
             .pools
             .get(&eps_key(arm.epsilon))
             .context("no pool for this noise level")?;
         let demos = &pool[..arm.demos.min(pool.len())];
-        let (mut walls, mut runs, mut distances, mut first) =
-            (Vec::new(), Vec::new(), Vec::new(), None);
-        let n = budget.eval_episodes;
-        for &seed in &budget.seeds {
-            let recipe = Recipe {
-                seed,
-                ..arm.recipe.clone()
-            };
-            let source = serde_json::json!({
-                "experiment": "swarmtwin experiment",
-                "expert": "shipped",
-                "epsilon": arm.epsilon,
-                "pool_seed": DEMO_SEED,
-            });
-            let trained = train(&self.scenario, demos, &recipe, source, true)?;
-            let dir = models.join(format!("{}-seed{seed}", arm.key));
-            let _ = std::fs::remove_dir_all(&dir);
-            save_trained(&dir, &self.scenario, &trained)?;
-            let model = PolicyModel::from_parts(trained.card.clone(), &trained.record)?;
-            let (d, dd) = self.fly_model(&model, &self.dataset, n)?;
-            let (r, dr) = self.fly_model(&model, &Init::Random, n)?;
-            let dist = (dd, dr);
-            let nd = normalized(mean(&d), self.random_means.0, self.expert_means.0);
-            let nr = normalized(mean(&r), self.random_means.1, self.expert_means.1);
-            println!(
-                "  [{}] {} seed {seed}: trained in {:.1} s; normalised {} from dataset starts, {} from random starts",
-                self.scenario.name,
-                arm.label,
-                trained.wall_time_s,
-                fmt_opt(nd),
-                fmt_opt(nr)
-            );
-            walls.push(trained.wall_time_s);
-            runs.push((d, r));
-            distances.push(dist);
-            first.get_or_insert(model);
+        let recipe = Recipe {
+            seed,
+            ..arm.recipe.clone()
+        };
+        let source = serde_json::json!({
+            "experiment": "swarmtwin experiment",
+            "demonstrator": self.demonstrator.name(),
+            "epsilon": arm.epsilon,
+            "pool_seed": DEMO_SEED,
+        });
+        let trained = train(&self.scenario, demos, &recipe, source, true)?;
+        let dir = models.join(format!("{}-seed{seed}", arm.key));
+        let _ = std::fs::remove_dir_all(&dir);
+        save_trained(&dir, &self.scenario, &trained)?;
+        let model = PolicyModel::from_parts(trained.card.clone(), &trained.record)?;
+        let (d, dd) = self.fly_model(&model, &self.dataset, n)?;
+        let (r, dr) = self.fly_model(&model, &Init::Random, n)?;
+        let nd = normalized(mean(&d), self.random_means.0, self.expert_means.0);
+        let nr = normalized(mean(&r), self.random_means.1, self.expert_means.1);
+        println!(
+            "  [{}] {} seed {seed}: trained in {:.1} s; normalised {} from dataset starts, {} from random starts",
+            self.key(),
+            arm.label,
+            trained.wall_time_s,
+            fmt_opt(nd),
+            fmt_opt(nr)
+        );
+        Ok(SeedRun {
+            demos: demos.len(),
+            wall_s: trained.wall_time_s,
+            runs: (d, r),
+            distances: (dd, dr),
+            model,
+        })
+    }
+
+    /// Trains every arm with each of its seeds (`workers` at a time), saves
+    /// the models under `models` and evaluates them. Returns, in the order of
+    /// `arms`, each arm's result and its first seed's model. Every seed's
+    /// training is fixed by its seed alone, so the results do not depend on
+    /// `workers`; only the training wall times do (learners share the cores).
+    pub(super) fn run(
+        &self,
+        arms: &[Arm],
+        budget: &Budget,
+        models: &Path,
+        workers: usize,
+    ) -> anyhow::Result<Vec<(ArmResult, PolicyModel)>> {
+        let jobs: Vec<(usize, u64)> = arms
+            .iter()
+            .enumerate()
+            .flat_map(|(i, arm)| {
+                arm.seeds
+                    .as_ref()
+                    .unwrap_or(&budget.seeds)
+                    .iter()
+                    .map(move |&seed| (i, seed))
+            })
+            .collect();
+        let done = run_jobs(&jobs, workers, |&(i, seed)| {
+            self.run_seed(&arms[i], seed, budget.eval_episodes, models)
+        })?;
+        let mut per_arm: Vec<Vec<SeedRun>> = arms.iter().map(|_| Vec::new()).collect();
+        for (&(i, _), run) in jobs.iter().zip(done) {
+            per_arm[i].push(run);
         }
-        let first = first.context("no seed was run")?;
-        Ok((
-            self.arm_result(&arm.label, demos.len(), arm.epsilon, walls, runs, distances),
-            first,
-        ))
+        arms.iter()
+            .zip(per_arm)
+            .map(|(arm, seeds)| {
+                let demos = seeds.first().map_or(0, |s| s.demos);
+                let (mut walls, mut runs, mut distances) = (Vec::new(), Vec::new(), Vec::new());
+                let mut first = None;
+                for s in seeds {
+                    walls.push(s.wall_s);
+                    runs.push(s.runs);
+                    distances.push(s.distances);
+                    first.get_or_insert(s.model);
+                }
+                let first = first.with_context(|| format!("{} has no seed to run", arm.label))?;
+                let result =
+                    self.arm_result(&arm.label, demos, arm.epsilon, walls, runs, distances);
+                Ok((result, first))
+            })
+            .collect()
+    }
+}
+
+/// One seed of one learner: what it learned from, how long it trained, its
+/// `(dataset, random)` returns and behaviour distances, and the model.
+struct SeedRun {
+    demos: usize,
+    wall_s: f64,
+    runs: (Vec<f64>, Vec<f64>),
+    distances: (f64, f64),
+    model: PolicyModel,
+}
+
+/// Runs `job` on every item of `items`, `workers` at a time, and returns the
+/// outcomes in the order of `items`; the first error (in that order) if any
+/// failed. A failure stops workers from starting further items.
+fn run_jobs<T: Sync, R: Send>(
+    items: &[T],
+    workers: usize,
+    job: impl Fn(&T) -> anyhow::Result<R> + Sync,
+) -> anyhow::Result<Vec<R>> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let slots: Mutex<Vec<Option<anyhow::Result<R>>>> =
+        Mutex::new(items.iter().map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..workers.clamp(1, items.len().max(1)) {
+            scope.spawn(|| {
+                while !failed.load(Ordering::Relaxed) {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(item) = items.get(k) else { break };
+                    let outcome = job(item);
+                    if outcome.is_err() {
+                        failed.store(true, Ordering::Relaxed);
+                    }
+                    if let Ok(mut slots) = slots.lock() {
+                        slots[k] = Some(outcome);
+                    }
+                }
+            });
+        }
+    });
+    let slots = slots
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a learner's thread panicked"))?;
+    let mut out = Vec::with_capacity(items.len());
+    for (k, slot) in slots.into_iter().enumerate() {
+        match slot {
+            Some(Ok(r)) => out.push(r),
+            Some(Err(e)) => return Err(e),
+            None if failed.load(Ordering::Relaxed) => continue,
+            None => anyhow::bail!("learner {k} was never run"),
+        }
+    }
+    if failed.load(Ordering::Relaxed) {
+        anyhow::bail!("a learner failed without an error");
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::run_jobs;
+
+    #[test]
+    fn jobs_come_back_in_order_and_the_first_error_wins() {
+        for workers in [1, 2, 5] {
+            let squares = run_jobs(&[1, 2, 3, 4, 5], workers, |&x| Ok(x * x)).unwrap();
+            assert_eq!(squares, vec![1, 4, 9, 16, 25]);
+            let err = run_jobs(&[1, 2, 3], workers, |&x| {
+                if x >= 2 {
+                    anyhow::bail!("item {x} failed")
+                }
+                Ok(x)
+            })
+            .unwrap_err();
+            assert!(err.to_string().starts_with("item "), "{err}");
+        }
+        assert!(run_jobs(&[] as &[u8], 2, |&x| Ok(x)).unwrap().is_empty());
     }
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 use swarm_learn::magail::DiscInputs;
 
 use super::results::{ArmResult, Report, publish, results};
-use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of};
+use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of, with_experts};
 use crate::figures::{BarGroup, grouped_bars};
 use crate::plot::{Series, line_chart};
 use crate::reconstruct::{Algo, Preset};
@@ -158,7 +158,7 @@ impl Panels<'_> {
 pub fn sweep(args: &Settings) -> anyhow::Result<()> {
     let start = Instant::now();
     let budget = Budget::of(args, 1);
-    let chosen = scenarios_of(args)?;
+    let chosen = with_experts(scenarios_of(args)?);
     let (scratch, models_root) = prepare(&args.out)?;
     let counts: Vec<usize> = if budget.quick {
         vec![50, 100]
@@ -175,6 +175,9 @@ pub fn sweep(args: &Settings) -> anyhow::Result<()> {
         epsilons: &EPSILONS,
         scratch: &scratch,
         models_root: &models_root,
+        // One learner at a time: the table's training times are of a learner
+        // alone on the machine.
+        workers: 1,
     };
     let mut panels = Panels {
         counts: &counts,
@@ -198,6 +201,7 @@ pub fn sweep(args: &Settings) -> anyhow::Result<()> {
             title: "Demonstrations, expert noise and ablations",
             figures: "Figures: `sweep_demonstrations.png`, `sweep_noise.png`, `sweep_ablations.png`. Noisy pools replace each expert action by a random one with probability epsilon; learners are normalised against the clean expert.",
             keys: &keys,
+            demonstrators: "the shipped experts",
         },
     )
 }

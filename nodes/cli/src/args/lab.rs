@@ -205,6 +205,23 @@ pub enum ExperimentCommand {
     /// MA-GAIL over 200-500 demonstrations, expert noise 0/0.25/0.5, and
     /// ablations of each of its ideas
     Sweep(ExperimentArgs),
+    /// Every zoo controller as a hidden swarm: MA-GAIL (400 and 200
+    /// demonstrations), BC and PS-AIRL, normalised against the controller
+    Zoo(ZooArgs),
+}
+
+/// `swarmtwin experiment zoo`
+#[derive(Debug, Args)]
+pub struct ZooArgs {
+    /// The settings every experiment takes.
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// Zoo controllers, comma-separated (default: every one that flies in each
+    /// chosen scenario: aggregation `scripted`, `patrol`, `timer`; homing
+    /// `scripted`, `convoy`, `persistent`; obstacle avoidance `scripted`,
+    /// `sweeper`, `wanderer`).
+    #[arg(long, value_delimiter = ',')]
+    pub controllers: Option<Vec<String>>,
 }
 
 /// `swarmtwin experiment paper|sweep`
@@ -216,11 +233,12 @@ pub struct ExperimentArgs {
     /// Scenarios, comma-separated (default: all three).
     #[arg(long, value_delimiter = ',')]
     pub scenarios: Option<Vec<String>>,
-    /// Small budgets (100 demonstrations, 1,500 learner episodes, 50 evaluation
-    /// episodes, one seed): a check in minutes, not the paper's setting.
+    /// Small budgets (100 demonstrations, 1,500 learner episodes, `zoo` 1,000,
+    /// 50 evaluation episodes, one seed): a check in minutes, not the paper's
+    /// setting.
     #[arg(long)]
     pub quick: bool,
-    /// Training seeds, 1 to N (default: 3 for paper, 1 for sweep).
+    /// Training seeds, 1 to N (default: 3 for paper and zoo, 1 for sweep).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100))]
     pub seeds: Option<u64>,
 }

@@ -17,7 +17,7 @@ pub use bags::{
 };
 pub use lab::{
     Algo, BenchArgs, BenchWhich, EvalArgs, ExperimentArgs, ExperimentCommand, InitArg, Preset,
-    ReconstructArgs, SimArgs, TrainExpertArgs,
+    ReconstructArgs, SimArgs, TrainExpertArgs, ZooArgs,
 };
 pub use nodes::{DemoArgs, GoalsOut, ObserveArgs, ReplayArgs, SwarmArgs, TwinArgs};
 
