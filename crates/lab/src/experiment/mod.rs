@@ -130,6 +130,33 @@ impl Arm {
         }
     }
 
+    /// MA-GAIL with this project's preset (`ma-gail`).
+    fn magail(budget: &Budget) -> Self {
+        Self::new(
+            "ma-gail",
+            "MA-GAIL",
+            Algo::MaGail,
+            Preset::Swarmtwin,
+            budget,
+        )
+    }
+
+    /// Behaviour cloning (`bc`).
+    fn bc(budget: &Budget) -> Self {
+        Self::new("bc", "BC", Algo::Bc, Preset::Swarmtwin, budget)
+    }
+
+    /// PS-AIRL (`ps-airl`).
+    fn ps_airl(budget: &Budget) -> Self {
+        Self::new(
+            "ps-airl",
+            "PS-AIRL",
+            Algo::PsAirl,
+            Preset::Swarmtwin,
+            budget,
+        )
+    }
+
     fn with(mut self, edit: impl FnOnce(&mut MagailConfig)) -> Self {
         edit(&mut self.recipe.imitation);
         self

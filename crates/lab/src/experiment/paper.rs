@@ -24,13 +24,7 @@ const ORDER: [&str; 6] = [
 /// The paper's learners.
 fn arms(budget: &Budget) -> Vec<Arm> {
     vec![
-        Arm::new(
-            "ma-gail",
-            "MA-GAIL",
-            Algo::MaGail,
-            Preset::Swarmtwin,
-            budget,
-        ),
+        Arm::magail(budget),
         Arm::new(
             "ma-gail-paper",
             "MA-GAIL (paper settings)",
@@ -38,14 +32,8 @@ fn arms(budget: &Budget) -> Vec<Arm> {
             Preset::Paper,
             budget,
         ),
-        Arm::new("bc", "BC", Algo::Bc, Preset::Swarmtwin, budget),
-        Arm::new(
-            "ps-airl",
-            "PS-AIRL",
-            Algo::PsAirl,
-            Preset::Swarmtwin,
-            budget,
-        ),
+        Arm::bc(budget),
+        Arm::ps_airl(budget),
     ]
 }
 
@@ -81,8 +69,10 @@ impl Panels {
                 .iter()
                 .filter_map(|k| algorithms.get(*k))
                 .map(|a| {
-                    let r = if dataset { &a.dataset } else { &a.random };
-                    (a.label.clone(), r.normalized_mean.unwrap_or(f64::NAN))
+                    (
+                        a.label.clone(),
+                        a.init(dataset).normalized_mean.unwrap_or(f64::NAN),
+                    )
                 })
                 .collect(),
         };

@@ -69,6 +69,13 @@ pub struct ArmResult {
     pub random: InitResult,
 }
 
+impl ArmResult {
+    /// Its results from dataset starts, or from random ones.
+    pub fn init(&self, dataset: bool) -> &InitResult {
+        if dataset { &self.dataset } else { &self.random }
+    }
+}
+
 /// One scenario's results.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScenarioResult {

@@ -75,13 +75,7 @@ impl Panels<'_> {
         let norm = |key: &str, dataset: bool| {
             algorithms
                 .get(key)
-                .and_then(|a| {
-                    if dataset {
-                        a.dataset.normalized_mean
-                    } else {
-                        a.random.normalized_mean
-                    }
-                })
+                .and_then(|a| a.init(dataset).normalized_mean)
                 .unwrap_or(f64::NAN)
         };
         for dataset in [true, false] {

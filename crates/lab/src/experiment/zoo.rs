@@ -39,13 +39,7 @@ fn arms(budget: &Budget) -> Vec<Arm> {
     let first = budget.seeds.first().copied().unwrap_or(1);
     let half = budget.demos / 2;
     vec![
-        Arm::new(
-            "ma-gail",
-            "MA-GAIL",
-            Algo::MaGail,
-            Preset::Swarmtwin,
-            budget,
-        ),
+        Arm::magail(budget),
         Arm {
             demos: half,
             ..Arm::new(
@@ -56,16 +50,11 @@ fn arms(budget: &Budget) -> Vec<Arm> {
                 budget,
             )
         },
-        Arm::new("bc", "BC", Algo::Bc, Preset::Swarmtwin, budget),
+        Arm::bc(budget),
         Arm {
+            label: format!("PS-AIRL (seed {first})"),
             seeds: Some(vec![first]),
-            ..Arm::new(
-                "ps-airl",
-                &format!("PS-AIRL (seed {first})"),
-                Algo::PsAirl,
-                Preset::Swarmtwin,
-                budget,
-            )
+            ..Arm::ps_airl(budget)
         },
     ]
 }
@@ -131,12 +120,7 @@ fn benches(
 
 /// The normalised mean of `key` in `bench` from random or dataset starts.
 fn norm(bench: &ScenarioResult, key: &str, dataset: bool) -> Option<f64> {
-    let a = bench.algorithms.get(key)?;
-    if dataset {
-        a.dataset.normalized_mean
-    } else {
-        a.random.normalized_mean
-    }
+    bench.algorithms.get(key)?.init(dataset).normalized_mean
 }
 
 /// Whether MA-GAIL met the bar on one bench, and if not by how much it fell
@@ -255,8 +239,10 @@ fn draw(
                         .iter()
                         .filter_map(|k| bench.algorithms.get(*k))
                         .map(|a: &ArmResult| {
-                            let r = if dataset { &a.dataset } else { &a.random };
-                            (a.label.clone(), r.normalized_mean.unwrap_or(f64::NAN))
+                            (
+                                a.label.clone(),
+                                a.init(dataset).normalized_mean.unwrap_or(f64::NAN),
+                            )
                         })
                         .collect(),
                 })
