@@ -3,7 +3,7 @@
 //!
 //! `cargo run -p swarm_bags --example tiny_bag -- OUT_DIR`
 
-use swarm_bags::{BagWriter, QosProfile, WriterOptions, pool};
+use swarm_bags::{BagWriter, QosProfile, WriterOptions};
 use swarm_msgs::geometry_msgs::PoseStamped;
 use swarm_msgs::std_msgs::UInt32;
 
@@ -16,7 +16,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let pose = writer
         .add_topic::<PoseStamped>(&swarm_msgs::topics::pose_topic(0), vec![QosProfile::pose()]);
-    let t0 = pool::POOL_START_NS;
+    // 2026-01-01T00:00:00Z, where a recorded pool's clock starts.
+    let t0 = 1_767_225_600_000_000_000;
     writer.write(marker, t0, t0, &UInt32 { data: 0 })?;
     for k in 0..30u64 {
         let t = t0 + k * 50_000_000;

@@ -1,6 +1,9 @@
 //! swarmtwin's bags: rosbag2-compatible MCAP folders that `ros2 bag info`,
 //! `ros2 bag play`, Foxglove, the Python `mcap` and `rosbags` libraries open, and
-//! that bags from those tools can be read from.
+//! that bags from those tools can be read from. This crate is the format alone:
+//! writer, reader, `metadata.yaml`, QoS profiles and recovery of a bag cut off
+//! mid-write. What a swarm's bag means (robots, episodes, cells) is
+//! `swarm_ingest`'s.
 //!
 //! ```
 //! use swarm_bags::{Bag, BagWriter, Damage, QosProfile, WriterOptions};
@@ -23,20 +26,13 @@
 //! ```
 
 pub mod error;
-pub mod ingest;
 pub mod metadata;
-pub mod pool;
 pub mod qos;
 pub mod reader;
 pub mod recover;
 pub mod writer;
 
 pub use error::BagError;
-pub use ingest::{
-    Clock, Demonstration, InferredTiming, IngestOptions, Lattice, PoseSource, QualityReport,
-    RecordingTiming, Survey, TimingOrigin, UndecodableTopic, ingest, survey,
-};
-pub use pool::PoolRecorder;
 pub use qos::QosProfile;
 pub use reader::{Bag, BagSummary, ChannelInfo, Damage, MessageRef, ReadReport};
 pub use recover::{RecoverReport, recover, recover_into};

@@ -4,8 +4,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use swarm_bags::Survey;
-use swarm_bags::ingest::timing::TimingEstimator;
+use swarm_ingest::Survey;
+use swarm_ingest::timing::TimingEstimator;
 
 /// A coordinate from two bytes: millimetres around 0, or a NaN or an infinity.
 fn coordinate(b: [u8; 2]) -> f64 {

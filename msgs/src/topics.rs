@@ -12,7 +12,7 @@
 //! ```
 
 use crate::builtin_interfaces::Time;
-use crate::geometry_msgs::{Point, Pose, PoseStamped};
+use crate::geometry_msgs::{Point, Pose, PoseArray, PoseStamped};
 use crate::std_msgs::Header;
 
 /// The frame every pose is expressed in.
@@ -111,6 +111,21 @@ pub fn pose_message(stamp_ns: u64, x: f64, y: f64, z: f64) -> PoseStamped {
             position: Point { x, y, z },
             ..Pose::default()
         },
+    }
+}
+
+/// The fixed entities at `positions` (metres, [`WORLD_FRAME`]) as one
+/// [`ENTITIES_TOPIC`] message, level orientations.
+pub fn entities_message(stamp_ns: u64, positions: &[[f64; 3]]) -> PoseArray {
+    PoseArray {
+        header: world_header(stamp_ns),
+        poses: positions
+            .iter()
+            .map(|&[x, y, z]| Pose {
+                position: Point { x, y, z },
+                ..Pose::default()
+            })
+            .collect(),
     }
 }
 

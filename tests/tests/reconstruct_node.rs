@@ -170,7 +170,7 @@ fn the_node_reports_training_and_latches_the_model_for_late_subscribers() {
         std::thread::sleep(Duration::from_millis(20));
     };
     assert_eq!(Path::new(&announced), folder);
-    // swarm_lab::model_io::CARD
+    // swarm_models::model_io::CARD
     assert!(Path::new(&announced).join("card.json").is_file());
 
     let out = node.interrupt(Duration::from_secs(10));

@@ -1,4 +1,6 @@
 //! Ingestion: a bag of recorded poses becomes control-layer demonstrations.
+//! [`load`] holds the checks between ingestion and a learner, and [`pool`]
+//! records control-layer episodes as bags, as the observer would.
 //!
 //! Each robot's pose is sampled once per control step and mapped to its grid
 //! cell, and the actions are inferred from consecutive cells. A swarm's goals
@@ -59,8 +61,10 @@
 
 mod actions;
 mod episodes;
+pub mod load;
 mod messages;
 mod plan;
+pub mod pool;
 mod report;
 mod resample;
 mod scan;
@@ -72,14 +76,16 @@ pub mod timing;
 use serde::Serialize;
 use swarm_sim::{Cell, GridMap, Scenario, Timing};
 
+pub use load::{LoadError, Recordings, load_demonstrations, load_recordings};
+pub use pool::PoolRecorder;
 pub use report::{Gap, QualityReport, UndecodableTopic};
 pub use scan::{Survey, survey};
 pub use timing::{InferredTiming, Lattice, RecordingTiming, TimingOrigin};
 
-use crate::error::BagError;
-use crate::reader::{Bag, Damage};
 use messages::Decoder;
 use plan::Plan;
+use swarm_bags::BagError;
+use swarm_bags::reader::{Bag, Damage};
 
 /// Where robot poses come from.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -17,8 +17,8 @@ use swarm_msgs::{RosMessage, decode};
 
 use super::report::UndecodableTopic;
 use super::{Clock, PoseSource, QualityReport, match_star, schema};
-use crate::error::BagError;
-use crate::reader::{ChannelInfo, MessageRef};
+use swarm_bags::BagError;
+use swarm_bags::reader::{ChannelInfo, MessageRef};
 
 /// What one message held, as ingestion reads it.
 #[derive(Debug, Clone, Copy)]

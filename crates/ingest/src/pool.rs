@@ -5,17 +5,16 @@
 
 use std::path::Path;
 
+use swarm_bags::metadata::Metadata;
+use swarm_bags::{BagError, BagWriter, QosProfile, TopicId, WriterOptions};
 use swarm_msgs::builtin_interfaces::Time;
-use swarm_msgs::geometry_msgs::{Point, Pose, PoseArray, PoseStamped};
+use swarm_msgs::geometry_msgs::{Point, PoseArray, PoseStamped};
 use swarm_msgs::std_msgs::UInt32;
-use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, pose_message, pose_topic, world_header};
-use swarm_sim::motion::{Trace, fly_cells};
-use swarm_sim::{Cell, GridMap, MotionWorld, Scenario};
-
-use crate::error::BagError;
-use crate::metadata::Metadata;
-use crate::qos::QosProfile;
-use crate::writer::{BagWriter, TopicId, WriterOptions};
+use swarm_msgs::topics::{
+    ENTITIES_TOPIC, EPISODE_TOPIC, entities_message, pose_message, pose_topic,
+};
+use swarm_sim::motion::{Trace, entity_positions, fly_cells};
+use swarm_sim::{Cell, MotionWorld, Scenario};
 
 /// 2026-01-01T00:00:00Z: where the simulated clock of a recorded pool starts.
 pub const POOL_START_NS: u64 = 1_767_225_600_000_000_000;
@@ -23,30 +22,6 @@ pub const POOL_START_NS: u64 = 1_767_225_600_000_000_000;
 /// A stamp from nanoseconds since the epoch.
 pub fn stamp(ns: u64) -> Time {
     Time::from_nanos(ns)
-}
-
-/// The fixed entities of `scenario` as the swarm publishes them.
-pub fn entities_message(scenario: &Scenario, stamp_ns: u64) -> PoseArray {
-    let map = GridMap::of(scenario);
-    let z = scenario
-        .entities
-        .kind
-        .height_m(scenario.motion.hover_height_m);
-    PoseArray {
-        header: world_header(stamp_ns),
-        poses: scenario
-            .entities
-            .cells
-            .iter()
-            .map(|c| {
-                let (x, y) = map.centre(Cell::new(c[0] as i16, c[1] as i16));
-                Pose {
-                    position: Point { x, y, z },
-                    ..Pose::default()
-                }
-            })
-            .collect(),
-    }
 }
 
 /// Writes episodes into a bag, one after another on a simulated clock.
@@ -94,7 +69,7 @@ impl PoolRecorder {
         let t0 = self.clock_ns;
         self.writer
             .write(self.episode, t0, t0, &UInt32 { data: index })?;
-        let entities = entities_message(&self.scenario, t0);
+        let entities = entities_message(t0, &entity_positions(&self.scenario));
         self.writer.write(self.entities, t0, t0, &entities)?;
         let trace = fly_cells(&mut self.world, cells)
             .map_err(|e| BagError::Usage(format!("episode {index}: {e}")))?;

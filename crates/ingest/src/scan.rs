@@ -9,8 +9,8 @@ use serde::Serialize;
 use super::messages::{Decoder, Seen};
 use super::timing::{InferredTiming, Lattice, TimingEstimate, TimingEstimator};
 use super::{Clock, PoseSource, robot_key};
-use crate::error::BagError;
-use crate::reader::{Bag, Damage};
+use swarm_bags::BagError;
+use swarm_bags::reader::{Bag, Damage};
 
 /// The first pass in progress.
 #[derive(Debug, Default)]

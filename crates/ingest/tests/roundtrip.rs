@@ -4,11 +4,12 @@
 
 use std::path::PathBuf;
 
-use swarm_bags::{Bag, BagError, Damage, IngestOptions, PoolRecorder, WriterOptions, ingest};
+use swarm_bags::{Bag, BagError, Damage, WriterOptions};
+use swarm_ingest::{IngestOptions, PoolRecorder, ingest};
 use swarm_sim::{Init, Scenario, run_episodes, scripted_for};
 
 fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("swarm_bags_{name}_{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("swarm_ingest_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
 }
@@ -195,39 +196,6 @@ fn a_pose_topic_of_the_wrong_type_is_named() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// A fuzz case: a channel record whose topic string claims 3.4 GB. It is
-/// refused as malformed, without the allocation.
-#[test]
-fn a_lying_length_is_refused_without_allocating_it() {
-    let err = stream_error(include_bytes!("data/oom_channel_string.mcap"), "oom.mcap");
-    assert!(err.contains("oom.mcap"), "{err}");
-}
-
-/// A fuzz case: an uncompressed chunk whose inner record runs past the
-/// chunk's end (the mcap crate's chunk walker overflows on it). Refused as
-/// malformed.
-#[test]
-fn a_record_overrunning_its_chunk_is_refused() {
-    let err = stream_error(
-        include_bytes!("data/overflow_uncompressed_chunk.mcap"),
-        "overflow.mcap",
-    );
-    assert!(err.contains("overflow.mcap"), "{err}");
-}
-
-/// The error reading `data` as one MCAP file named `name`.
-fn stream_error(data: &[u8], name: &str) -> String {
-    let mut count = 0;
-    swarm_bags::reader::read_stream(
-        data,
-        std::path::Path::new(name),
-        &mut |_| Ok(()),
-        &mut count,
-    )
-    .unwrap_err()
-    .to_string()
 }
 
 /// A live recorder can hear a few poses before the first `/arena/episode` (it

@@ -7,10 +7,12 @@
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use swarm_bags::{Bag, Damage, PoseSource, QualityReport, RecordingTiming, TimingOrigin, ingest};
+use swarm_bags::{Bag, Damage};
+use swarm_ingest::load::why_none;
+use swarm_ingest::{PoseSource, QualityReport, RecordingTiming, TimingOrigin, ingest};
 use swarm_sim::Scenario;
 
-use crate::bags_cmd::{ingest_options, no_robots};
+use swarm_ingest::load::{ingest_options, no_robots};
 
 /// What `swarmtwin bag check` checks.
 #[derive(Debug, Clone)]
@@ -52,7 +54,7 @@ pub fn check_bag(
     let options = ingest_options(source)?;
     let (demos, quality) = ingest(&bag, scenario, &options)?;
     if quality.robots.is_empty() {
-        return Err(no_robots(&bag, bag_path, source));
+        return Err(no_robots(&bag, bag_path, source).into());
     }
     Ok(CheckReport {
         bag: bag_path.display().to_string(),
@@ -63,69 +65,6 @@ pub fn check_bag(
         ),
         quality,
     })
-}
-
-/// Why ingestion made no complete demonstration, in one clause.
-pub fn why_none(q: &QualityReport) -> String {
-    if q.episodes_found == 0 {
-        return "no episode found (no pose of a robot lies on the arena)".into();
-    }
-    let mut why = Vec::new();
-    if q.off_arena > 0 {
-        why.push(format!(
-            "{} poses off the arena (is the arena the swarm's? it starts at (0, 0); `scenario from-bag` reads the swarm's)",
-            q.off_arena
-        ));
-    }
-    if let Some(g) = q.gaps.first() {
-        why.push(format!(
-            "{} samples without a pose within {} s (first: robot {} in episode {} at step {}; the timing line of `bag check` says when samples were taken)",
-            q.gaps.len(),
-            swarm_bags::IngestOptions::default().tolerance_s,
-            g.robot,
-            g.episode,
-            g.step
-        ));
-    }
-    if let Some((episode, robot)) = q.missing_robots.first() {
-        let mut episodes: Vec<u32> = q.missing_robots.iter().map(|(e, _)| *e).collect();
-        episodes.dedup();
-        why.push(format!(
-            "{} robots missing from episodes (first: {robot} in episode {episode}; {} episodes affected)",
-            q.missing_robots.len(),
-            episodes.len()
-        ));
-    }
-    if q.shared_cells > 0 {
-        why.push(format!(
-            "{} samples where two robots stood in one cell (is the grid the swarm's?)",
-            q.shared_cells
-        ));
-    }
-    if q.undecodable > 0 {
-        let topics: Vec<String> = q
-            .undecodable_topics
-            .iter()
-            .map(|(topic, u)| format!("{topic}: {} ({})", u.count, u.first_error))
-            .collect();
-        why.push(format!(
-            "{} messages not used as poses ({})",
-            q.undecodable,
-            topics.join("; ")
-        ));
-    }
-    if let Some(w) = q.warnings.first() {
-        why.push(format!("and a warning: {w}"));
-    }
-    format!(
-        "no complete demonstration in {} episodes: {}",
-        q.episodes_found,
-        if why.is_empty() {
-            "every episode was incomplete".into()
-        } else {
-            why.join("; ")
-        }
-    )
 }
 
 /// The timing line: what the poses were resampled with, and where it came from.

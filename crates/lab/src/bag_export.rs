@@ -20,10 +20,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde::Serialize;
-use swarm_bags::{Bag, Demonstration, PoseSource, QualityReport, ingest};
+use swarm_bags::Bag;
+use swarm_ingest::{Demonstration, PoseSource, QualityReport, ingest};
 use swarm_sim::Scenario;
 
-use crate::bags_cmd::{ingest_options, no_robots};
+use swarm_ingest::load::{ingest_options, no_robots};
 
 /// What `swarmtwin bag export` writes.
 #[derive(Debug, Clone)]
@@ -64,7 +65,7 @@ impl Format {
 struct Document<'a> {
     bag: String,
     scenario: &'a str,
-    timing: &'a swarm_bags::RecordingTiming,
+    timing: &'a swarm_ingest::RecordingTiming,
     robots: &'a [String],
     quality: &'a QualityReport,
     demonstrations: Vec<DemoJson<'a>>,
@@ -155,13 +156,13 @@ pub fn export(args: &ExportSettings) -> anyhow::Result<()> {
     let (demos, quality) = ingest(&bag, &scenario, &options)
         .with_context(|| format!("ingesting {}", args.bag.display()))?;
     if quality.robots.is_empty() {
-        return Err(no_robots(&bag, &args.bag, &args.source));
+        return Err(no_robots(&bag, &args.bag, &args.source).into());
     }
     if demos.is_empty() {
         anyhow::bail!(
             "{}: {}; nothing written (see `swarmtwin bag check`)",
             args.bag.display(),
-            crate::bag_check::why_none(&quality)
+            swarm_ingest::load::why_none(&quality)
         );
     }
     let text = match format {

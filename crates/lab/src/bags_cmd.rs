@@ -1,17 +1,15 @@
-//! `swarmtwin bag info`, `bag recover` and `demos`, and loading demonstrations
-//! from bags for the other commands (`bag check` is in `bag_check`).
+//! `swarmtwin bag info`, `bag recover` and `demos` (`bag check` is in
+//! `bag_check`; loading demonstrations from bags is `swarm_ingest::load`).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde::Serialize;
-use swarm_bags::{
-    Bag, IngestOptions, PoolRecorder, PoseSource, QualityReport, RecordingTiming, WriterOptions,
-    ingest,
-};
+use swarm_bags::{Bag, WriterOptions};
+use swarm_ingest::PoolRecorder;
 use swarm_sim::Scenario;
 
-use crate::Controller;
+use swarm_models::Controller;
 
 /// What `swarmtwin bag info` reads.
 #[derive(Debug, Clone)]
@@ -119,23 +117,6 @@ pub fn info(args: &InfoSettings) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Ingestion options for robots from `source`, whose pattern must name the
-/// robot with exactly one `*`.
-pub fn ingest_options(source: &PoseSource) -> anyhow::Result<IngestOptions> {
-    let pattern = match source {
-        PoseSource::PoseTopics(p) | PoseSource::Tf(p) | PoseSource::Odometry(p) => p,
-    };
-    if pattern.matches('*').count() != 1 {
-        anyhow::bail!(
-            "robot pattern `{pattern}` needs exactly one `*` standing for the robot's name, e.g. /cf*/pose"
-        );
-    }
-    Ok(IngestOptions {
-        source: source.clone(),
-        ..IngestOptions::default()
-    })
-}
-
 /// `swarmtwin bag recover`.
 pub fn recover(args: &RecoverSettings) -> anyhow::Result<()> {
     let report = match &args.out {
@@ -158,190 +139,6 @@ pub fn recover(args: &RecoverSettings) -> anyhow::Result<()> {
             "{}: sound ({} files, {} messages); nothing to recover",
             report.bag, report.files, report.messages
         ),
-    }
-    Ok(())
-}
-
-pub(crate) fn no_robots(bag: &Bag, bag_path: &Path, source: &PoseSource) -> anyhow::Error {
-    anyhow::anyhow!(
-        "{}: no robot poses found (looked for {}); {}",
-        bag_path.display(),
-        match source {
-            PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
-            PoseSource::Tf(p) => format!("/tf child frames {p}"),
-            PoseSource::Odometry(p) => format!("Odometry topics {p}"),
-        },
-        pose_topics_hint(bag)
-    )
-}
-
-/// What a bag offers that could be robot poses, as a hint naming the flag to
-/// read it with.
-fn pose_topics_hint(bag: &Bag) -> String {
-    let topics = bag.summary().map(|s| s.topics).unwrap_or_default();
-    let of = |ty: &str| -> Vec<&str> {
-        topics
-            .iter()
-            .filter(|t| t.type_name == ty)
-            .map(|t| t.topic.as_str())
-            .collect()
-    };
-    let mut hints = Vec::new();
-    for (ty, flag) in [
-        ("geometry_msgs/msg/PoseStamped", "--topics"),
-        ("nav_msgs/msg/Odometry", "--odom"),
-    ] {
-        let names = of(ty);
-        if names.is_empty() {
-            continue;
-        }
-        let shown: Vec<&str> = names.iter().take(4).copied().collect();
-        let more = names.len().saturating_sub(shown.len());
-        let listed = if more > 0 {
-            format!("{} and {more} more", shown.join(", "))
-        } else {
-            shown.join(", ")
-        };
-        hints.push(match common_pattern(&names) {
-            Some(p) => format!("it has {ty} on {listed}: try {flag} '{p}'"),
-            None => format!("it has {ty} on {listed}: name them with {flag} PATTERN"),
-        });
-    }
-    if !of("tf2_msgs/msg/TFMessage").is_empty() {
-        hints.push("it has /tf: try --tf with the robots' child frames, e.g. --tf 'cf*'".into());
-    }
-    if hints.is_empty() {
-        "it holds no PoseStamped, Odometry or /tf topic (see `swarmtwin bag info`)".into()
-    } else {
-        hints.join("; ")
-    }
-}
-
-/// A pattern with one `*` that matches every name of `names` (two or more),
-/// the `*` standing for what differs, if what differs holds no `/`.
-fn common_pattern(names: &[&str]) -> Option<String> {
-    let (first, rest) = names.split_first()?;
-    if rest.is_empty() {
-        return None;
-    }
-    let shortest = names.iter().map(|n| n.len()).min()?;
-    let common = |a: &mut dyn Iterator<Item = (u8, u8)>| a.take_while(|(x, y)| x == y).count();
-    let prefix = rest
-        .iter()
-        .map(|s| common(&mut first.bytes().zip(s.bytes())))
-        .min()?;
-    let suffix = rest
-        .iter()
-        .map(|s| common(&mut first.bytes().rev().zip(s.bytes().rev())))
-        .min()?
-        .min(shortest.saturating_sub(prefix + 1));
-    let pattern = format!(
-        "{}*{}",
-        first.get(..prefix)?,
-        first.get(first.len() - suffix..)?
-    );
-    names
-        .iter()
-        .all(|n| swarm_bags::ingest::match_star(&pattern, n).is_some())
-        .then_some(pattern)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::common_pattern;
-
-    #[test]
-    fn a_pattern_names_what_differs() {
-        let p = |names: &[&str]| common_pattern(names);
-        assert_eq!(
-            p(&["/drone_a/pose", "/drone_b/pose"]).as_deref(),
-            Some("/drone_*/pose")
-        );
-        assert_eq!(
-            p(&["/cf1/pose", "/cf2/pose", "/cf10/pose"]).as_deref(),
-            Some("/cf*/pose")
-        );
-        assert_eq!(p(&["/a/x/pose", "/b/y/pose"]), None);
-        assert_eq!(p(&["/cf1/pose"]), None);
-    }
-}
-
-/// The demonstrations of bags and the timing each bag was read with.
-#[derive(Debug, Clone, Default)]
-pub struct Recordings {
-    /// Every demonstration's cells, `[demo][step][agent]`, the bags in order.
-    pub tracks: Vec<swarm_sim::Track>,
-    /// Per bag: its path and the control period, phase and episode length its
-    /// poses were resampled with (what a model card records).
-    pub timing: Vec<(String, RecordingTiming)>,
-}
-
-/// The demonstrations of `bags` for `scenario`, refusing a bag without robots,
-/// without a complete episode, recorded around other fixed entities, or whose
-/// episodes are not the scenario's length.
-pub fn load_recordings(
-    bags: &[PathBuf],
-    scenario: &Scenario,
-    source: &PoseSource,
-) -> anyhow::Result<Recordings> {
-    let options = ingest_options(source)?;
-    let mut out = Recordings::default();
-    for path in bags {
-        let bag = Bag::open(path)?;
-        let (found, quality) = ingest(&bag, scenario, &options)
-            .with_context(|| format!("ingesting {}", path.display()))?;
-        if quality.robots.is_empty() {
-            return Err(no_robots(&bag, path, source));
-        }
-        usable(path, scenario, &quality, found.len())?;
-        out.tracks.extend(found.into_iter().map(|d| d.cells));
-        out.timing
-            .push((path.display().to_string(), quality.timing));
-    }
-    Ok(out)
-}
-
-/// The demonstrations' cells of `bags` for `scenario` ([`load_recordings`]).
-pub fn load_demonstrations(
-    bags: &[PathBuf],
-    scenario: &Scenario,
-    source: &PoseSource,
-) -> anyhow::Result<Vec<swarm_sim::Track>> {
-    Ok(load_recordings(bags, scenario, source)?.tracks)
-}
-
-/// Refuses what ingestion found in `path` when it cannot serve as
-/// demonstrations of `scenario`, saying why and what to do.
-fn usable(
-    path: &Path,
-    scenario: &Scenario,
-    quality: &QualityReport,
-    found: usize,
-) -> anyhow::Result<()> {
-    if quality.entities_mismatch {
-        anyhow::bail!(
-            "{}: its /arena/entities are not the fixed cells of scenario `{}`; was it recorded in another scenario? (see `swarmtwin bag check`, or write a scenario for this swarm with `swarmtwin scenario from-bag`)",
-            path.display(),
-            scenario.name
-        );
-    }
-    if quality.timing.steps != scenario.episode.steps {
-        anyhow::bail!(
-            "{}: its episodes are {} control steps of {:.2} s long, scenario `{}` has {}; write a scenario for this swarm with `swarmtwin scenario from-bag {}`",
-            path.display(),
-            quality.timing.steps,
-            quality.timing.control_period_s,
-            scenario.name,
-            scenario.episode.steps,
-            path.display()
-        );
-    }
-    if found == 0 {
-        anyhow::bail!(
-            "{}: {}; see `swarmtwin bag check`",
-            path.display(),
-            crate::bag_check::why_none(quality)
-        );
     }
     Ok(())
 }
@@ -382,7 +179,7 @@ pub fn write_pool(
         ..WriterOptions::default()
     };
     let mut recorder =
-        PoolRecorder::create(out, scenario, options, swarm_bags::pool::POOL_START_NS)?;
+        PoolRecorder::create(out, scenario, options, swarm_ingest::pool::POOL_START_NS)?;
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -412,7 +209,7 @@ pub fn demos(args: &DemosSettings) -> anyhow::Result<()> {
     }
     let model = args.policy.model(&scenario)?;
     let inner = args.policy.policy(&scenario, model.as_ref())?;
-    let episodes = crate::sim::noisy_episodes(
+    let episodes = swarm_models::noisy_episodes(
         &scenario,
         inner,
         args.epsilon,
@@ -435,7 +232,7 @@ pub fn demos(args: &DemosSettings) -> anyhow::Result<()> {
         policy: args.policy.name(),
         episodes: episodes.len(),
         messages: info.message_count,
-        mean_return: swarm_sim::stats::mean(&crate::sim::episode_returns(&episodes)),
+        mean_return: swarm_sim::stats::mean(&swarm_models::episode_returns(&episodes)),
         files: info.relative_file_paths,
     };
     if args.json {

@@ -8,8 +8,6 @@
 //! expert, and the swarm it recorded is the reference it has. Both scales are
 //! reported where both exist ([`yardstick`]).
 
-pub mod yardstick;
-
 use serde::Serialize;
 use swarm_learn::distance::{FeatureReference, demonstration_rows};
 use swarm_learn::eval::NeuralPolicy;
@@ -19,12 +17,12 @@ use swarm_sim::{Episode, Init, Policy, RandomPolicy, Scenario, Track, run_episod
 
 use std::path::PathBuf;
 
-use swarm_bags::PoseSource;
+use swarm_ingest::PoseSource;
 
-use crate::model_io::load_model;
-use crate::sim::{ReturnStats, episode_returns as returns};
+use swarm_models::model_io::load_model;
+use swarm_models::{ReturnStats, episode_returns as returns};
 
-pub use yardstick::{
+pub use swarm_models::yardstick::{
     Normalized, Yardstick, demonstration_returns, fitting_expert, observed_on_starts,
     observed_over_all,
 };
@@ -127,7 +125,7 @@ fn bag_demos(args: &Settings, scenario: &Scenario) -> anyhow::Result<Option<Vec<
     let Some(bag) = &args.bag else {
         return Ok(None);
     };
-    Ok(Some(crate::bags_cmd::load_demonstrations(
+    Ok(Some(swarm_ingest::load_demonstrations(
         std::slice::from_ref(bag),
         scenario,
         &args.source,

@@ -1,28 +1,21 @@
-//! The swarmtwin offline lab: everything that runs without a ROS graph.
-//! Demonstration pools written as bags, expert training, evaluation,
-//! reconstruction (MA-GAIL, BC, PS-AIRL) with checkpoints, the paper's
-//! experiments and sweeps, figures and plots, model folders, the shipped experts,
-//! and the benchmarks of these pure parts.
+//! The swarmtwin offline lab: the commands that run without a ROS graph and
+//! around the runtime libraries. Demonstration pools written as bags, `bag
+//! check` and `bag export`, `scenario from-bag`, expert training, evaluation,
+//! the paper's experiments, sweeps and zoo, and the benchmarks of the pure
+//! parts. Reconstruction itself is `swarm_reconstruction`, controllers and
+//! model folders `swarm_models`, figures `swarm_figures`, ingestion
+//! `swarm_ingest`; the nodes link those, never this crate.
 //!
 //! Every command takes a typed settings struct (the command line maps its flags
 //! onto one) and either prints its report or returns it. Nothing here opens a DDS
-//! socket; the nodes under `nodes/` build on these functions.
+//! socket.
 
 pub mod bag_check;
 pub mod bag_export;
 pub mod bags_cmd;
 pub mod bench;
-pub mod controller;
 pub mod eval;
 pub mod experiment;
-pub mod figures;
-pub mod model_io;
-pub mod plot;
-mod progress;
-pub mod reconstruct;
 pub mod scenario_cmd;
-pub mod shipped;
 pub mod sim;
 pub mod train;
-
-pub use controller::Controller;

@@ -13,10 +13,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use swarm_bags::{Bag, InferredTiming, Lattice, PoseSource, Survey, survey};
+use swarm_bags::Bag;
+use swarm_ingest::{InferredTiming, Lattice, PoseSource, Survey, survey};
 use swarm_sim::{MotionConfig, Scenario};
 
-use crate::bags_cmd::ingest_options;
+use swarm_ingest::load::ingest_options;
 
 /// What `swarmtwin scenario from-bag` reads and writes.
 #[derive(Debug, Clone)]
@@ -280,7 +281,7 @@ pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<()> {
     let surveyed =
         survey(&bag, &args.source).with_context(|| format!("surveying {}", args.bag.display()))?;
     if surveyed.robots.is_empty() {
-        return Err(crate::bags_cmd::no_robots(&bag, &args.bag, &args.source));
+        return Err(swarm_ingest::load::no_robots(&bag, &args.bag, &args.source).into());
     }
     let name = args.name.clone().unwrap_or_else(|| name_of(&args.bag));
     let text = scenario_text(&args.bag, &surveyed, &name, args.grid)?;

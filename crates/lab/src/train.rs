@@ -13,9 +13,9 @@ use swarm_learn::{Mappo, MappoConfig};
 use swarm_sim::stats::mean;
 use swarm_sim::{N_ACTIONS, Scenario};
 
-use crate::model_io::{load_checkpoint, save_checkpoint, save_model};
-use crate::plot::{Series, line_chart};
-use crate::progress::bar;
+use swarm_figures::plot::{Series, line_chart};
+use swarm_models::model_io::{load_checkpoint, save_checkpoint, save_model};
+use swarm_reconstruction::progress::bar;
 
 /// What `swarmtwin train-expert` trains.
 #[derive(Debug, Clone)]
@@ -192,7 +192,7 @@ pub struct TrainReport {
 }
 
 fn load_config(path: Option<&Path>) -> anyhow::Result<MappoConfig> {
-    let config: MappoConfig = crate::model_io::load_toml(path)?;
+    let config: MappoConfig = swarm_models::model_io::load_toml(path)?;
     if let Some(path) = path {
         config
             .validate()
@@ -222,7 +222,7 @@ fn open_run(
             (mappo, parse_curve(&curve)?)
         }
         None => {
-            if out.join(crate::model_io::CHECKPOINT).exists() {
+            if out.join(swarm_models::model_io::CHECKPOINT).exists() {
                 bail!(
                     "{} already holds a training run; continue it with --resume {} or choose another --out",
                     out.display(),

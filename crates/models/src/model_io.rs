@@ -6,11 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use swarm_learn::magail::{MagailCheckpoint, MagailState};
 use swarm_learn::mappo::{Checkpoint, TrainerState};
 use swarm_learn::model::{ModelCard, PolicyModel};
-
-use crate::reconstruct::ResumeJob;
 
 /// The card's file name.
 pub const CARD: &str = "card.json";
@@ -177,7 +174,7 @@ fn merge(into: &mut toml::Table, over: toml::Table) {
 /// a mixed one: `fill` writes into `checkpoint.new`, which then replaces the old
 /// folder (moved aside to `checkpoint.old` for the instant between two renames;
 /// [`checkpoint_folder`] falls back to it).
-fn swap_in_checkpoint(
+pub fn swap_in_checkpoint(
     run: &Path,
     fill: impl FnOnce(&Path) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
@@ -198,7 +195,7 @@ fn swap_in_checkpoint(
 
 /// The checkpoint folder of `run`: `checkpoint`, or `checkpoint.old` when a
 /// crash fell between the two renames of a save.
-fn checkpoint_folder(run: &Path) -> PathBuf {
+pub fn checkpoint_folder(run: &Path) -> PathBuf {
     let dir = checkpoint_dir(run);
     let old = run.join(format!("{CHECKPOINT}.old"));
     if !dir.exists() && old.exists() {
@@ -208,7 +205,9 @@ fn checkpoint_folder(run: &Path) -> PathBuf {
     }
 }
 
-fn f32_bytes(rows: &[Vec<f32>]) -> Vec<u8> {
+/// Rows of floats as bytes: the row count, then each row's length and values
+/// (little-endian), as a learner-row file holds them.
+pub fn f32_bytes(rows: &[Vec<f32>]) -> Vec<u8> {
     let mut out = Vec::new();
     out.extend_from_slice(&(rows.len() as u64).to_le_bytes());
     for r in rows {
@@ -220,7 +219,8 @@ fn f32_bytes(rows: &[Vec<f32>]) -> Vec<u8> {
     out
 }
 
-fn f32_rows(bytes: &[u8], what: &Path) -> anyhow::Result<Vec<Vec<f32>>> {
+/// The rows of [`f32_bytes`]; an error naming `what` for a truncated file.
+pub fn f32_rows(bytes: &[u8], what: &Path) -> anyhow::Result<Vec<Vec<f32>>> {
     let bad = || anyhow::anyhow!("{}: truncated or not a learner-row file", what.display());
     let mut at = 0usize;
     let word = |at: &mut usize| -> anyhow::Result<u64> {
@@ -249,125 +249,4 @@ fn f32_rows(bytes: &[u8], what: &Path) -> anyhow::Result<Vec<Vec<f32>>> {
         at = end;
     }
     Ok(rows)
-}
-
-/// Saves an MA-GAIL checkpoint under `run/checkpoint/`, with the training curve
-/// so far and `job` (what the run was asked to do, for `--resume`).
-pub fn save_magail_checkpoint(
-    run: &Path,
-    checkpoint: &MagailCheckpoint,
-    curve_csv: &str,
-    job: &ResumeJob,
-) -> anyhow::Result<()> {
-    swap_in_checkpoint(run, |dir| {
-        let g = &checkpoint.generator;
-        write_atomic(&dir.join("actor.bpk"), &g.actor)?;
-        write_atomic(&dir.join("critic.bpk"), &g.critic)?;
-        write_atomic(&dir.join("actor_optim.bin"), &g.actor_optim)?;
-        write_atomic(&dir.join("critic_optim.bin"), &g.critic_optim)?;
-        write_atomic(
-            &dir.join("state.json"),
-            serde_json::to_string_pretty(&g.state)?.as_bytes(),
-        )?;
-        for (k, (net, optim)) in checkpoint
-            .discriminators
-            .iter()
-            .zip(&checkpoint.disc_optims)
-            .enumerate()
-        {
-            write_atomic(&dir.join(format!("disc_block_{k}.bpk")), net)?;
-            write_atomic(&dir.join(format!("disc_block_optim_{k}.bin")), optim)?;
-        }
-        write_atomic(&dir.join("learner.bin"), &f32_bytes(&checkpoint.learner))?;
-        if let Some(best) = &checkpoint.best_record {
-            write_atomic(&dir.join("best.bpk"), best)?;
-        }
-        write_atomic(&dir.join("curve.csv"), curve_csv.as_bytes())?;
-        write_atomic(
-            &dir.join("job.json"),
-            serde_json::to_string_pretty(job)?.as_bytes(),
-        )?;
-        write_atomic(
-            &dir.join("magail.json"),
-            serde_json::to_string_pretty(&checkpoint.state)?.as_bytes(),
-        )
-    })
-}
-
-/// Reads an MA-GAIL checkpoint, its curve and its job.
-pub fn load_magail_checkpoint(run: &Path) -> anyhow::Result<(MagailCheckpoint, String, ResumeJob)> {
-    let dir = checkpoint_folder(run);
-    let read = |name: &str| {
-        let path = dir.join(name);
-        std::fs::read(&path).with_context(|| {
-            format!(
-                "reading {} (--resume needs a run folder written by `reconstruct --algo ma-gail`)",
-                path.display()
-            )
-        })
-    };
-    let json = |name: &str| -> anyhow::Result<serde_json::Value> {
-        serde_json::from_slice(&read(name)?)
-            .with_context(|| format!("{}: not JSON", dir.join(name).display()))
-    };
-    let state: MagailState = serde_json::from_value(json("magail.json")?).with_context(|| {
-        format!(
-            "{}: not an MA-GAIL checkpoint",
-            dir.join("magail.json").display()
-        )
-    })?;
-    let gstate: TrainerState = serde_json::from_value(json("state.json")?).with_context(|| {
-        format!(
-            "{}: not a generator state",
-            dir.join("state.json").display()
-        )
-    })?;
-    if dir.join("disc_0.bpk").exists() {
-        anyhow::bail!(
-            "{}: this checkpoint keeps one file per discriminator, as swarmtwin did before its \
-             discriminators became one grouped network; it cannot be resumed by this version: \
-             start the run again without --resume",
-            dir.display()
-        );
-    }
-    let blocks = (0..)
-        .take_while(|k| dir.join(format!("disc_block_{k}.bpk")).exists())
-        .count();
-    let mut discriminators = Vec::with_capacity(blocks);
-    let mut disc_optims = Vec::with_capacity(blocks);
-    for k in 0..blocks {
-        discriminators.push(read(&format!("disc_block_{k}.bpk"))?);
-        disc_optims.push(read(&format!("disc_block_optim_{k}.bin"))?);
-    }
-    let learner = f32_rows(&read("learner.bin")?, &dir.join("learner.bin"))?;
-    let best_record = if state.best.is_some() {
-        Some(read("best.bpk")?)
-    } else {
-        None
-    };
-    let curve = String::from_utf8(read("curve.csv")?).context("curve.csv is not text")?;
-    let job: ResumeJob = serde_json::from_value(json("job.json")?).with_context(|| {
-        format!(
-            "{}: not the job of a reconstruction",
-            dir.join("job.json").display()
-        )
-    })?;
-    Ok((
-        MagailCheckpoint {
-            generator: Checkpoint {
-                actor: read("actor.bpk")?,
-                critic: read("critic.bpk")?,
-                actor_optim: read("actor_optim.bin")?,
-                critic_optim: read("critic_optim.bin")?,
-                state: gstate,
-            },
-            discriminators,
-            disc_optims,
-            learner,
-            best_record,
-            state,
-        },
-        curve,
-        job,
-    ))
 }

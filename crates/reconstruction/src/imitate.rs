@@ -94,7 +94,7 @@ fn save_checkpoint(
     };
     let mut job = c.job.clone();
     job.wall_s = wall_s();
-    crate::model_io::save_magail_checkpoint(c.run, &ckpt, csv, &job)?;
+    crate::checkpoint::save_magail_checkpoint(c.run, &ckpt, csv, &job)?;
     Ok(true)
 }
 

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use swarm_bags::PoseSource;
+use swarm_ingest::PoseSource;
 use swarm_learn::bc::BcConfig;
 use swarm_learn::magail::Magail;
 use swarm_msgs::topics::POSE_PATTERN;
@@ -18,7 +18,7 @@ use super::trained::{CardInfo, card_data, demos_digest, save_trained};
 use super::{
     InterruptHandler, ReconstructReport, Settings, ingest_demos, report, source_card, with_memory,
 };
-use crate::model_io::CARD;
+use swarm_models::model_io::CARD;
 
 /// What a checkpointing run was asked to do, saved as `job.json` beside the
 /// checkpoint so that `--resume` can ingest the same demonstrations again.
@@ -88,7 +88,7 @@ pub(super) fn resume(run: &Path, args: &Settings) -> anyhow::Result<ReconstructR
             run.display()
         );
     }
-    let (checkpoint, curve, job) = crate::model_io::load_magail_checkpoint(run)?;
+    let (checkpoint, curve, job) = crate::checkpoint::load_magail_checkpoint(run)?;
     let scenario = with_memory(Scenario::resolve(&job.scenario)?, &job.memory);
     let mut reporter = Reporter::new(
         false,

@@ -1,16 +1,20 @@
 //! `swarmtwin reconstruct`: bags in, a reconstructed policy out (MA-GAIL, or the
 //! paper's baselines BC and PS-AIRL).
 //!
-//! This module holds the command's settings and report and the fresh run;
+//! The reconstruction node (`swarm_reconstruct`) and the command line run it
+//! alike. This crate root holds the settings and report and the fresh run;
 //! `recipe` says what trains, `trained` dispatches it and writes the model
 //! folder, `imitate` is the adversarial learners' loop with its `curve`,
 //! `clone` is BC, `job` holds checkpoints and `--resume`, and `status` the
-//! [`Progress`] a watching caller (the ROS node) receives.
+//! [`Progress`] a watching caller (the ROS node) receives; `checkpoint` writes
+//! and reads MA-GAIL's checkpoint folder, and [`progress`] draws the bars.
 
+mod checkpoint;
 mod clone;
 mod curve;
 mod imitate;
 mod job;
+pub mod progress;
 mod recipe;
 mod status;
 mod trained;
@@ -22,11 +26,11 @@ use std::sync::mpsc::Sender;
 
 use anyhow::{Context, bail};
 use serde::Serialize;
-use swarm_bags::PoseSource;
+use swarm_ingest::PoseSource;
 use swarm_sim::{MemoryCue, Scenario};
 
-use crate::bags_cmd::{Recordings, load_recordings};
-use crate::model_io::CARD;
+use swarm_ingest::{Recordings, load_recordings};
+use swarm_models::model_io::CARD;
 
 pub use job::{Checkpointing, ResumeJob};
 pub use recipe::{Algo, DEFAULT_EPISODES, Preset, Recipe};
@@ -130,7 +134,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
             out.display()
         );
     }
-    if out.join(crate::model_io::CHECKPOINT).exists() {
+    if out.join(swarm_models::model_io::CHECKPOINT).exists() {
         bail!(
             "{} holds an unfinished run; continue it with `reconstruct --resume {}` or choose another --out",
             out.display(),
@@ -216,8 +220,8 @@ fn ingest_demos(
 ) -> anyhow::Result<Recordings> {
     let mut recordings = load_recordings(bags, scenario, source)?;
     if recordings.tracks.len() < count {
-        eprintln!(
-            "reconstruct: the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos, 400 unless given); using all of them",
+        log::info!(
+            "the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos, 400 unless given); using all of them",
             recordings.tracks.len(),
         );
     }
@@ -228,7 +232,7 @@ fn ingest_demos(
 /// The card's account of the data: the bags, and per bag the control period,
 /// phase and episode length its poses were resampled with (and what was
 /// inferred from them).
-pub(super) fn source_card(recordings: &Recordings) -> serde_json::Value {
+pub(crate) fn source_card(recordings: &Recordings) -> serde_json::Value {
     serde_json::json!({
         "bags": recordings.timing.iter().map(|(bag, _)| bag).collect::<Vec<_>>(),
         "timing": recordings.timing.iter().map(|(_, t)| t).collect::<Vec<_>>(),

@@ -4,7 +4,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// A bar of `len` `unit`s labelled `prefix`, showing elapsed time, rate and a
 /// message; hidden when `quiet`.
-pub(crate) fn bar(len: u64, prefix: String, unit: &str, quiet: bool) -> ProgressBar {
+pub fn bar(len: u64, prefix: String, unit: &str, quiet: bool) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
     }

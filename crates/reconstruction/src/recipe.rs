@@ -78,18 +78,18 @@ impl Recipe {
         let (mut imitation, bc) = match algo {
             Algo::Bc => (
                 base,
-                crate::model_io::load_toml_over(BcConfig::default(), config)?,
+                swarm_models::model_io::load_toml_over(BcConfig::default(), config)?,
             ),
             _ => (
-                crate::model_io::load_toml_over(base, config)?,
+                swarm_models::model_io::load_toml_over(base, config)?,
                 BcConfig::default(),
             ),
         };
         imitation.episodes = episodes;
         if algo == Algo::Bc && (episodes != DEFAULT_EPISODES || preset != Preset::Swarmtwin) {
             // BC never flies while it learns: say so rather than ignore the flags.
-            eprintln!(
-                "reconstruct: note: --algo bc learns from the demonstrations alone; --episodes and --preset apply to ma-gail and ps-airl and are ignored (BC's own settings come from --config)"
+            log::info!(
+                "--algo bc learns from the demonstrations alone; --episodes and --preset apply to ma-gail and ps-airl and are ignored (BC's own settings come from --config)"
             );
         }
         let checked = match algo {

@@ -17,8 +17,8 @@ use super::imitate::imitate;
 use super::job::Checkpointing;
 use super::recipe::{Algo, Recipe};
 use super::status::{Phase, Reporter};
-use crate::model_io::save_model;
-use crate::plot::Series;
+use swarm_figures::plot::Series;
+use swarm_models::model_io::save_model;
 
 /// A training curve's plot: axis labels and labelled series.
 #[derive(Debug, Clone)]
@@ -181,7 +181,7 @@ pub fn save_trained(out: &Path, scenario: &Scenario, trained: &Trained) -> anyho
     if !lower.is_empty() {
         panels.push(("accuracy / distance", &lower));
     }
-    crate::plot::line_charts(
+    swarm_figures::plot::line_charts(
         &out.join("training_curve.png"),
         &format!("{}, {}", trained.card.algorithm, scenario.name),
         x,

@@ -6,6 +6,7 @@ pub mod args;
 pub mod bench;
 pub mod demo;
 mod interrupt;
+pub mod logging;
 mod settings;
 
 use std::process::ExitCode;
@@ -17,8 +18,9 @@ pub const EXIT_ERROR: u8 = 1;
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    use swarm_lab::{bag_check, bag_export, bags_cmd, eval, experiment, reconstruct};
+    use swarm_lab::{bag_check, bag_export, bags_cmd, eval, experiment};
     use swarm_lab::{scenario_cmd, sim, train};
+    use swarm_reconstruction as reconstruct;
     match cli.command {
         Command::Sim(args) => sim::run(&args.into()),
         Command::Bench(args) => bench::run(&args),

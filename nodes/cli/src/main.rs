@@ -11,6 +11,7 @@ fn main() -> ExitCode {
     #[cfg(unix)]
     recorder_allocator();
     quiet_on_closed_pipe();
+    swarmtwin::logging::init();
     match swarmtwin::parse(std::env::args_os()) {
         Ok(cli) => swarmtwin::exit_code(swarmtwin::run(cli)),
         Err(code) => code,

@@ -1,12 +1,11 @@
 //! The command line's flags as the typed settings of the libraries that run the
 //! commands. Nothing here decides anything: each field maps one to one.
 
-use swarm_bags::PoseSource;
-use swarm_lab::reconstruct::{Algo as LabAlgo, Preset as LabPreset};
-use swarm_lab::{
-    Controller, bag_check, bag_export, bags_cmd, eval, experiment, reconstruct, scenario_cmd, sim,
-    train,
-};
+use swarm_ingest::PoseSource;
+use swarm_lab::{bag_check, bag_export, bags_cmd, eval, experiment, scenario_cmd, sim, train};
+use swarm_models::Controller;
+use swarm_reconstruction as reconstruct;
+use swarm_reconstruction::{Algo as LabAlgo, Preset as LabPreset};
 
 use crate::args::{
     Algo, BagCheckArgs, BagExportArgs, BagInfoArgs, BagRecoverArgs, DemosArgs, EvalArgs,

@@ -103,11 +103,6 @@ pub(crate) fn finite(p: &Pose) -> bool {
     .all(|v| v.is_finite())
 }
 
-/// A warning on stderr.
-pub(crate) fn tracing_warn(line: &str) {
-    eprintln!("observe: warning: {line}");
-}
-
 /// One recorded topic: its counters and what admission remembers between samples.
 pub(crate) struct TopicState {
     pub(crate) report: TopicReport,
@@ -197,10 +192,11 @@ impl TopicState {
             Sample::Undecodable(e) => {
                 self.report.undecodable += 1;
                 if self.report.undecodable <= 3 {
-                    tracing_warn(&format!(
+                    log::warn!(
                         "{}: a sample did not decode as {} ({e}); not recorded",
-                        self.report.topic, self.report.type_name
-                    ));
+                        self.report.topic,
+                        self.report.type_name
+                    );
                 }
                 return None;
             }
@@ -232,10 +228,10 @@ impl TopicState {
         self.report.rejected_non_finite += 1;
         let n = self.report.rejected_non_finite;
         if n <= 3 || n.is_power_of_two() {
-            tracing_warn(&format!(
+            log::warn!(
                 "{}: rejected {what} ({n} so far); it is not recorded",
                 self.report.topic
-            ));
+            );
         }
         None
     }
@@ -256,7 +252,7 @@ impl TopicState {
             String::new()
         };
         format!(
-            "observe {:>6.1} s: {} {} msgs, {rate:.1}/s, {} gaps, {} rejected{silence}",
+            "{:>6.1} s: {} {} msgs, {rate:.1}/s, {} gaps, {} rejected{silence}",
             elapsed.as_secs_f64(),
             self.report.topic,
             self.report.messages,

@@ -129,15 +129,15 @@ fn open_bag(args: &Settings) -> anyhow::Result<(BagWriter, bool)> {
         let (writer, recovered) = BagWriter::resume(&args.out, options)
             .with_context(|| format!("continuing the bag at {}", args.out.display()))?;
         if recovered.rewritten {
-            eprintln!(
-                "observe: {} was left unfinished: recovered {} messages (originals kept in {})",
+            log::info!(
+                "{} was left unfinished: recovered {} messages (originals kept in {})",
                 args.out.display(),
                 recovered.messages,
                 recovered.originals_kept_in.as_deref().unwrap_or("?")
             );
         }
-        eprintln!(
-            "observe: continuing the bag at {} in a new file ({} messages already there)",
+        log::info!(
+            "continuing the bag at {} in a new file ({} messages already there)",
             args.out.display(),
             recovered.messages
         );

@@ -26,7 +26,7 @@ use tokio::sync::mpsc;
 use swarm_ros as ros;
 
 use crate::Settings;
-use crate::admission::{Kind, Received, Sample, TopicState, tracing_warn};
+use crate::admission::{Kind, Received, Sample, TopicState};
 use crate::patterns::glob_match;
 use crate::qos::{Offer, bag_qos, subscription_qos};
 use crate::report::{ObserveReport, TopicReport};
@@ -131,14 +131,14 @@ impl Observer {
                 continue;
             }
             let Some(kind) = Kind::of_dds(&dds_type) else {
-                tracing_warn(&format!(
+                log::warn!(
                     "{topic} matches but its type `{dds_type}` is not one the observer records (PoseStamped, PoseArray, UInt32, TFMessage, Odometry, DiagnosticArray, MarkerArray); skipped"
-                ));
+                );
                 self.ignored.insert(topic);
                 continue;
             };
             if let Err(e) = self.subscribe(&topic, kind, &offered) {
-                tracing_warn(&format!("{topic}: {e:#}; skipped"));
+                log::warn!("{topic}: {e:#}; skipped");
                 self.ignored.insert(topic);
             }
         }
@@ -150,9 +150,9 @@ impl Observer {
         let state = &mut self.topics[k].state;
         if offered.len() > state.report.publishers {
             if state.report.reliability == "reliable" && offered.iter().any(|o| !o.0) {
-                tracing_warn(&format!(
+                log::warn!(
                     "{topic}: a best-effort publisher joined a topic recorded as reliable; its samples are not heard"
-                ));
+                );
             }
             state.report.publishers = offered.len();
         }
@@ -167,8 +167,8 @@ impl Observer {
         let qos_list = bag_qos(offered);
         let id = self.listen_to(topic, kind, &qos, index, qos_list)?;
         let reliability = if reliable { "reliable" } else { "best_effort" };
-        eprintln!(
-            "observe: recording {topic} ({}, {reliability}{}, {} publisher{})",
+        log::info!(
+            "recording {topic} ({}, {reliability}{}, {} publisher{})",
             kind.ros_type(),
             if transient { ", transient local" } else { "" },
             offered.len(),
@@ -260,15 +260,15 @@ impl Observer {
     fn status(&mut self, elapsed: Duration, every: Duration) {
         let now = ros::now_ns();
         if self.topics.is_empty() {
-            eprintln!(
-                "observe {:>6.1} s: no topic matches {} yet ({} topics seen)",
+            log::info!(
+                "{:>6.1} s: no topic matches {} yet ({} topics seen)",
                 elapsed.as_secs_f64(),
                 self.patterns.join(", "),
                 self.seen.len()
             );
         }
         for t in &mut self.topics {
-            eprintln!("{}", t.state.status_line(elapsed, every, now));
+            log::info!("{}", t.state.status_line(elapsed, every, now));
         }
     }
 

@@ -5,11 +5,11 @@
 
 use std::path::Path;
 
-use swarm_lab::reconstruct::{Phase, Progress};
 use swarm_msgs::builtin_interfaces::Time;
 use swarm_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use swarm_msgs::std_msgs::{Header, StringMsg};
 use swarm_msgs::topics::RECONSTRUCT_NODE;
+use swarm_reconstruction::{Phase, Progress};
 
 /// The status's name: `swarmtwin_reconstruct: <scenario> (<algo>)`.
 pub fn status_name(scenario: &str, algo: &str) -> String {

@@ -20,17 +20,17 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use ros2_client::Publisher;
-use swarm_lab::reconstruct;
 use swarm_msgs::diagnostic_msgs::DiagnosticArray;
 use swarm_msgs::std_msgs::StringMsg;
 use swarm_msgs::topics::{RECONSTRUCT_MODEL_TOPIC, RECONSTRUCT_NODE, RECONSTRUCT_STATUS_TOPIC};
+use swarm_reconstruction as reconstruct;
 use swarm_ros as ros;
 use tokio::sync::mpsc;
 
 mod core;
 
 pub use crate::core::{failure, model_message, status, status_name, summary};
-pub use swarm_lab::reconstruct::{Phase, Progress};
+pub use swarm_reconstruction::{Phase, Progress};
 
 /// What `swarmtwin reconstruct --node` runs.
 #[derive(Debug, Clone)]
@@ -80,7 +80,7 @@ struct Topics {
 impl Topics {
     fn status(&self, msg: DiagnosticArray) {
         if let Err(e) = self.status.publish(msg) {
-            eprintln!("reconstruct: warning: publishing on {RECONSTRUCT_STATUS_TOPIC}: {e:?}");
+            log::warn!("publishing on {RECONSTRUCT_STATUS_TOPIC}: {e:?}");
         }
     }
 }
@@ -92,8 +92,8 @@ async fn serve(args: &Settings) -> anyhow::Result<()> {
         status: ros::publisher(&mut node, RECONSTRUCT_STATUS_TOPIC, &ros::reliable(10))?,
         model: ros::publisher(&mut node, RECONSTRUCT_MODEL_TOPIC, &ros::latched())?,
     };
-    eprintln!(
-        "reconstruct: node {RECONSTRUCT_NODE}: progress on {RECONSTRUCT_STATUS_TOPIC}, the model folder on {RECONSTRUCT_MODEL_TOPIC} (latched)"
+    log::info!(
+        "node {RECONSTRUCT_NODE}: progress on {RECONSTRUCT_STATUS_TOPIC}, the model folder on {RECONSTRUCT_MODEL_TOPIC} (latched)"
     );
     let (tx, mut events) = mpsc::unbounded_channel();
     start_training(args, tx.clone())?;
@@ -192,8 +192,8 @@ async fn signals(tx: mpsc::UnboundedSender<Event>) {
 fn interrupted() -> anyhow::Result<()> {
     match CHECKPOINT_FLAG.get() {
         Some(flag) if !flag.swap(true, Ordering::SeqCst) => {
-            eprintln!(
-                "reconstruct: interrupted; saving a checkpoint after this iteration (interrupt again to stop at once, losing what the last checkpoint does not hold)"
+            log::info!(
+                "interrupted; saving a checkpoint after this iteration (interrupt again to stop at once, losing what the last checkpoint does not hold)"
             );
             Ok(())
         }
@@ -223,8 +223,8 @@ async fn linger(
         Some(s) => format!("for {s} s"),
         None => "until ctrl-c or SIGTERM".into(),
     };
-    eprintln!(
-        "reconstruct: {model} announced on {RECONSTRUCT_MODEL_TOPIC}; staying up {until} for late subscribers"
+    log::info!(
+        "{model} announced on {RECONSTRUCT_MODEL_TOPIC}; staying up {until} for late subscribers"
     );
     let signal = async {
         let mut again =

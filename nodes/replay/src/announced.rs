@@ -24,7 +24,7 @@ pub(crate) fn wait_for_model(topic: &str, quiet: bool) -> anyhow::Result<PathBuf
         let sub = ros::subscription::<StringMsg>(&mut node, topic, &ros::latched())
             .with_context(|| format!("listening for the model on {topic}"))?;
         if !quiet {
-            eprintln!("replay: waiting for a model folder on {topic}");
+            log::info!("waiting for a model folder on {topic}");
         }
         let stream = sub.async_stream();
         futures::pin_mut!(stream);
@@ -41,11 +41,11 @@ pub(crate) fn wait_for_model(topic: &str, quiet: bool) -> anyhow::Result<PathBuf
                 ),
                 item = stream.next() => match item {
                     Some(Ok((msg, _))) => return announced_folder(topic, &msg.data),
-                    Some(Err(e)) => eprintln!("replay: an undecodable message on {topic}: {e:?}"),
+                    Some(Err(e)) => log::warn!("an undecodable message on {topic}: {e:?}"),
                     None => anyhow::bail!("the subscription to {topic} ended before a model was announced"),
                 },
                 _ = remind.tick() => if !quiet {
-                    eprintln!("replay: still waiting for a model folder on {topic}");
+                    log::info!("still waiting for a model folder on {topic}");
                 },
             }
         }
@@ -56,15 +56,15 @@ pub(crate) fn wait_for_model(topic: &str, quiet: bool) -> anyhow::Result<PathBuf
 /// model card.
 fn announced_folder(topic: &str, text: &str) -> anyhow::Result<PathBuf> {
     let folder = PathBuf::from(text.trim());
-    let card = folder.join(swarm_lab::model_io::CARD);
+    let card = folder.join(swarm_models::model_io::CARD);
     if !card.is_file() {
         anyhow::bail!(
             "{topic} announced `{text}`, which holds no model ({} is missing); is the announcing node on this machine?",
             card.display()
         );
     }
-    eprintln!(
-        "replay: flying the model announced on {topic}: {}",
+    log::info!(
+        "flying the model announced on {topic}: {}",
         folder.display()
     );
     Ok(folder)
@@ -80,7 +80,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let err = announced_folder("/reconstruct/model", dir.to_str().unwrap()).unwrap_err();
         assert!(err.to_string().contains("holds no model"), "{err}");
-        std::fs::write(dir.join(swarm_lab::model_io::CARD), "{}").unwrap();
+        std::fs::write(dir.join(swarm_models::model_io::CARD), "{}").unwrap();
         let text = format!("{}\n", dir.display());
         assert_eq!(announced_folder("/reconstruct/model", &text).unwrap(), dir);
         std::fs::remove_dir_all(&dir).unwrap();

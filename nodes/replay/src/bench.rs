@@ -375,7 +375,7 @@ pub fn bench_replay(ticks: usize) -> anyhow::Result<ReplayBench> {
         replay_tick_p99_ms_n3_swarm_goals: p99(3, "swarm"),
         replay_tick_p99_ms_n100_swarm_goals: p99(100, "swarm"),
         replay: figures,
-        replay_peak_rss_mib: swarm_lab::bench::own_peak_rss_mib(),
+        replay_peak_rss_mib: swarm_proc::peak_rss_mib("self").unwrap_or(0.0),
         replay_setting: "the twin's cells in, the planner's policy and move resolution, goals guarded, then published (every DDS write returned) over loopback DDS to a second participant, reliable: one PoseArray (goals swarm, replay's default) or one PoseStamped per drone (replay --goals per-drone); timed once every goal topic has delivered; a perfect twin, an untrained actor of the default shape, a tick every 2 ms",
     })
 }

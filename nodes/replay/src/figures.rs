@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use swarm_lab::figures::{HeatMap, TracePanel, heat_maps, traces};
-use swarm_lab::plot::{Series, line_charts};
+use swarm_figures::charts::{HeatMap, TracePanel, heat_maps, traces};
+use swarm_figures::plot::{Series, line_charts};
 use swarm_sim::tracks::{Track, visit_counts};
 use swarm_sim::{Cell, MotionWorld, Scenario};
 
@@ -19,7 +19,7 @@ pub(crate) fn figures(
     report: &ReplayReport,
     flown: &Flown,
 ) -> anyhow::Result<()> {
-    let marks = swarm_lab::figures::marks(scenario);
+    let marks = swarm_figures::charts::marks(scenario);
     traces_figure(out, scenario, report, flown, &marks)?;
     coverage_figure(out, scenario, report, flown, marks)?;
     metrics_figure(out, scenario, report)

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use nalgebra::Vector3;
 use swarm_learn::model::PolicyModel;
+use swarm_msgs::topics::{MARKERS_TOPIC, METRICS_TOPIC};
 use swarm_ros as ros;
 use swarm_sim::tracks::{Track, track_return};
 use swarm_sim::{Cell, GridMap, MotionWorld, Scenario};
@@ -33,11 +34,8 @@ pub(crate) fn targets(args: &Settings, scenario: &Scenario) -> anyhow::Result<Ve
     let Some(bag) = &args.bag else {
         return Ok(Vec::new());
     };
-    let demos = swarm_lab::bags_cmd::load_demonstrations(
-        std::slice::from_ref(bag),
-        scenario,
-        &args.source,
-    )?;
+    let demos =
+        swarm_ingest::load_demonstrations(std::slice::from_ref(bag), scenario, &args.source)?;
     Ok(demos
         .into_iter()
         .take(args.episodes as usize)
@@ -198,15 +196,15 @@ impl Flight<'_> {
                 .filter(|&i| twin_start[i] != stands[i])
                 .map(swarm_msgs::topics::drone_name)
                 .collect();
-            eprintln!(
-                "replay: warning: episode {k}: {} {} a cell with another drone short of the start; the plan starts from the nearest free cells",
+            log::warn!(
+                "episode {k}: {} {} a cell with another drone short of the start; the plan starts from the nearest free cells",
                 moved.join(", "),
                 if moved.len() == 1 { "shares" } else { "share" }
             );
         }
         if twin_start != start && !self.args.live {
-            eprintln!(
-                "replay: warning: episode {k}: the twin did not reach the start cells in {:.0} s; it starts from where it is",
+            log::warn!(
+                "episode {k}: the twin did not reach the start cells in {:.0} s; it starts from where it is",
                 limit.as_secs_f64()
             );
         }
@@ -293,8 +291,8 @@ impl<'a> Episode<'a> {
     ) -> anyhow::Result<()> {
         while !link.stopped() {
             if self.replaced > 0 {
-                eprintln!(
-                    "replay: warning: {} goal(s) were not one cell from their drone; held instead",
+                log::warn!(
+                    "{} goal(s) were not one cell from their drone; held instead",
                     self.replaced
                 );
             }
@@ -303,13 +301,25 @@ impl<'a> Episode<'a> {
             let (more, twin_now) = self.tick(flight, link, flown)?;
             self.record(flight, link, comparison, twin_now)?;
             let m = self.measure(flight.scenario, comparison, flown)?;
-            let _ = link.metrics.publish(metrics_message(&m, self.off_plan));
-            let _ = link.markers.publish(markers_message(
+            let metrics = link.metrics.publish(metrics_message(&m, self.off_plan));
+            let markers = link.markers.publish(markers_message(
                 flight.scenario,
                 &flight.world,
                 &self.positions,
                 &self.observed_positions,
             ));
+            let failures = [
+                (METRICS_TOPIC, metrics.err().map(|e| format!("{e:?}"))),
+                (MARKERS_TOPIC, markers.err().map(|e| format!("{e:?}"))),
+            ];
+            for (topic, error) in failures {
+                if let Some(e) = error {
+                    flown.unsent += 1;
+                    if flown.unsent <= 3 {
+                        log::warn!("step {}: {topic} was not sent ({e})", self.step);
+                    }
+                }
+            }
             flown.metrics.push(m);
             if !more {
                 break;
@@ -398,8 +408,8 @@ impl<'a> Episode<'a> {
             track_return(scenario, &self.observed_track)?,
         );
         if !flight.args.quiet {
-            eprintln!(
-                "replay: episode {} of {episodes}: twin return {twin_return:.2}, observed {observed_return:.2}, {} off-plan steps",
+            log::info!(
+                "episode {} of {episodes}: twin return {twin_return:.2}, observed {observed_return:.2}, {} off-plan steps",
                 self.k + 1,
                 self.off_plan,
             );

@@ -18,8 +18,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
-use swarm_lab::model_io::load_model;
 use swarm_learn::model::PolicyModel;
+use swarm_models::model_io::load_model;
 use swarm_msgs::topics::namespace;
 use swarm_ros as ros;
 use swarm_sim::Scenario;
@@ -81,7 +81,7 @@ pub struct Settings {
     /// Fly side by side with the live swarm instead.
     pub live: bool,
     /// Where the bag's robot poses come from.
-    pub source: swarm_bags::PoseSource,
+    pub source: swarm_ingest::PoseSource,
     /// The scenario (default: the one the model's card names).
     pub scenario: Option<String>,
     /// Namespace of the twin's topics.
@@ -156,7 +156,7 @@ fn model_and_scenario(args: &Settings) -> anyhow::Result<(PolicyModel, Scenario)
 /// `summary.md`.
 fn replay(args: &Settings) -> anyhow::Result<ReplayReport> {
     let default_source =
-        swarm_bags::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
+        swarm_ingest::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
     if args.live && args.source != default_source {
         anyhow::bail!(
             "--live follows the swarm on {}; --topics, --tf and --odom name the robots of a --bag",

@@ -143,7 +143,7 @@ pub fn safe_goals(map: &GridMap, from: &[Cell], to: &[Cell]) -> (Vec<Cell>, usiz
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarm_lab::shipped;
+    use swarm_models::shipped;
 
     /// Over many steps, with the twin sometimes not arriving, every goal the
     /// planner makes is on the grid, one cell at most from its drone, and inside

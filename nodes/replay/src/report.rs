@@ -8,8 +8,8 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use swarm_lab::eval::{Normalized, Yardstick, fitting_expert};
 use swarm_learn::eval::evaluate_model;
+use swarm_models::yardstick::{Normalized, Yardstick, fitting_expert};
 use swarm_sim::stats::{mean, percentile};
 use swarm_sim::tracks::{Track, coverage, overlap};
 use swarm_sim::{Cell, Init, RandomPolicy, Scenario, run_episodes};
@@ -113,6 +113,10 @@ pub struct ReplayReport {
     /// Goals published (one per drone and tick, heartbeats included; with
     /// `--goals swarm` an array carries one per drone).
     pub goals_published: u64,
+    /// `/compare/metrics` and `/viz/markers` messages that could not be sent
+    /// (the report and its figures hold every step either way).
+    #[serde(default)]
+    pub unsent_messages: u64,
     /// Control ticks timed (the twin's cells in, every drone's goal published):
     /// every step but each episode's first, whose goals go out before the twin
     /// has flown any step.
@@ -155,6 +159,8 @@ pub(crate) struct Flown {
     pub metrics: Vec<StepMetrics>,
     /// Goals published.
     pub published: u64,
+    /// `/compare/metrics` and `/viz/markers` messages that could not be sent.
+    pub unsent: u64,
     /// Milliseconds of each control tick, the twin's cells in to the goals out.
     pub ticks_ms: Vec<f64>,
 }
@@ -211,6 +217,12 @@ pub fn summary_text(r: &ReplayReport) -> String {
         "  control tick (twin's cells in, goals out, {}): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
         r.goals, r.tick_p50_ms, r.tick_p99_ms, r.ticks
     ));
+    if r.unsent_messages > 0 {
+        println(format!(
+            "  {} /compare/metrics or /viz/markers messages could not be sent (the report holds every step)",
+            r.unsent_messages
+        ));
+    }
     println(format!("  report: {}", r.report_dir));
     out
 }
@@ -336,6 +348,7 @@ pub(crate) fn summarise(
         coverage_overlap_random: overlap(&observed_cov, &coverage(scenario, &base.random_tracks)),
         goals: args.goals,
         goals_published: flown.published,
+        unsent_messages: flown.unsent,
         ticks: flown.ticks_ms.len(),
         tick_p50_ms: percentile(&ticks, 0.5),
         tick_p99_ms: percentile(&ticks, 0.99),

@@ -6,13 +6,15 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_bags::pool::entities_message;
-use swarm_lab::Controller;
+use swarm_models::Controller;
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
 use swarm_msgs::std_msgs::UInt32;
-use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, pose_message, pose_topic};
+use swarm_msgs::topics::{
+    ENTITIES_TOPIC, EPISODE_TOPIC, entities_message, pose_message, pose_topic,
+};
 use swarm_ros as ros;
 use swarm_sim::Scenario;
+use swarm_sim::motion::entity_positions;
 
 pub mod timeline;
 
@@ -47,7 +49,7 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
     let scenario = Scenario::resolve(&args.scenario)?;
     let model = args.controller.model(&scenario)?;
     let inner = args.controller.policy(&scenario, model.as_ref())?;
-    let episodes = swarm_lab::sim::noisy_episodes(
+    let episodes = swarm_models::noisy_episodes(
         &scenario,
         inner,
         args.epsilon as f32,
@@ -85,14 +87,36 @@ async fn fly(
     let stamp0 = ros::now_ns();
     let deadline = args.duration_s.map(Duration::from_secs_f64);
     let mut published = 0u64;
+    // Samples a full send window refused, and episode markers or entity arrays
+    // that could not be sent: counted and reported with each episode.
+    let mut dropped = 0u64;
+    let mut unsent = 0u64;
     let mut timeline = Timeline::new(scenario, episodes);
     let total = timeline.len();
     'episodes: for flight in &mut timeline {
         let flight = flight?;
-        let _ = marker.publish(UInt32 {
+        let sent_marker = marker.publish(UInt32 {
             data: flight.index as u32,
         });
-        let _ = entities.publish(entities_message(scenario, stamp_ns(stamp0, flight.start_s)));
+        let sent_entities = entities.publish(entities_message(
+            stamp_ns(stamp0, flight.start_s),
+            &entity_positions(scenario),
+        ));
+        for (topic, sent) in [
+            (EPISODE_TOPIC, sent_marker.err().map(|e| format!("{e:?}"))),
+            (
+                ENTITIES_TOPIC,
+                sent_entities.err().map(|e| format!("{e:?}")),
+            ),
+        ] {
+            if let Some(e) = sent {
+                unsent += 1;
+                log::warn!(
+                    "episode {}: {topic} was not sent ({e}); an observer cuts episodes at markers, so this episode may be read as part of the one before",
+                    flight.index + 1
+                );
+            }
+        }
         for (sim_s, positions) in flight.samples() {
             let due = Duration::from_secs_f64(sim_s / scale);
             tokio::select! {
@@ -111,12 +135,14 @@ async fn fly(
                     .is_ok()
                 {
                     published += 1;
+                } else {
+                    dropped += 1;
                 }
             }
         }
         if !args.quiet {
-            eprintln!(
-                "swarm {}: episode {} of {total} flown ({published} poses published, {:.0} s of simulated time)",
+            log::info!(
+                "{}: episode {} of {total} flown ({published} poses published, {dropped} dropped by a full send window, {unsent} markers or entity arrays not sent, {:.0} s of simulated time)",
                 scenario.name,
                 flight.index + 1,
                 flight.end_s()

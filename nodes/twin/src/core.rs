@@ -100,8 +100,8 @@ impl TwinCore {
         self.counts.unauthorised += 1;
         let c = self.counts.unauthorised;
         if c <= 5 || c.is_power_of_two() {
-            eprintln!(
-                "twin: warning: ignored a goal for cf{} from {}: only {allowed} commands this twin (--commander) ({c} ignored so far)",
+            log::warn!(
+                "ignored a goal for cf{} from {}: only {allowed} commands this twin (--commander) ({c} ignored so far)",
                 drone + 1,
                 from.unwrap_or("a node discovery has not named yet")
             );
@@ -113,8 +113,8 @@ impl TwinCore {
         self.counts.rejected += 1;
         let c = self.counts.rejected;
         if c <= 5 || c.is_power_of_two() {
-            eprintln!(
-                "twin: warning: rejected a swarm goal array of {poses} poses: this twin flies {} drones, one pose each, in order ({c} rejected so far)",
+            log::warn!(
+                "rejected a swarm goal array of {poses} poses: this twin flies {} drones, one pose each, in order ({c} rejected so far)",
                 self.last_goal.len()
             );
         }
@@ -155,9 +155,14 @@ impl TwinCore {
                     self.counts.clamped += 1;
                     let c = self.counts.clamped;
                     if c <= 5 || c.is_power_of_two() {
-                        eprintln!(
-                            "twin: warning: goal ({:.2}, {:.2}, {:.2}) for {name} lies outside the geofence; clamped to ({:.2}, {:.2}, {:.2}) ({c} clamped so far)",
-                            p.x, p.y, p.z, outcome.goal.x, outcome.goal.y, outcome.goal.z
+                        log::warn!(
+                            "goal ({:.2}, {:.2}, {:.2}) for {name} lies outside the geofence; clamped to ({:.2}, {:.2}, {:.2}) ({c} clamped so far)",
+                            p.x,
+                            p.y,
+                            p.z,
+                            outcome.goal.x,
+                            outcome.goal.y,
+                            outcome.goal.z
                         );
                     }
                 }
@@ -168,8 +173,8 @@ impl TwinCore {
                 self.counts.rejected += 1;
                 let c = self.counts.rejected;
                 if c <= 5 || c.is_power_of_two() {
-                    eprintln!(
-                        "twin: warning: rejected a goal for {name}: {} ({c} rejected so far)",
+                    log::warn!(
+                        "rejected a goal for {name}: {} ({c} rejected so far)",
                         match e {
                             swarm_sim::motion::MotionError::NonFiniteGoal { x, y, z, .. } =>
                                 format!("not finite: ({x}, {y}, {z})"),
@@ -202,8 +207,8 @@ impl TwinCore {
         // One line however many drones stop at once (a hundred when replay ends).
         match started.as_slice() {
             [] => {}
-            [(drone, here)] => eprintln!(
-                "twin: cf{}: no goal for {:.1} s; holding at ({:.2}, {:.2})",
+            [(drone, here)] => log::info!(
+                "cf{}: no goal for {:.1} s; holding at ({:.2}, {:.2})",
                 drone + 1,
                 self.watchdog.as_secs_f64(),
                 here.x,
@@ -218,8 +223,8 @@ impl TwinCore {
                 if many.len() > 5 {
                     names.push(format!("and {} more", many.len() - 5));
                 }
-                eprintln!(
-                    "twin: {} drones ({}): no goal for {:.1} s; holding where they are",
+                log::info!(
+                    "{} drones ({}): no goal for {:.1} s; holding where they are",
                     many.len(),
                     names.join(", "),
                     self.watchdog.as_secs_f64()

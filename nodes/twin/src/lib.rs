@@ -83,7 +83,7 @@ async fn listen_swarm(
             }
             Ok((msg, _)) => tx.send(Incoming::BadArray(msg.poses.len())).is_ok(),
             Err(e) => {
-                eprintln!("twin: warning: a swarm goal array did not decode: {e:?}");
+                log::warn!("a swarm goal array did not decode: {e:?}");
                 true
             }
         };
@@ -108,10 +108,7 @@ async fn listen(
                     break;
                 }
             }
-            Err(e) => eprintln!(
-                "twin: warning: a goal for cf{} did not decode: {e:?}",
-                drone + 1
-            ),
+            Err(e) => log::warn!("a goal for cf{} did not decode: {e:?}", drone + 1),
         }
     }
 }
@@ -166,8 +163,8 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
     let runtime = ros::runtime()?;
     let counts = runtime.block_on(serve(&scenario, &ns, commander, args))?;
     if !args.quiet {
-        eprintln!(
-            "twin: stopped: {} goals ({} clamped), {} rejected, {} unauthorised, {} holds, {} poses published",
+        log::info!(
+            "stopped: {} goals ({} clamped), {} rejected, {} unauthorised, {} holds, {} poses published",
             counts.goals,
             counts.clamped,
             counts.rejected,
@@ -242,8 +239,8 @@ async fn serve(
     let starts = start_cells(scenario, args.seed);
     let twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
     if !args.quiet {
-        eprintln!(
-            "twin {}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose or {ns}/goals from {}, {}x real time",
+        log::info!(
+            "{}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose or {ns}/goals from {}, {}x real time",
             scenario.name,
             match &commander {
                 Commander::Anyone => "any node".to_string(),

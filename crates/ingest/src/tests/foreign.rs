@@ -13,7 +13,7 @@ use swarm_msgs::tf2_msgs::TFMessage;
 use swarm_msgs::topics::EPISODE_TOPIC;
 use swarm_sim::{Cell, Rng};
 
-use crate::{BagWriter, QosProfile, TopicId, WriterOptions};
+use swarm_bags::{BagWriter, QosProfile, TopicId, WriterOptions};
 
 /// How the robots move between cells after a goal.
 #[derive(Debug, Clone, Copy)]

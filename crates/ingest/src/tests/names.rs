@@ -1,6 +1,6 @@
 //! Unit tests of robot-name matching and ordering.
 
-use crate::ingest::{match_star, robot_key};
+use crate::{match_star, robot_key};
 
 #[test]
 fn star_patterns() {

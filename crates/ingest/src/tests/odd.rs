@@ -9,10 +9,8 @@ use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::topics::{EPISODE_TOPIC, pose_message};
 
 use super::foreign::{Foreign, temp};
-use crate::{
-    Bag, BagWriter, IngestOptions, PoseSource, QosProfile, TimingOrigin, WriterOptions, ingest,
-    survey,
-};
+use crate::{IngestOptions, PoseSource, TimingOrigin, ingest, survey};
+use swarm_bags::{Bag, BagWriter, QosProfile, WriterOptions};
 
 /// Three robots hovering at fixed cells of the foreign grid for `seconds`,
 /// one move of robot 0 at 10 s; `/cf{i}/pose` at 10 Hz, one episode marker.

@@ -4,7 +4,8 @@
 use swarm_sim::{Init, Scenario, Timing, run_episodes, scripted_for};
 
 use super::foreign::temp;
-use crate::{Bag, IngestOptions, PoolRecorder, TimingOrigin, WriterOptions, ingest, pool, survey};
+use crate::{IngestOptions, PoolRecorder, TimingOrigin, ingest, pool, survey};
+use swarm_bags::{Bag, WriterOptions};
 
 #[test]
 fn pool_bags_ingest_alike_in_auto_and_pinned_timing() {

@@ -3,7 +3,8 @@
 //! generator's controller chose.
 
 use super::foreign::{Between, Foreign, Profile, Topics, temp};
-use crate::{Bag, IngestOptions, PoseSource, TimingOrigin, ingest};
+use crate::{IngestOptions, PoseSource, TimingOrigin, ingest};
+use swarm_bags::Bag;
 
 /// The scenario's `[motion]` timing, wrong for every variant on purpose.
 const WRONG_MOTION: &str = "control_period_s = 6.0\ntakeoff_s = 3.0";

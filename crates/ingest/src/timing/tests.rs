@@ -8,9 +8,10 @@ use proptest::prelude::*;
 use super::*;
 use swarm_sim::Cell;
 
-use crate::ingest::plan::Plan;
-use crate::ingest::tests::foreign::{Between, Foreign, Profile, temp};
-use crate::{Bag, PoseSource, survey};
+use crate::plan::Plan;
+use crate::tests::foreign::{Between, Foreign, Profile, temp};
+use crate::{PoseSource, survey};
+use swarm_bags::Bag;
 
 fn estimate(f: &Foreign) -> TimingEstimate {
     let (poses, _, starts) = f.poses();

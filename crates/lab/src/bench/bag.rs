@@ -50,7 +50,7 @@ fn write_and_read(
         .collect();
     let mut msg = swarm_msgs::topics::pose_message(0, 0.0, 0.0, 0.5);
     for k in 0..BAG_MESSAGES {
-        let ns = swarm_bags::pool::POOL_START_NS + k * 16_666_667;
+        let ns = swarm_ingest::pool::POOL_START_NS + k * 16_666_667;
         msg.header.stamp = swarm_msgs::builtin_interfaces::Time::from_nanos(ns);
         msg.pose.position.x = (k % 300) as f64 * 0.01;
         writer.write(topics[(k % 3) as usize], ns, ns, &msg)?;
@@ -79,7 +79,8 @@ fn ingest_pool(
     options: swarm_bags::WriterOptions,
     pool_episodes: u32,
 ) -> anyhow::Result<(f64, u64, u64)> {
-    use swarm_bags::{Bag, IngestOptions, PoolRecorder, ingest};
+    use swarm_bags::Bag;
+    use swarm_ingest::{IngestOptions, PoolRecorder, ingest};
     let scenario = Scenario::resolve("homing")?;
     let episodes = swarm_sim::run_episodes(
         &scenario,
@@ -93,7 +94,7 @@ fn ingest_pool(
         pool_dir,
         &scenario,
         options,
-        swarm_bags::pool::POOL_START_NS,
+        swarm_ingest::pool::POOL_START_NS,
     )?;
     for (k, ep) in episodes.iter().enumerate() {
         recorder.record(k as u32, ep.cells.as_deref().unwrap_or_default())?;

@@ -15,7 +15,7 @@ use swarm_sim::{
 
 use super::EVAL_SEED;
 use super::runner::Bench;
-use crate::figures::{HeatMap, TracePanel, heat_maps, marks, traces};
+use swarm_figures::charts::{HeatMap, TracePanel, heat_maps, marks, traces};
 
 /// Cell visits of `episodes` episodes of `policy` from `init`.
 fn visits(

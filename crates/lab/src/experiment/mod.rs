@@ -31,8 +31,8 @@ use swarm_learn::magail::MagailConfig;
 use swarm_learn::model::PolicyModel;
 use swarm_sim::Scenario;
 
-use crate::controller::Controller;
-use crate::reconstruct::{Algo, Preset, Recipe};
+use swarm_models::Controller;
+use swarm_reconstruction::{Algo, Preset, Recipe};
 
 pub use paper::paper;
 pub use results::{ArmResult, InitResult, ObservedPool, Results, ScenarioResult};

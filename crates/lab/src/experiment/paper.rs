@@ -8,8 +8,8 @@ use std::time::Instant;
 use super::figures::scenario_figures;
 use super::results::{ArmResult, Report, publish, results};
 use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of, with_experts};
-use crate::figures::{BarGroup, BoxPanel, box_plots, grouped_bars};
-use crate::reconstruct::{Algo, Preset};
+use swarm_figures::charts::{BarGroup, BoxPanel, box_plots, grouped_bars};
+use swarm_reconstruction::{Algo, Preset};
 
 /// The learners and baselines in the order of the table and the figures.
 const ORDER: [&str; 6] = [

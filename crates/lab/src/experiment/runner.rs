@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
-use swarm_bags::PoseSource;
+use swarm_ingest::PoseSource;
 use swarm_learn::distance::{FeatureReference, demonstration_rows};
 use swarm_learn::eval::{NeuralPolicy, normalized};
 use swarm_learn::model::PolicyModel;
@@ -18,10 +18,10 @@ use swarm_sim::{Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
 
 use super::results::{ArmResult, InitResult, ObservedPool, fmt_opt, normalized_seeds, std};
 use super::{Arm, Budget, DEMO_SEED, EVAL_SEED};
-use crate::controller::Controller;
 use crate::eval::{demonstration_returns, observed_on_starts, observed_over_all};
-use crate::reconstruct::{Recipe, save_trained, train};
-use crate::sim::episode_returns;
+use swarm_models::Controller;
+use swarm_models::episode_returns;
+use swarm_reconstruction::{Recipe, save_trained, train};
 
 /// A scenario's shared material: demonstrations, starts, baselines.
 pub(super) struct Bench {
@@ -62,7 +62,7 @@ fn record_pools(
     for &e in epsilons {
         let bag = scratch.join(format!("{}_{}_eps{e}", scenario.name, demonstrator.name()));
         let _ = std::fs::remove_dir_all(&bag);
-        let eps = crate::sim::noisy_episodes(
+        let eps = swarm_models::noisy_episodes(
             scenario,
             demonstrator.policy(scenario, model)?,
             e,
@@ -73,7 +73,7 @@ fn record_pools(
         crate::bags_cmd::write_pool(&bag, scenario, &eps, None, true)?;
         let source = PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
         let demos =
-            crate::bags_cmd::load_demonstrations(std::slice::from_ref(&bag), scenario, &source)?;
+            swarm_ingest::load_demonstrations(std::slice::from_ref(&bag), scenario, &source)?;
         std::fs::remove_dir_all(&bag)
             .with_context(|| format!("removing the scratch bag {}", bag.display()))?;
         pools.insert(eps_key(e), demos);

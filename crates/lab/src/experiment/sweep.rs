@@ -8,9 +8,9 @@ use swarm_learn::magail::DiscInputs;
 
 use super::results::{ArmResult, Report, publish, results};
 use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of, with_experts};
-use crate::figures::{BarGroup, grouped_bars};
-use crate::plot::{Series, line_chart};
-use crate::reconstruct::{Algo, Preset};
+use swarm_figures::charts::{BarGroup, grouped_bars};
+use swarm_figures::plot::{Series, line_chart};
+use swarm_reconstruction::{Algo, Preset};
 
 /// The expert noise levels of the pools (the first is the clean expert).
 const EPSILONS: [f32; 3] = [0.0, 0.25, 0.5];

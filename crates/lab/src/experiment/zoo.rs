@@ -13,9 +13,9 @@ use swarm_sim::{Scenario, zoo};
 
 use super::results::{ArmResult, Report, ScenarioResult, fmt_opt, publish, results};
 use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of};
-use crate::controller::Controller;
-use crate::figures::{BarGroup, grouped_bars};
-use crate::reconstruct::{Algo, Preset};
+use swarm_figures::charts::{BarGroup, grouped_bars};
+use swarm_models::Controller;
+use swarm_reconstruction::{Algo, Preset};
 
 /// What MA-GAIL must reach from random starts on all the demonstrations, and
 /// on half of them.

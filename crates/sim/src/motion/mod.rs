@@ -101,6 +101,24 @@ struct Body {
     blocks: bool,
 }
 
+/// Where the fixed entities of `scenario` stand in the world frame (metres):
+/// their cells' centres, at their kind's height. The swarm publishes them on
+/// `/arena/entities`, and a recorded pool writes the same.
+pub fn entity_positions(scenario: &Scenario) -> Vec<[f64; 3]> {
+    let map = GridMap::of(scenario);
+    let z = scenario
+        .entities
+        .kind
+        .height_m(scenario.motion.hover_height_m);
+    scenario
+        .entity_cells()
+        .map(|c| {
+            let (x, y) = map.centre(c);
+            [x, y, z]
+        })
+        .collect()
+}
+
 /// The drones of a swarm (or its twin) in the continuous world.
 #[derive(Debug, Clone)]
 pub struct MotionWorld {
@@ -116,15 +134,12 @@ impl MotionWorld {
     pub fn new(scenario: &Scenario) -> Self {
         let map = GridMap::of(scenario);
         let config = scenario.motion.clone();
-        let kind = scenario.entities.kind;
-        let fixed = scenario
-            .entity_cells()
-            .map(|c| {
-                let (x, y) = map.centre(c);
-                Body {
-                    position: Vector3::new(x, y, kind.height_m(config.hover_height_m)),
-                    blocks: kind.blocks_flight(),
-                }
+        let blocks = scenario.entities.kind.blocks_flight();
+        let fixed = entity_positions(scenario)
+            .into_iter()
+            .map(|[x, y, z]| Body {
+                position: Vector3::new(x, y, z),
+                blocks,
             })
             .collect();
         Self {

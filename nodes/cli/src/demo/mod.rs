@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use swarm_lab::eval::Yardstick;
+use swarm_models::Yardstick;
 use swarm_msgs::topics::{ARENA_PATTERN, POSE_PATTERN};
 use swarm_sim::Scenario;
 

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use serde::Serialize;
-use swarm_lab::eval::Yardstick;
+use swarm_models::Yardstick;
 
 /// One scenario's row of the summary.
 #[derive(Debug, Clone, Serialize)]

@@ -25,6 +25,7 @@ fn report(against: Against, goals: GoalMode) -> ReplayReport {
         coverage_overlap_random: 0.25,
         goals,
         goals_published: 12,
+        unsent_messages: 0,
         ticks: 0,
         tick_p50_ms: f64::NAN,
         tick_p99_ms: f64::NAN,
@@ -157,7 +158,7 @@ fn the_summary_names_what_was_flown_and_marks_what_is_missing() {
 
 fn settings() -> Settings {
     Settings {
-        source: swarm_bags::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into()),
+        source: swarm_ingest::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into()),
         model: "model".into(),
         model_topic: None,
         bag: None,

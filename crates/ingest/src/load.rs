@@ -1,0 +1,343 @@
+//! Loading a lab's recordings as demonstrations: the checks between
+//! [`crate::ingest`] and a learner. A bag without robots, recorded around other
+//! fixed entities, with episodes of another length than the scenario's, or
+//! without one complete episode is refused with a [`LoadError`] that says what
+//! to do.
+
+use std::path::{Path, PathBuf};
+
+use swarm_bags::{Bag, BagError};
+use swarm_sim::{Scenario, Track};
+
+use crate::{IngestOptions, PoseSource, QualityReport, RecordingTiming, ingest};
+
+/// Why recordings could not be loaded as demonstrations.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The robot pattern does not name the robot with exactly one `*`.
+    #[error(
+        "robot pattern `{0}` needs exactly one `*` standing for the robot's name, e.g. /cf*/pose"
+    )]
+    Pattern(String),
+    /// The bag could not be opened.
+    #[error(transparent)]
+    Open(#[from] BagError),
+    /// Ingestion failed part way.
+    #[error("ingesting {}", .bag.display())]
+    Ingest {
+        /// The bag.
+        bag: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: BagError,
+    },
+    /// No pose of `source` was found; `hint` names what the bag does hold.
+    #[error("{}: no robot poses found (looked for {looked_for}); {hint}", .bag.display())]
+    NoRobots {
+        /// The bag.
+        bag: PathBuf,
+        /// What was looked for.
+        looked_for: String,
+        /// What the bag holds that could be poses, and the flag to read it with.
+        hint: String,
+    },
+    /// The bag's `/arena/entities` are not the scenario's fixed cells.
+    #[error(
+        "{}: its /arena/entities are not the fixed cells of scenario `{scenario}`; was it recorded in another scenario? (see `swarmtwin bag check`, or write a scenario for this swarm with `swarmtwin scenario from-bag`)",
+        .bag.display()
+    )]
+    OtherEntities {
+        /// The bag.
+        bag: PathBuf,
+        /// The scenario.
+        scenario: String,
+    },
+    /// The bag's episodes have another number of control steps.
+    #[error(
+        "{}: its episodes are {steps} control steps of {period_s:.2} s long, scenario `{scenario}` has {wanted}; write a scenario for this swarm with `swarmtwin scenario from-bag {}`",
+        .bag.display(),
+        .bag.display()
+    )]
+    EpisodeLength {
+        /// The bag.
+        bag: PathBuf,
+        /// The bag's episode length, control steps.
+        steps: u32,
+        /// The bag's control period, seconds.
+        period_s: f64,
+        /// The scenario.
+        scenario: String,
+        /// The scenario's episode length, control steps.
+        wanted: u32,
+    },
+    /// Ingestion made no complete demonstration; `why` says what went wrong.
+    #[error("{}: {why}; see `swarmtwin bag check`", .bag.display())]
+    NoDemonstration {
+        /// The bag.
+        bag: PathBuf,
+        /// Why, in one clause.
+        why: String,
+    },
+}
+
+/// Ingestion options for robots from `source`, whose pattern must name the
+/// robot with exactly one `*`.
+pub fn ingest_options(source: &PoseSource) -> Result<IngestOptions, LoadError> {
+    let pattern = match source {
+        PoseSource::PoseTopics(p) | PoseSource::Tf(p) | PoseSource::Odometry(p) => p,
+    };
+    if pattern.matches('*').count() != 1 {
+        return Err(LoadError::Pattern(pattern.clone()));
+    }
+    Ok(IngestOptions {
+        source: source.clone(),
+        ..IngestOptions::default()
+    })
+}
+
+/// The error for a bag at `bag_path` in which `source` found no robot, with a
+/// hint at what the bag holds that could be robot poses.
+pub fn no_robots(bag: &Bag, bag_path: &Path, source: &PoseSource) -> LoadError {
+    LoadError::NoRobots {
+        bag: bag_path.to_path_buf(),
+        looked_for: match source {
+            PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
+            PoseSource::Tf(p) => format!("/tf child frames {p}"),
+            PoseSource::Odometry(p) => format!("Odometry topics {p}"),
+        },
+        hint: pose_topics_hint(bag),
+    }
+}
+
+/// The demonstrations of bags and the timing each bag was read with.
+#[derive(Debug, Clone, Default)]
+pub struct Recordings {
+    /// Every demonstration's cells, `[demo][step][agent]`, the bags in order.
+    pub tracks: Vec<Track>,
+    /// Per bag: its path and the control period, phase and episode length its
+    /// poses were resampled with (what a model card records).
+    pub timing: Vec<(String, RecordingTiming)>,
+}
+
+/// The demonstrations of `bags` for `scenario`, refusing a bag without robots,
+/// without a complete episode, recorded around other fixed entities, or whose
+/// episodes are not the scenario's length.
+pub fn load_recordings(
+    bags: &[PathBuf],
+    scenario: &Scenario,
+    source: &PoseSource,
+) -> Result<Recordings, LoadError> {
+    let options = ingest_options(source)?;
+    let mut out = Recordings::default();
+    for path in bags {
+        let bag = Bag::open(path)?;
+        let (found, quality) =
+            ingest(&bag, scenario, &options).map_err(|source| LoadError::Ingest {
+                bag: path.clone(),
+                source,
+            })?;
+        if quality.robots.is_empty() {
+            return Err(no_robots(&bag, path, source));
+        }
+        usable(path, scenario, &quality, found.len())?;
+        out.tracks.extend(found.into_iter().map(|d| d.cells));
+        out.timing
+            .push((path.display().to_string(), quality.timing));
+    }
+    Ok(out)
+}
+
+/// The demonstrations' cells of `bags` for `scenario` ([`load_recordings`]).
+pub fn load_demonstrations(
+    bags: &[PathBuf],
+    scenario: &Scenario,
+    source: &PoseSource,
+) -> Result<Vec<Track>, LoadError> {
+    Ok(load_recordings(bags, scenario, source)?.tracks)
+}
+
+/// Refuses what ingestion found in `path` when it cannot serve as
+/// demonstrations of `scenario`, saying why and what to do.
+fn usable(
+    path: &Path,
+    scenario: &Scenario,
+    quality: &QualityReport,
+    found: usize,
+) -> Result<(), LoadError> {
+    if quality.entities_mismatch {
+        return Err(LoadError::OtherEntities {
+            bag: path.to_path_buf(),
+            scenario: scenario.name.clone(),
+        });
+    }
+    if quality.timing.steps != scenario.episode.steps {
+        return Err(LoadError::EpisodeLength {
+            bag: path.to_path_buf(),
+            steps: quality.timing.steps,
+            period_s: quality.timing.control_period_s,
+            scenario: scenario.name.clone(),
+            wanted: scenario.episode.steps,
+        });
+    }
+    if found == 0 {
+        return Err(LoadError::NoDemonstration {
+            bag: path.to_path_buf(),
+            why: why_none(quality),
+        });
+    }
+    Ok(())
+}
+
+/// Why ingestion made no complete demonstration, in one clause.
+pub fn why_none(q: &QualityReport) -> String {
+    if q.episodes_found == 0 {
+        return "no episode found (no pose of a robot lies on the arena)".into();
+    }
+    let mut why = Vec::new();
+    if q.off_arena > 0 {
+        why.push(format!(
+            "{} poses off the arena (is the arena the swarm's? it starts at (0, 0); `scenario from-bag` reads the swarm's)",
+            q.off_arena
+        ));
+    }
+    if let Some(g) = q.gaps.first() {
+        why.push(format!(
+            "{} samples without a pose within {} s (first: robot {} in episode {} at step {}; the timing line of `bag check` says when samples were taken)",
+            q.gaps.len(),
+            IngestOptions::default().tolerance_s,
+            g.robot,
+            g.episode,
+            g.step
+        ));
+    }
+    if let Some((episode, robot)) = q.missing_robots.first() {
+        let mut episodes: Vec<u32> = q.missing_robots.iter().map(|(e, _)| *e).collect();
+        episodes.dedup();
+        why.push(format!(
+            "{} robots missing from episodes (first: {robot} in episode {episode}; {} episodes affected)",
+            q.missing_robots.len(),
+            episodes.len()
+        ));
+    }
+    if q.shared_cells > 0 {
+        why.push(format!(
+            "{} samples where two robots stood in one cell (is the grid the swarm's?)",
+            q.shared_cells
+        ));
+    }
+    if q.undecodable > 0 {
+        let topics: Vec<String> = q
+            .undecodable_topics
+            .iter()
+            .map(|(topic, u)| format!("{topic}: {} ({})", u.count, u.first_error))
+            .collect();
+        why.push(format!(
+            "{} messages not used as poses ({})",
+            q.undecodable,
+            topics.join("; ")
+        ));
+    }
+    if let Some(w) = q.warnings.first() {
+        why.push(format!("and a warning: {w}"));
+    }
+    format!(
+        "no complete demonstration in {} episodes: {}",
+        q.episodes_found,
+        if why.is_empty() {
+            "every episode was incomplete".into()
+        } else {
+            why.join("; ")
+        }
+    )
+}
+
+/// What a bag offers that could be robot poses, as a hint naming the flag to
+/// read it with.
+fn pose_topics_hint(bag: &Bag) -> String {
+    let topics = bag.summary().map(|s| s.topics).unwrap_or_default();
+    let of = |ty: &str| -> Vec<&str> {
+        topics
+            .iter()
+            .filter(|t| t.type_name == ty)
+            .map(|t| t.topic.as_str())
+            .collect()
+    };
+    let mut hints = Vec::new();
+    for (ty, flag) in [
+        ("geometry_msgs/msg/PoseStamped", "--topics"),
+        ("nav_msgs/msg/Odometry", "--odom"),
+    ] {
+        let names = of(ty);
+        if names.is_empty() {
+            continue;
+        }
+        let shown: Vec<&str> = names.iter().take(4).copied().collect();
+        let more = names.len().saturating_sub(shown.len());
+        let listed = if more > 0 {
+            format!("{} and {more} more", shown.join(", "))
+        } else {
+            shown.join(", ")
+        };
+        hints.push(match common_pattern(&names) {
+            Some(p) => format!("it has {ty} on {listed}: try {flag} '{p}'"),
+            None => format!("it has {ty} on {listed}: name them with {flag} PATTERN"),
+        });
+    }
+    if !of("tf2_msgs/msg/TFMessage").is_empty() {
+        hints.push("it has /tf: try --tf with the robots' child frames, e.g. --tf 'cf*'".into());
+    }
+    if hints.is_empty() {
+        "it holds no PoseStamped, Odometry or /tf topic (see `swarmtwin bag info`)".into()
+    } else {
+        hints.join("; ")
+    }
+}
+
+/// A pattern with one `*` that matches every name of `names` (two or more),
+/// the `*` standing for what differs, if what differs holds no `/`.
+fn common_pattern(names: &[&str]) -> Option<String> {
+    let (first, rest) = names.split_first()?;
+    if rest.is_empty() {
+        return None;
+    }
+    let shortest = names.iter().map(|n| n.len()).min()?;
+    let common = |a: &mut dyn Iterator<Item = (u8, u8)>| a.take_while(|(x, y)| x == y).count();
+    let prefix = rest
+        .iter()
+        .map(|s| common(&mut first.bytes().zip(s.bytes())))
+        .min()?;
+    let suffix = rest
+        .iter()
+        .map(|s| common(&mut first.bytes().rev().zip(s.bytes().rev())))
+        .min()?
+        .min(shortest.saturating_sub(prefix + 1));
+    let pattern = format!(
+        "{}*{}",
+        first.get(..prefix)?,
+        first.get(first.len() - suffix..)?
+    );
+    names
+        .iter()
+        .all(|n| crate::match_star(&pattern, n).is_some())
+        .then_some(pattern)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::common_pattern;
+
+    #[test]
+    fn a_pattern_names_what_differs() {
+        let p = |names: &[&str]| common_pattern(names);
+        assert_eq!(
+            p(&["/drone_a/pose", "/drone_b/pose"]).as_deref(),
+            Some("/drone_*/pose")
+        );
+        assert_eq!(
+            p(&["/cf1/pose", "/cf2/pose", "/cf10/pose"]).as_deref(),
+            Some("/cf*/pose")
+        );
+        assert_eq!(p(&["/a/x/pose", "/b/y/pose"]), None);
+        assert_eq!(p(&["/cf1/pose"]), None);
+    }
+}
