@@ -9,7 +9,9 @@ the bag back with mcap-ros2-support and rosbags, then checks with the swarmtwin 
   0.1 s of the truth, no gaps, every episode found and kept;
 - `bag export` to CSV and to JSON: every cell and action equal to what the
   controllers chose, episodes numbered as the bag's markers (or 0.. without);
-- `scenario from-bag`: robots, grid, control period, take-off and episode length;
+- `scenario from-bag`: robots, grid, the arena's corner, control period, take-off
+  and episode length (for an arena not cornered at (0, 0), `bag check` and `bag
+  export` then read the bag with the scenario that `--grid` and `--origin` pin);
   with an aggregation reward written into its `[reward]` table, `reconstruct
   --algo bc` and `eval --init dataset --bag` (a `normalized_observed` score);
 - a malformed bag written with the `mcap` library (`/cf1/pose` typed PoseStamped
@@ -78,9 +80,9 @@ def robot_ids(truth):
     return [n[len(prefix):len(n) - len(suffix)] for n in names]
 
 
-def cell_of(x, y):
-    """The grid cell of a position, metres."""
-    return [int(math.floor(x / fs.CELL_M)), int(math.floor(y / fs.CELL_M))]
+def cell_of(x, y, origin=(0.0, 0.0)):
+    """The grid cell of a position, metres, in an arena whose corner is `origin`."""
+    return [int(math.floor((x - origin[0]) / fs.CELL_M)), int(math.floor((y - origin[1]) / fs.CELL_M))]
 
 
 def read_back(bag, truth):
@@ -131,7 +133,8 @@ def verify(folder):
             for k, row in enumerate(ep):
                 at = start + round((tm["phase_s"] + k * tm["control_period_s"] - lead) * 1e9)
                 ns, x, y = min(track, key=lambda p: abs(p[0] - at))
-                if abs(ns - at) > 0.5e9 / tm["pose_rate_hz"] + 1 or cell_of(x, y) != row[a]:
+                if (abs(ns - at) > 0.5e9 / tm["pose_rate_hz"] + 1
+                        or cell_of(x, y, truth["origin"]) != row[a]):
                     return f"episode {e} step {k} {robot}: pose {(ns, x, y)} at {at}, truth {row[a]}", count
     for ep in truth["cells"]:
         for row in ep:
@@ -143,10 +146,10 @@ def verify(folder):
     return None, count
 
 
-def check_bag(binary, bag, truth):
+def check_bag(binary, bag, truth, scenario="aggregation"):
     """`bag check --json`: timing, gaps, episodes. Returns the quality report or None."""
     p = truth["preset"]
-    cmd = [binary, "bag", "check", bag, "--scenario", "aggregation", *truth["flags"], "--json"]
+    cmd = [binary, "bag", "check", bag, "--scenario", scenario, *truth["flags"], "--json"]
     code, out, err = run(cmd)
     if not report(code == 0, p, "bag check", f"exit {code} {last_line(err)}", cmd):
         return None
@@ -209,13 +212,13 @@ def read_csv(path, steps):
             [robots[a] for a in sorted(robots)])
 
 
-def check_export(binary, bag, truth, scratch):
+def check_export(binary, bag, truth, scratch, scenario="aggregation"):
     p = truth["preset"]
     steps = truth["timing"]["steps"]
     names = (truth["robots"], robot_ids(truth))
     for fmt in ("csv", "json"):
         out = scratch / f"{p}.{fmt}"
-        cmd = [binary, "bag", "export", bag, "--scenario", "aggregation", *truth["flags"], "--out", out]
+        cmd = [binary, "bag", "export", bag, "--scenario", scenario, *truth["flags"], "--out", out]
         code, _, err = run(cmd)
         if not report(code == 0 and out.exists(), p, f"export {fmt}", f"exit {code} {last_line(err)}", cmd):
             continue
@@ -251,45 +254,68 @@ def with_reward(text, reward):
 
 
 def check_scenario(binary, bag, truth, scratch, learn):
+    """`scenario from-bag`, as is and with the arena pinned (`--grid`, and
+    `--origin` for an arena whose corner is not at (0, 0)); `reconstruct` and
+    `eval` on the scenario written. Returns the pinned scenario, with an
+    aggregation reward, or None."""
     p, want = truth["preset"], truth["timing"]
     toml_path = scratch / f"{p}_from_bag.toml"
     cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--out", toml_path]
     code, _, err = run(cmd)
     if not report(code == 0 and toml_path.exists(), p, "from-bag", f"exit {code} {last_line(err)}", cmd):
-        return
+        return None
     s = tomllib.loads(toml_path.read_text())
     m, g = s.get("motion", {}), s.get("grid", {})
+    origin = m.get("arena_origin_m", [0.0, 0.0])
     got = {"agents.count": s.get("agents", {}).get("count"), "grid": [g.get("width"), g.get("height")],
            "episode.steps": s.get("episode", {}).get("steps")}
     # A recording shows the cells the robots were seen in and the fixed entities'
-    # cells, not the arena beyond them: the grid is exactly that extent.
+    # cells, not the arena beyond them: the grid is exactly that extent, from
+    # the arena's corner at (0, 0) when every cell seen lies beyond it, else from
+    # the least cell seen.
     visited = [c for ep in truth["cells"] for row in ep for c in row]
-    want_entities = [list(c) for c in fs.ENTITY_CELLS] if truth["entities"] else []
-    seen = visited + want_entities
-    need = [max(c[0] for c in seen) + 1, max(c[1] for c in seen) + 1]
+    entity_cells = [list(c) for c in fs.ENTITY_CELLS] if truth["entities"] else []
+    seen = visited + entity_cells
+    at_zero = truth["origin"] == [0.0, 0.0]
+    low = [0, 0] if at_zero else [min(c[i] for c in seen) for i in (0, 1)]
+    need = [max(c[0] for c in seen) + 1 - low[0], max(c[1] for c in seen) + 1 - low[1]]
     expect = {"agents.count": len(truth["robots"]), "grid": need, "episode.steps": want["steps"]}
     report(got == expect, p, "from-bag shape", f"{got}, truth {expect}", cmd)
+    want_origin = [truth["origin"][i] + low[i] * fs.CELL_M for i in (0, 1)]
+    report(all(abs(origin[i] - want_origin[i]) < 0.01 for i in (0, 1)), p, "from-bag origin",
+           f"arena_origin_m {origin}, truth {want_origin} (the arena's corner "
+           f"{truth['origin']} + the least cell seen {low})", cmd)
+    want_entities = [[c[0] - low[0], c[1] - low[1]] for c in entity_cells]
     entities = s.get("entities", {}).get("cells", [])
     report(entities == want_entities, p, "from-bag entities",
            f"entities {entities}, truth {want_entities}", cmd)
-    # The arena's true size, given with --grid.
+    # The arena's true size and corner, given with --grid and --origin.
     wide_path = scratch / f"{p}_from_bag_grid.toml"
+    pin = [] if at_zero else [f"--origin={truth['origin'][0]},{truth['origin'][1]}"]
     cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--grid", f"{fs.GRID}x{fs.GRID}",
-           "--out", wide_path]
+           *pin, "--out", wide_path]
     code, _, err = run(cmd)
     wide = tomllib.loads(wide_path.read_text()) if code == 0 and wide_path.exists() else {}
     wg, wm = wide.get("grid", {}), wide.get("motion", {})
     ok = [wg.get("width"), wg.get("height")] == [fs.GRID, fs.GRID]
     ok &= abs(wm.get("arena_x_m", 0.0) - fs.GRID * fs.CELL_M) < 1e-6
-    report(ok, p, "from-bag --grid", f"exit {code} grid {wg} arena_x_m {wm.get('arena_x_m')}; "
-           f"truth {fs.GRID} x {fs.GRID}, {fs.GRID * fs.CELL_M} m {last_line(err)}", cmd)
+    wide_origin = wm.get("arena_origin_m", [0.0, 0.0])
+    ok &= all(abs(wide_origin[i] - truth["origin"][i]) < 1e-6 for i in (0, 1))
+    report(ok, p, "from-bag --grid", f"exit {code} grid {wg} arena_x_m {wm.get('arena_x_m')} "
+           f"arena_origin_m {wide_origin}; truth {fs.GRID} x {fs.GRID}, {fs.GRID * fs.CELL_M} m "
+           f"from {truth['origin']} {last_line(err)}", cmd)
+    if code == 0 and wide_path.exists():
+        pinned = scratch / f"{p}_pinned.toml"
+        pinned.write_text(with_reward(wide_path.read_text(), AGGREGATION_REWARD))
+    else:
+        pinned = None
     period, takeoff = m.get("control_period_s"), m.get("takeoff_s", 0.0)
     ok = period is not None and abs(period - want["control_period_s"]) <= 0.01 * want["control_period_s"]
     ok &= abs(takeoff - want["phase_s"]) <= 0.1
     report(ok, p, "from-bag timing", f"control_period_s {period}, takeoff_s {takeoff}; truth "
            f"{want['control_period_s']}, {want['phase_s']}", cmd)
     if not learn:
-        return
+        return pinned
     edited = scratch / f"{p}_scenario.toml"
     edited.write_text(with_reward(toml_path.read_text(), AGGREGATION_REWARD))
     model = scratch / f"{p}_bc"
@@ -299,7 +325,7 @@ def check_scenario(binary, bag, truth, scratch, learn):
     code, _, err = run(cmd)
     took = f"exit {code} in {time.time() - t:.1f} s {last_line(err)}"
     if not report(code == 0, p, "reconstruct bc", took, cmd):
-        return
+        return pinned
     cmd = [binary, "eval", "--model", model, "--scenario", edited, "--episodes", "20", "--init",
            "dataset", "--bag", bag, "--seed", "0", "--json"]
     if truth["flags"] and truth["flags"][0] in run([binary, "eval", "--help"])[1]:
@@ -307,12 +333,13 @@ def check_scenario(binary, bag, truth, scratch, learn):
     t = time.time()
     code, out, err = run(cmd)
     if not report(code == 0, p, "eval", f"exit {code} in {time.time() - t:.1f} s {last_line(err)}", cmd):
-        return
+        return pinned
     r = json.loads(out)
     score = r.get("normalized_observed")
     report(score is not None, p, "eval observed", f"normalized_observed {score}, "
            f"mean return {r.get('mean_return')}, observed {r.get('observed_mean_return')}, "
            f"random {r.get('random_mean_return')}", cmd)
+    return pinned
 
 
 def write_mcap(path, preset, events, odom_robot=None):
@@ -404,9 +431,17 @@ def main():
         if not report(problem is None, name, "generator", problem or
                       f"{count} messages; mcap-ros2-support and rosbags read back every truth cell"):
             continue
-        check_bag(binary, bag, truth)
-        check_export(binary, bag, truth, scratch)
-        check_scenario(binary, bag, truth, scratch, not args.no_learn)
+        if truth["origin"] == [0.0, 0.0]:
+            check_bag(binary, bag, truth)
+            check_export(binary, bag, truth, scratch)
+            check_scenario(binary, bag, truth, scratch, not args.no_learn)
+        else:
+            # No built-in scenario lays its arena out so: the lab writes one with
+            # `scenario from-bag`, pinning the arena it knows.
+            pinned = check_scenario(binary, bag, truth, scratch, not args.no_learn)
+            if report(pinned is not None, name, "pinned scenario", str(pinned)):
+                check_bag(binary, bag, truth, pinned)
+                check_export(binary, bag, truth, scratch, pinned)
         print(f"     {name}: {time.time() - t:.1f} s", flush=True)
     malformed(binary, scratch)
     print(f"{'FAILED: ' + ', '.join(FAILURES) if FAILURES else 'all checks passed'} "

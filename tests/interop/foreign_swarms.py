@@ -2,7 +2,8 @@
 """Foreign swarms: recordings of robots that swarmtwin never flew.
 
 Python controllers with state choose each robot's next cell on the control grid
-(10 x 10 cells of 0.3 m from (0, 0), the five actions of swarm_sim's
+(10 x 10 cells of 0.3 m from the arena's corner, at (0, 0) or, as Crazyswarm2
+centres its arena, at (-1.5, -1.5); the five actions of swarm_sim's
 `ACTION_DELTAS`: stay, +x, -x, +y, -y; robots never share a cell, a blocked robot
 stays, nobody leaves the grid or enters the two hovering UAVs' cells). A motion
 profile of this module's own (smoothstep between cell centres over 1.5 s, then
@@ -63,6 +64,7 @@ class Preset:
     pause_s: float = 0.05  # no poses between an episode's last pose and the next's first
     controllers: tuple = ("gatherer",)  # cycled over the robots
     store: str = "humble"  # rosbags typestore: humble or jazzy
+    origin: tuple = (0.0, 0.0)  # the arena's corner (least x and y) in the world frame, metres
     description: str = ""
 
     def robot_names(self):
@@ -106,6 +108,13 @@ PRESETS = {p.name: p for p in [
            controllers=("walker",),
            description="TFMessage on /tf, child frames robot_0.. (one message per robot and a "
                        "foreign frame); no markers: 5 s pauses"),
+    Preset("centred", origin=(-1.5, -1.5), controllers=("walker", "gatherer"),
+           description="the arena centred on the origin (Crazyswarm2's default), x and y in "
+                       "[-1.5, 1.5] m; markers and entities"),
+    Preset("offset", origin=(0.75, -2.1), markers=False, entities=False, pause_s=4.0,
+           controllers=("walker",), store="jazzy",
+           description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
+                       "grid through 0; no markers: 4 s pauses"),
 ]}
 
 
@@ -251,8 +260,9 @@ def fly(preset, seed):
 
 # ------------------------------------------------------------ motion profile
 
-def centre(c):
-    return ((c[0] + 0.5) * CELL_M, (c[1] + 0.5) * CELL_M)
+def centre(c, origin=(0.0, 0.0)):
+    """The world position of cell c's centre, for an arena whose corner is `origin`."""
+    return (origin[0] + (c[0] + 0.5) * CELL_M, origin[1] + (c[1] + 0.5) * CELL_M)
 
 
 def smoothstep(s):
@@ -264,11 +274,12 @@ def position(preset, cells, agent, t):
     """Where `agent` is `t` seconds into an episode (no noise): climbing over its start
     cell during take-off, then the goal of step k set at takeoff + (k - 1) * period."""
     if t < preset.takeoff_s:
-        x, y = centre(cells[0][agent])
+        x, y = centre(cells[0][agent], preset.origin)
         return x, y, HOVER_M * smoothstep(t / preset.takeoff_s)
     k = min(preset.steps, int((t - preset.takeoff_s) // preset.period_s) + 1)
     since = t - (preset.takeoff_s + (k - 1) * preset.period_s)
-    (ax, ay), (bx, by) = centre(cells[k - 1][agent]), centre(cells[k][agent])
+    (ax, ay), (bx, by) = (centre(cells[k - 1][agent], preset.origin),
+                          centre(cells[k][agent], preset.origin))
     s = smoothstep(since / MOVE_S)
     return ax + (bx - ax) * s, ay + (by - ay) * s, HOVER_M
 
@@ -334,9 +345,9 @@ class Messages:
     def pose_stamped(self, ns, p):
         return self.PoseStamped(header=self.header(ns), pose=self.pose(*p))
 
-    def entities(self, ns):
+    def entities(self, ns, origin):
         return self.PoseArray(header=self.header(ns),
-                              poses=[self.pose(*centre(c), HOVER_M) for c in ENTITY_CELLS])
+                              poses=[self.pose(*centre(c, origin), HOVER_M) for c in ENTITY_CELLS])
 
     def tf(self, ns, child, p):
         t = self.TS(header=self.header(ns), child_frame_id=child,
@@ -366,7 +377,7 @@ def write_bag(preset, events, path):
             if ev[0] == "marker":
                 put("/arena/episode", m.UInt32(data=ev[2]), ev[1])
             elif ev[0] == "entities":
-                put("/arena/entities", m.entities(ev[1]), ev[1])
+                put("/arena/entities", m.entities(ev[1], preset.origin), ev[1])
             elif preset.source == "tf":
                 for name, p in zip(names, ev[2]):
                     put("/tf", m.tf(ev[1], name, p), ev[1])
@@ -386,6 +397,9 @@ def truth_of(preset, seed, kinds, cells, actions, starts):
                    "steps": preset.steps, "pose_rate_hz": preset.rate_hz,
                    "stop_early_s": preset.stop_early_s, "pause_s": preset.pause_s},
         "robots": preset.robot_names(),
+        "origin": list(preset.origin),
+        "cell_m": CELL_M,
+        "grid": GRID,
         "controllers": kinds,
         "flags": preset.flags(),
         "markers": preset.markers,

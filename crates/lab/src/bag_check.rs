@@ -4,28 +4,14 @@
 //! bag's schemas say. It fails (exit 1) when no complete demonstration can be
 //! made, saying why.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Serialize;
 use swarm_bags::{Bag, Damage};
-use swarm_ingest::load::why_none;
 use swarm_ingest::{PoseSource, QualityReport, RecordingTiming, TimingOrigin, ingest};
 use swarm_sim::Scenario;
 
 use swarm_ingest::load::{ingest_options, no_robots};
-
-/// What `swarmtwin bag check` checks.
-#[derive(Debug, Clone)]
-pub struct CheckSettings {
-    /// A rosbag2 folder or a single .mcap file.
-    pub bag: PathBuf,
-    /// The scenario the bag was recorded in.
-    pub scenario: String,
-    /// Where robot poses come from.
-    pub source: PoseSource,
-    /// Print one JSON object instead of a report.
-    pub json: bool,
-}
 
 /// What `bag check --json` prints.
 #[derive(Debug, Serialize)]
@@ -98,14 +84,18 @@ fn timing_line(t: &RecordingTiming) -> String {
     )
 }
 
-/// Prints the human-readable report.
-fn print_report(r: &CheckReport, scenario: &Scenario) {
+/// The human-readable report of `bag check` for `scenario`.
+pub fn report_text(r: &CheckReport, scenario: &Scenario) -> String {
+    use std::fmt::Write as _;
     let q = &r.quality;
-    println!(
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "{}: {} messages, every record readable and its CRC sound",
         r.bag, r.messages
     );
-    println!(
+    let _ = writeln!(
+        out,
         "robots: {}",
         q.poses_per_robot
             .iter()
@@ -113,14 +103,16 @@ fn print_report(r: &CheckReport, scenario: &Scenario) {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!("{}", timing_line(&q.timing));
+    let _ = writeln!(out, "{}", timing_line(&q.timing));
     if q.timing.steps != scenario.episode.steps {
-        println!(
+        let _ = writeln!(
+            out,
             "  the episodes are {} steps long, scenario `{}` has {}: `swarmtwin scenario from-bag` writes a scenario for this swarm",
             q.timing.steps, scenario.name, scenario.episode.steps
         );
     }
-    println!(
+    let _ = writeln!(
+        out,
         "episodes: {} found ({}), {} complete demonstrations",
         q.episodes_found,
         if q.used_markers {
@@ -130,7 +122,8 @@ fn print_report(r: &CheckReport, scenario: &Scenario) {
         },
         q.episodes_kept
     );
-    println!(
+    let _ = writeln!(
+        out,
         "gaps: {}  jumps: {}  missing robots: {}  extra robots: {}  off the arena: {}  shared cells: {}  non-finite poses: {}  out-of-order stamps: {}  undecodable: {}  ambiguous actions: {}{}",
         q.gaps.len(),
         q.jumps,
@@ -149,38 +142,27 @@ fn print_report(r: &CheckReport, scenario: &Scenario) {
         }
     );
     if q.ambiguous_actions > 0 {
-        println!(
+        let _ = writeln!(
+            out,
             "(ambiguous actions are stays that a blocked move would explain as well: normal for a swarm that clusters; not an error)"
         );
     }
     for (topic, u) in &q.undecodable_topics {
-        println!(
+        let _ = writeln!(
+            out,
             "  undecodable: {topic}: {} messages, the first: {}",
             u.count, u.first_error
         );
     }
     for w in &q.warnings {
-        println!("  warning: {w}");
+        let _ = writeln!(out, "  warning: {w}");
     }
     for g in q.gaps.iter().take(10) {
-        println!(
+        let _ = writeln!(
+            out,
             "  gap: robot {} episode {} step {}",
             g.robot, g.episode, g.step
         );
     }
-}
-
-/// `swarmtwin bag check`.
-pub fn check(args: &CheckSettings) -> anyhow::Result<()> {
-    let scenario = Scenario::resolve(&args.scenario)?;
-    let r = check_bag(&args.bag, &scenario, &args.source)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&r)?);
-    } else {
-        print_report(&r, &scenario);
-    }
-    if r.demonstrations == 0 {
-        anyhow::bail!("{}: {}", r.bag, why_none(&r.quality));
-    }
-    Ok(())
+    out
 }

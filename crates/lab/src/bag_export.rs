@@ -141,8 +141,36 @@ fn json(
     Ok(serde_json::to_string(&doc)?)
 }
 
+/// What `bag export` wrote.
+#[derive(Debug, Clone, Copy)]
+pub struct Exported {
+    /// Demonstrations written.
+    pub demonstrations: usize,
+    /// Episodes ingestion found.
+    pub episodes_found: usize,
+    /// Control steps per episode.
+    pub steps: u32,
+    /// Seconds per control step.
+    pub control_period_s: f64,
+    /// Robots per demonstration.
+    pub robots: usize,
+}
+
+/// The line `bag export` prints for what it wrote to `out`.
+pub fn exported_line(e: &Exported, out: &Path) -> String {
+    format!(
+        "wrote {} demonstrations ({} episodes found, {} steps of {:.3} s, {} robots) to {}",
+        e.demonstrations,
+        e.episodes_found,
+        e.steps,
+        e.control_period_s,
+        e.robots,
+        out.display()
+    )
+}
+
 /// `swarmtwin bag export`.
-pub fn export(args: &ExportSettings) -> anyhow::Result<()> {
+pub fn export(args: &ExportSettings) -> anyhow::Result<Exported> {
     let format = Format::of(&args.out)?;
     if args.out.exists() {
         anyhow::bail!(
@@ -170,16 +198,13 @@ pub fn export(args: &ExportSettings) -> anyhow::Result<()> {
         Format::Json => json(args, &scenario, &demos, &quality)?,
     };
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
-    println!(
-        "wrote {} demonstrations ({} episodes found, {} steps of {:.3} s, {} robots) to {}",
-        demos.len(),
-        quality.episodes_found,
-        quality.timing.steps,
-        quality.timing.control_period_s,
-        quality.robots.len().min(scenario.n_agents()),
-        args.out.display()
-    );
-    Ok(())
+    Ok(Exported {
+        demonstrations: demos.len(),
+        episodes_found: quality.episodes_found,
+        steps: quality.timing.steps,
+        control_period_s: quality.timing.control_period_s,
+        robots: quality.robots.len().min(scenario.n_agents()),
+    })
 }
 
 #[cfg(test)]

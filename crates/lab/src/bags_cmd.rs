@@ -5,20 +5,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde::Serialize;
-use swarm_bags::{Bag, WriterOptions};
+use swarm_bags::{Bag, RecoverReport, WriterOptions};
 use swarm_ingest::PoolRecorder;
 use swarm_sim::Scenario;
 
 use swarm_models::Controller;
-
-/// What `swarmtwin bag info` reads.
-#[derive(Debug, Clone)]
-pub struct InfoSettings {
-    /// A rosbag2 folder or a single .mcap file.
-    pub bag: PathBuf,
-    /// Print one JSON object instead of a table.
-    pub json: bool,
-}
 
 /// What `swarmtwin bag recover` repairs.
 #[derive(Debug, Clone)]
@@ -27,8 +18,6 @@ pub struct RecoverSettings {
     pub bag: PathBuf,
     /// Write the recovered bag here instead, leaving `bag` untouched.
     pub out: Option<PathBuf>,
-    /// Print one JSON object instead of a report.
-    pub json: bool,
 }
 
 /// What `swarmtwin demos` records.
@@ -48,99 +37,145 @@ pub struct DemosSettings {
     pub out: PathBuf,
     /// Split into a new .mcap file every this many MiB.
     pub max_bag_size: Option<u64>,
-    /// Print one JSON object instead of a line.
-    pub json: bool,
 }
 
 fn seconds(ns: u64) -> f64 {
     ns as f64 / 1e9
 }
 
-/// `swarmtwin bag info`.
-pub fn info(args: &InfoSettings) -> anyhow::Result<()> {
-    let bag = Bag::open(&args.bag)?;
-    let s = bag.summary()?;
+/// What `swarmtwin bag info` reports (its fields in the order `--json`
+/// writes them).
+#[derive(Debug, Clone, Serialize)]
+pub struct BagInfo {
+    /// Seconds from the first message to the last.
+    pub duration_s: f64,
+    /// The last message's log time, nanoseconds since the epoch.
+    pub end_ns: Option<u64>,
+    /// The bag's files.
+    pub files: Vec<String>,
+    /// Messages in all.
+    pub messages: u64,
+    /// Bytes on disk.
+    pub size_bytes: u64,
+    /// The first message's log time, nanoseconds since the epoch.
+    pub start_ns: Option<u64>,
+    /// Always `mcap`.
+    pub storage_identifier: &'static str,
+    /// Per topic.
+    pub topics: Vec<TopicInfo>,
+}
+
+/// One topic of [`BagInfo`].
+#[derive(Debug, Clone, Serialize)]
+pub struct TopicInfo {
+    /// Messages on it.
+    pub count: u64,
+    /// `cdr`.
+    pub serialization_format: String,
+    /// Its name.
+    pub topic: String,
+    /// Its ROS type.
+    #[serde(rename = "type")]
+    pub type_name: String,
+}
+
+/// `swarmtwin bag info`: what the bag at `path` holds.
+pub fn info(path: &Path) -> anyhow::Result<BagInfo> {
+    let s = Bag::open(path)?.summary()?;
     let duration_ns = match (s.start_ns, s.end_ns) {
         (Some(a), Some(b)) => b - a,
         _ => 0,
     };
-    if args.json {
-        let topics: Vec<_> = s
+    Ok(BagInfo {
+        duration_s: seconds(duration_ns),
+        end_ns: s.end_ns,
+        files: s.files.iter().map(|f| f.display().to_string()).collect(),
+        messages: s.messages,
+        size_bytes: s.size_bytes,
+        start_ns: s.start_ns,
+        storage_identifier: "mcap",
+        topics: s
             .topics
             .iter()
-            .map(|t| serde_json::json!({"topic": t.topic, "type": t.type_name, "count": t.count, "serialization_format": t.encoding}))
-            .collect();
-        let files: Vec<String> = s.files.iter().map(|f| f.display().to_string()).collect();
-        println!(
-            "{}",
-            serde_json::json!({
-                "files": files,
-                "size_bytes": s.size_bytes,
-                "storage_identifier": "mcap",
-                "duration_s": seconds(duration_ns),
-                "start_ns": s.start_ns,
-                "end_ns": s.end_ns,
-                "messages": s.messages,
-                "topics": topics,
+            .map(|t| TopicInfo {
+                count: t.count,
+                serialization_format: t.encoding.clone(),
+                topic: t.topic.clone(),
+                type_name: t.type_name.clone(),
             })
-        );
-        return Ok(());
-    }
+            .collect(),
+    })
+}
+
+/// [`BagInfo`] as `ros2 bag info` lays it out.
+pub fn info_text(s: &BagInfo) -> String {
+    use std::fmt::Write as _;
     let names: Vec<String> = s
         .files
         .iter()
         .map(|f| {
+            let f = Path::new(f);
             f.file_name().map_or_else(
                 || f.display().to_string(),
                 |n| n.to_string_lossy().into_owned(),
             )
         })
         .collect();
-    println!("Files:             {}", names.join(", "));
-    println!("Bag size:          {:.1} KiB", s.size_bytes as f64 / 1024.0);
-    println!("Storage id:        mcap");
-    println!("Duration:          {:.3}s", seconds(duration_ns));
+    let mut out = String::new();
+    let _ = writeln!(out, "Files:             {}", names.join(", "));
+    let _ = writeln!(
+        out,
+        "Bag size:          {:.1} KiB",
+        s.size_bytes as f64 / 1024.0
+    );
+    let _ = writeln!(out, "Storage id:        mcap");
+    let _ = writeln!(out, "Duration:          {:.3}s", s.duration_s);
     if let (Some(a), Some(b)) = (s.start_ns, s.end_ns) {
         // Whole seconds and nanoseconds apart: an f64 cannot hold both exactly.
         let exact = |ns: u64| format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
-        println!("Start:             {} (ns since epoch {a})", exact(a));
-        println!("End:               {} (ns since epoch {b})", exact(b));
+        let _ = writeln!(out, "Start:             {} (ns since epoch {a})", exact(a));
+        let _ = writeln!(out, "End:               {} (ns since epoch {b})", exact(b));
     }
-    println!("Messages:          {}", s.messages);
-    println!("Topic information:");
+    let _ = writeln!(out, "Messages:          {}", s.messages);
+    let _ = writeln!(out, "Topic information:");
     for t in &s.topics {
-        println!(
+        let _ = writeln!(
+            out,
             "  Topic: {} | Type: {} | Count: {} | Serialization Format: {}",
-            t.topic, t.type_name, t.count, t.encoding
+            t.topic, t.type_name, t.count, t.serialization_format
         );
     }
-    Ok(())
+    out
 }
 
 /// `swarmtwin bag recover`.
-pub fn recover(args: &RecoverSettings) -> anyhow::Result<()> {
-    let report = match &args.out {
+pub fn recover(args: &RecoverSettings) -> anyhow::Result<RecoverReport> {
+    Ok(match &args.out {
         Some(out) => swarm_bags::recover_into(&args.bag, out)?,
         None => swarm_bags::recover(&args.bag)?,
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-        return Ok(());
-    }
+    })
+}
+
+/// A [`RecoverReport`] as `bag recover` prints it.
+pub fn recover_text(report: &RecoverReport) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
     for (file, problem) in &report.damaged {
-        println!("{file}: damaged ({problem})");
+        let _ = writeln!(out, "{file}: damaged ({problem})");
     }
-    match (&report.originals_kept_in, report.rewritten) {
-        (Some(kept), true) => println!(
+    let _ = match (&report.originals_kept_in, report.rewritten) {
+        (Some(kept), true) => writeln!(
+            out,
             "{}: recovered {} messages into complete files and a new metadata.yaml; the originals are in {kept}",
             report.bag, report.messages
         ),
-        _ => println!(
+        _ => writeln!(
+            out,
             "{}: sound ({} files, {} messages); nothing to recover",
             report.bag, report.files, report.messages
         ),
-    }
-    Ok(())
+    };
+    out
 }
 
 /// What `demos --json` prints.
@@ -199,7 +234,7 @@ pub fn write_pool(
 }
 
 /// `swarmtwin demos`.
-pub fn demos(args: &DemosSettings) -> anyhow::Result<()> {
+pub fn demos(args: &DemosSettings) -> anyhow::Result<DemosReport> {
     let scenario = Scenario::resolve(&args.scenario)?;
     if args.out.exists() {
         anyhow::bail!(
@@ -235,19 +270,19 @@ pub fn demos(args: &DemosSettings) -> anyhow::Result<()> {
         mean_return: swarm_sim::stats::mean(&swarm_models::episode_returns(&episodes)),
         files: info.relative_file_paths,
     };
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        println!(
-            "wrote {} episodes of the {} swarm in {} (epsilon {}, mean true return {:.3}): {} messages in {}",
-            report.episodes,
-            report.policy,
-            report.scenario,
-            args.epsilon,
-            report.mean_return,
-            report.messages,
-            report.out
-        );
-    }
-    Ok(())
+    Ok(report)
+}
+
+/// A [`DemosReport`] as `demos` prints it, for a pool recorded with action
+/// noise `epsilon`.
+pub fn demos_text(report: &DemosReport, epsilon: f32) -> String {
+    format!(
+        "wrote {} episodes of the {} swarm in {} (epsilon {epsilon}, mean true return {:.3}): {} messages in {}\n",
+        report.episodes,
+        report.policy,
+        report.scenario,
+        report.mean_return,
+        report.messages,
+        report.out
+    )
 }

@@ -27,12 +27,14 @@ pub use swarm_models::yardstick::{
     observed_over_all,
 };
 
-/// Where evaluation episodes start.
+/// Where evaluation episodes start (with the `clap` feature, a command line's
+/// `--init` value).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum InitFrom {
     /// Random distinct free cells from the seed (unforeseen states).
     Random,
-    /// The initial states found in a bag's demonstrations.
+    /// The initial states found in a bag's demonstrations (needs --bag).
     Dataset,
 }
 
@@ -67,8 +69,6 @@ pub struct Settings {
     /// The expert to normalise against (default: the shipped one, where it fits
     /// the scenario).
     pub expert: Option<PathBuf>,
-    /// Print one JSON object instead of a table.
-    pub json: bool,
 }
 
 /// What `eval --json` prints.
@@ -289,17 +289,6 @@ pub struct Distances {
     pub expert: Option<f64>,
     /// The random swarm.
     pub random: f64,
-}
-
-/// `swarmtwin eval`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
-    let r = evaluate(args)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&r)?);
-    } else {
-        print!("{}", text(&r));
-    }
-    Ok(())
 }
 
 /// The table `eval` prints: each swarm's mean return, normalised against the

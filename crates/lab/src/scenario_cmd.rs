@@ -35,6 +35,31 @@ pub struct FromBagSettings {
     pub grid: Option<(u16, u16)>,
 }
 
+/// What `scenario from-bag` wrote: the scenario file's text (in `--out`, when
+/// given) and the scenario it validates as.
+#[derive(Debug, Clone)]
+pub struct FromBag {
+    /// The TOML text.
+    pub text: String,
+    /// The scenario it reads as.
+    pub scenario: Scenario,
+}
+
+/// The line `scenario from-bag --out FILE` prints.
+pub fn written_line(out: &Path, scenario: &Scenario) -> String {
+    format!(
+        "wrote {}: {} robots on a {} x {} grid, {} fixed entities, {} steps of {:.2} s after {:.2} s; choose the reward in [reward]",
+        out.display(),
+        scenario.n_agents(),
+        scenario.grid.width,
+        scenario.grid.height,
+        scenario.n_fixed(),
+        scenario.episode.steps,
+        scenario.motion.control_period_s,
+        scenario.motion.takeoff_s
+    )
+}
+
 /// Pose rates the motion layer can publish at: whole divisors of its 100 Hz
 /// physics.
 const POSE_RATES_HZ: [f64; 9] = [1.0, 2.0, 4.0, 5.0, 10.0, 20.0, 25.0, 50.0, 100.0];
@@ -267,7 +292,7 @@ c = 1.0
 ";
 
 /// `swarmtwin scenario from-bag`.
-pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<()> {
+pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<FromBag> {
     if let Some(out) = &args.out
         && out.exists()
     {
@@ -291,24 +316,10 @@ pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<()> {
         .map_or("the written scenario".into(), |p| p.display().to_string());
     let scenario = Scenario::from_toml(&text, &origin)
         .context("the scenario written from the bag does not validate; please report this")?;
-    match &args.out {
-        None => print!("{text}"),
-        Some(out) => {
-            std::fs::write(out, &text).with_context(|| format!("writing {}", out.display()))?;
-            println!(
-                "wrote {}: {} robots on a {} x {} grid, {} fixed entities, {} steps of {:.2} s after {:.2} s; choose the reward in [reward]",
-                out.display(),
-                scenario.n_agents(),
-                scenario.grid.width,
-                scenario.grid.height,
-                scenario.n_fixed(),
-                scenario.episode.steps,
-                scenario.motion.control_period_s,
-                scenario.motion.takeoff_s
-            );
-        }
+    if let Some(out) = &args.out {
+        std::fs::write(out, &text).with_context(|| format!("writing {}", out.display()))?;
     }
-    Ok(())
+    Ok(FromBag { text, scenario })
 }
 
 #[cfg(test)]

@@ -22,8 +22,6 @@ pub struct Settings {
     pub seed: u64,
     /// Probability of replacing each action by a random one.
     pub epsilon: f32,
-    /// Print one JSON object instead of a table.
-    pub json: bool,
 }
 
 /// What `sim --json` prints.
@@ -96,23 +94,21 @@ pub fn simulate(args: &Settings) -> anyhow::Result<SimReport> {
     })
 }
 
-/// `swarmtwin sim`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
-    let r = simulate(args)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&r)?);
-        return Ok(());
-    }
-    println!(
-        "{} swarm in {}: {} episodes from random starts, seed {}, epsilon {}",
-        r.policy, r.scenario, r.episodes, r.seed, r.epsilon
-    );
-    println!("{}", r.stats.line());
-    println!(
-        "random swarm on the same starts: mean {:.3}  std {:.3}; {} above random by {:.3}",
-        r.random_mean_return, r.random_std_return, r.policy, r.above_random
-    );
-    Ok(())
+/// The report as `swarmtwin sim` prints it.
+pub fn text(r: &SimReport) -> String {
+    format!(
+        "{} swarm in {}: {} episodes from random starts, seed {}, epsilon {}\n{}\nrandom swarm on the same starts: mean {:.3}  std {:.3}; {} above random by {:.3}\n",
+        r.policy,
+        r.scenario,
+        r.episodes,
+        r.seed,
+        r.epsilon,
+        r.stats.line(),
+        r.random_mean_return,
+        r.random_std_return,
+        r.policy,
+        r.above_random
+    )
 }
 
 #[cfg(test)]
@@ -126,7 +122,6 @@ mod tests {
             episodes: 20,
             seed: 4,
             epsilon: 0.0,
-            json: true,
         }
     }
 

@@ -38,8 +38,6 @@ pub struct Settings {
     pub min_episodes: u64,
     /// Seconds between checkpoints.
     pub checkpoint_every_s: f64,
-    /// Print one JSON object instead of a line.
-    pub json: bool,
 }
 
 /// One row of the training curve.
@@ -420,26 +418,20 @@ pub fn train_expert(args: &Settings) -> anyhow::Result<TrainReport> {
     })
 }
 
-/// `swarmtwin train-expert`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
-    let report = train_expert(args)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        println!(
-            "trained {} expert: {} episodes in {:.1} s (stopped at {}), smoothed return {:.3}, 95% of the rise after {}; model in {}",
-            report.scenario,
-            report.episodes,
-            report.wall_time_s,
-            report.stopped,
-            report.final_return,
-            report
-                .time_to_95pct_s
-                .map_or("-".to_string(), |t| format!("{t:.1} s")),
-            report.out.display()
-        );
-    }
-    Ok(())
+/// The report as `swarmtwin train-expert` prints it.
+pub fn text(report: &TrainReport) -> String {
+    format!(
+        "trained {} expert: {} episodes in {:.1} s (stopped at {}), smoothed return {:.3}, 95% of the rise after {}; model in {}\n",
+        report.scenario,
+        report.episodes,
+        report.wall_time_s,
+        report.stopped,
+        report.final_return,
+        report
+            .time_to_95pct_s
+            .map_or("-".to_string(), |t| format!("{t:.1} s")),
+        report.out.display()
+    )
 }
 
 #[cfg(test)]

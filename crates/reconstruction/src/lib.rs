@@ -109,8 +109,6 @@ pub struct Settings {
     /// training iteration and when the model is written (none: the progress
     /// bar alone).
     pub progress: Option<Sender<Progress>>,
-    /// Print one JSON object instead of a line.
-    pub json: bool,
 }
 
 /// Runs a reconstruction.
@@ -260,13 +258,10 @@ fn report(
     }
 }
 
-/// `swarmtwin reconstruct`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
-    let r = reconstruct(args)?;
-    if args.json {
-        println!("{}", serde_json::to_string(&r)?);
-    } else if r.episodes == 0 {
-        println!(
+/// The line `swarmtwin reconstruct` prints for its report.
+pub fn text(r: &ReconstructReport) -> String {
+    if r.episodes == 0 {
+        format!(
             "reconstructed {} with {} from {} demonstrations in {:.1} s ({}, behaviour distance {:.4}); model in {}",
             r.scenario,
             r.algo,
@@ -275,9 +270,9 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
             r.action_selection,
             r.selected_distance,
             r.out
-        );
+        )
     } else {
-        println!(
+        format!(
             "reconstructed {} with {} from {} demonstrations: {} learner episodes in {:.1} s (true return of the last rollouts {:.3}); kept the snapshot of episode {} ({}, behaviour distance {:.4}; `swarmtwin eval` measures its return); model in {}",
             r.scenario,
             r.algo,
@@ -289,7 +284,6 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
             r.action_selection,
             r.selected_distance,
             r.out
-        );
+        )
     }
-    Ok(())
 }

@@ -7,14 +7,18 @@ use anyhow::bail;
 use swarm_learn::bc::BcConfig;
 use swarm_learn::magail::MagailConfig;
 
-/// Reconstruction algorithms.
+/// Reconstruction algorithms. With the `clap` feature, a command line's
+/// `--algo` value: each variant's doc comment is its help.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Algo {
     /// MA-GAIL with demonstration sharing on cohesion features (the paper's method).
+    #[cfg_attr(feature = "clap", value(name = "ma-gail"))]
     MaGail,
     /// Behaviour cloning: one MLP per agent on inferred actions (a baseline).
     Bc,
     /// PS-AIRL: one shared AIRL discriminator on raw observations (a baseline).
+    #[cfg_attr(feature = "clap", value(name = "ps-airl"))]
     PsAirl,
 }
 
@@ -29,8 +33,10 @@ impl Algo {
     }
 }
 
-/// Settings the adversarial learners start from.
+/// Settings the adversarial learners start from (with the `clap` feature, a
+/// command line's `--preset` value).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Preset {
     /// Pairs of feature vectors, a remembering discriminator at lr 1e-3, the
     /// snapshot that flies closest to the demonstrations (docs/decisions.md).

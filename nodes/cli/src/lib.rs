@@ -1,49 +1,18 @@
 //! The `swarmtwin` command line. `main.rs` parses and maps the outcome to an exit
-//! code; [`run`] hands each command's settings to the library that runs it: the
-//! nodes under `nodes/`, the offline lab in `crates/lab`, `demo` and `bench` here.
+//! code; each command is a file of [`commands`], which calls the library that
+//! does the work (the nodes under `nodes/`, the lab and the runtime libraries
+//! under `crates/`) and prints what it returns.
 
-pub mod args;
-pub mod bench;
-pub mod demo;
+pub mod commands;
 mod interrupt;
 pub mod logging;
-mod settings;
 
 use std::process::ExitCode;
 
-use args::{BagCommand, Cli, Command, ExperimentCommand, ScenarioCommand};
+pub use commands::{Cli, run};
 
 /// Exit code for errors in the user's input or environment.
 pub const EXIT_ERROR: u8 = 1;
-
-/// Runs a parsed command line.
-pub fn run(cli: Cli) -> anyhow::Result<()> {
-    use swarm_lab::{bag_check, bag_export, bags_cmd, eval, experiment};
-    use swarm_lab::{scenario_cmd, sim, train};
-    use swarm_reconstruction as reconstruct;
-    match cli.command {
-        Command::Sim(args) => sim::run(&args.into()),
-        Command::Bench(args) => bench::run(&args),
-        Command::Demo(args) => demo::run(&args),
-        Command::Swarm(args) => swarm_blackbox::run(&args.into()),
-        Command::Observe(args) => swarm_observer::run(&args.into()),
-        Command::Bag(BagCommand::Info(args)) => bags_cmd::info(&args.into()),
-        Command::Bag(BagCommand::Check(args)) => bag_check::check(&args.into()),
-        Command::Bag(BagCommand::Recover(args)) => bags_cmd::recover(&args.into()),
-        Command::Bag(BagCommand::Export(args)) => bag_export::export(&args.into()),
-        Command::Scenario(ScenarioCommand::FromBag(args)) => scenario_cmd::from_bag(&args.into()),
-        Command::Reconstruct(args) if args.node => swarm_reconstruct::run(&args.into()),
-        Command::Reconstruct(args) => reconstruct::run(&args.into()),
-        Command::Replay(args) => swarm_replay::run(&args.into()),
-        Command::Twin(args) => swarm_twin::run(&args.into()),
-        Command::TrainExpert(args) => train::run(&args.into()),
-        Command::Demos(args) => bags_cmd::demos(&args.into()),
-        Command::Eval(args) => eval::run(&args.into()),
-        Command::Experiment(ExperimentCommand::Paper(args)) => experiment::paper(&args.into()),
-        Command::Experiment(ExperimentCommand::Sweep(args)) => experiment::sweep(&args.into()),
-        Command::Experiment(ExperimentCommand::Zoo(args)) => experiment::zoo(&args.into()),
-    }
-}
 
 /// Maps an outcome to the process exit code, printing any error on one line.
 pub fn exit_code(result: anyhow::Result<()>) -> ExitCode {

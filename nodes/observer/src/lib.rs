@@ -13,7 +13,10 @@
 //! The core, without DDS: `admission` of each message and its counters,
 //! `patterns` of topic names, the `qos` choice and the `report`. The node
 //! (`node`) holds discovery, the subscriptions and the recording loop; this
-//! module opens the bag, runs the node and prints what it recorded.
+//! module opens the bag, runs the node and hands what it recorded to the caller.
+
+/// The log target of progress lines, which `--quiet` hides (warnings stay).
+pub const PROGRESS: &str = concat!(module_path!(), "::progress");
 
 use anyhow::Context as _;
 use swarm_bags::{BagWriter, WriterOptions};
@@ -29,7 +32,7 @@ mod report;
 pub mod soak;
 
 pub use patterns::{check_pattern, glob_match};
-pub use report::{ObserveReport, TopicReport, print_summary};
+pub use report::{ObserveReport, TopicReport, summary_text};
 
 /// What `swarmtwin observe` records.
 #[derive(Debug, Clone)]
@@ -49,10 +52,6 @@ pub struct Settings {
     pub max_bag_duration_s: Option<f64>,
     /// Seconds between live status lines on stderr.
     pub status_every_s: f64,
-    /// No live lines.
-    pub quiet: bool,
-    /// Print the final summary as one JSON object on stdout.
-    pub json: bool,
 }
 
 /// A folder that holds nothing but the `metadata.yaml` of an empty bag (what a
@@ -77,18 +76,20 @@ fn forget_empty_bag(dir: &std::path::Path) -> anyhow::Result<()> {
 }
 
 /// `swarmtwin observe`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
+///
+/// `show` receives the report once the recording ends, before a failure or a
+/// recording of nothing is returned as the error.
+pub fn run(
+    args: &Settings,
+    show: impl FnOnce(&ObserveReport) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
     for p in &args.topics {
         check_pattern(p)?;
     }
     let (writer, holds_bag) = open_bag(args)?;
     let runtime = ros::runtime()?;
     let (report, failure) = runtime.block_on(node::observe(args, writer))?;
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        print_summary(&report);
-    }
+    show(&report)?;
     if let Some(e) = failure {
         return Err(e);
     }

@@ -260,7 +260,7 @@ impl Observer {
     fn status(&mut self, elapsed: Duration, every: Duration) {
         let now = ros::now_ns();
         if self.topics.is_empty() {
-            log::info!(
+            log::info!(target: crate::PROGRESS,
                 "{:>6.1} s: no topic matches {} yet ({} topics seen)",
                 elapsed.as_secs_f64(),
                 self.patterns.join(", "),
@@ -268,7 +268,7 @@ impl Observer {
             );
         }
         for t in &mut self.topics {
-            log::info!("{}", t.state.status_line(elapsed, every, now));
+            log::info!(target: crate::PROGRESS, "{}", t.state.status_line(elapsed, every, now));
         }
     }
 
@@ -394,9 +394,8 @@ pub(crate) async fn observe(
             }
             _ = discovery.tick() => observer.discover(&participant),
             _ = status.tick() => {
-                if !args.quiet {
-                    observer.status(started.elapsed(), every);
-                }
+                observer.status(started.elapsed(), every);
+
             }
         }
     };

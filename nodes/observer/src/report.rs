@@ -84,14 +84,18 @@ pub struct ObserveReport {
     pub stopped_by: &'static str,
 }
 
-/// Prints the summary of a recording on stdout.
-pub fn print_summary(report: &ObserveReport) {
-    println!(
+/// The summary of a recording, as `observe` prints it.
+pub fn summary_text(report: &ObserveReport) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "recorded {} messages in {:.1} s to {} (stopped by {})",
         report.messages, report.duration_s, report.bag, report.stopped_by
     );
     for t in &report.topics {
-        println!(
+        let _ = writeln!(
+            out,
             "  {:<24} {:>9} msgs {:>8.1} Hz  {} gaps (longest {:.2} s)  {} rejected  {} out of order  {} duplicates",
             t.topic,
             t.messages,
@@ -104,6 +108,7 @@ pub fn print_summary(report: &ObserveReport) {
         );
     }
     for p in &report.unmatched_patterns {
-        println!("  pattern {p} matched no topic");
+        let _ = writeln!(out, "  pattern {p} matched no topic");
     }
+    out
 }

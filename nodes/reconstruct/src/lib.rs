@@ -1,5 +1,5 @@
 //! `swarmtwin reconstruct --node`: the reconstruction as the ROS 2 node
-//! `swarmtwin_reconstruct`. The lab's reconstruction runs on a thread of its
+//! `swarmtwin_reconstruct`. The reconstruction runs on a thread of its
 //! own; each [`Progress`] it reports goes out on `/reconstruct/status` (a
 //! `diagnostic_msgs/msg/DiagnosticArray`, reliable), and the model folder, as
 //! an absolute path, on `/reconstruct/model` (`std_msgs/msg/String`, latched:
@@ -36,7 +36,7 @@ pub use swarm_reconstruction::{Phase, Progress};
 #[derive(Debug, Clone)]
 pub struct Settings {
     /// The reconstruction (its `progress` and `interrupt` are the node's own).
-    pub lab: reconstruct::Settings,
+    pub reconstruction: reconstruct::Settings,
     /// Seconds to stay up once the model is announced (none: until SIGINT or
     /// SIGTERM).
     pub linger_s: Option<f64>,
@@ -52,23 +52,26 @@ const STATUS_AGAIN: Duration = Duration::from_secs(2);
 /// What the node's loop waits on.
 enum Event {
     Progress(Box<Progress>),
-    Finished(anyhow::Result<()>),
+    Finished(anyhow::Result<reconstruct::ReconstructReport>),
     Signal,
 }
 
 /// The flag a checkpointing run stops on; set once that run has installed it.
 static CHECKPOINT_FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
-/// The lab's interrupt handler for the node: the node's own loop hears the
+/// The reconstruction's interrupt handler for the node: the node's own loop hears the
 /// signals and raises the flag.
 fn checkpoint_flag() -> Arc<AtomicBool> {
     CHECKPOINT_FLAG.get_or_init(Arc::default).clone()
 }
 
 /// `swarmtwin reconstruct --node`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
+pub fn run(
+    args: &Settings,
+    show: impl FnOnce(&reconstruct::ReconstructReport) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
     let runtime = ros::runtime()?;
-    runtime.block_on(serve(args))
+    runtime.block_on(serve(args, show))
 }
 
 /// The node's publishers.
@@ -85,7 +88,10 @@ impl Topics {
     }
 }
 
-async fn serve(args: &Settings) -> anyhow::Result<()> {
+async fn serve(
+    args: &Settings,
+    show: impl FnOnce(&reconstruct::ReconstructReport) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
     let context = ros::context()?;
     let mut node = ros::node(&context, RECONSTRUCT_NODE)?;
     let topics = Topics {
@@ -98,8 +104,12 @@ async fn serve(args: &Settings) -> anyhow::Result<()> {
     let (tx, mut events) = mpsc::unbounded_channel();
     start_training(args, tx.clone())?;
     tokio::spawn(signals(tx));
-    let scenario = args.lab.scenario.as_deref().unwrap_or("resumed run");
-    let mut last = Progress::start(scenario, args.lab.algo.name());
+    let scenario = args
+        .reconstruction
+        .scenario
+        .as_deref()
+        .unwrap_or("resumed run");
+    let mut last = Progress::start(scenario, args.reconstruction.algo.name());
     let result = loop {
         match events.recv().await {
             Some(Event::Progress(p)) => {
@@ -130,7 +140,7 @@ async fn serve(args: &Settings) -> anyhow::Result<()> {
             }
         }
     };
-    match result {
+    match result.and_then(|report| show(&report)) {
         Ok(()) => linger(&topics, &last, args.linger_s, &mut events).await,
         Err(e) => {
             topics.status(failure(&last, &format!("{e:#}"), ros::now_ns()));
@@ -144,16 +154,16 @@ async fn serve(args: &Settings) -> anyhow::Result<()> {
 /// then its outcome to `tx`, in that order.
 fn start_training(args: &Settings, tx: mpsc::UnboundedSender<Event>) -> anyhow::Result<()> {
     let (progress_tx, progress_rx) = std::sync::mpsc::channel();
-    let mut lab = args.lab.clone();
-    lab.progress = Some(progress_tx);
-    lab.interrupt = Some(checkpoint_flag);
+    let mut run = args.reconstruction.clone();
+    run.progress = Some(progress_tx);
+    run.interrupt = Some(checkpoint_flag);
     let (done_tx, done_rx) = std::sync::mpsc::channel();
     std::thread::Builder::new()
         .name("reconstruct".into())
         .spawn(move || {
-            let result = reconstruct::run(&lab);
+            let result = reconstruct::reconstruct(&run);
             // The progress channel closes with the settings, before the outcome.
-            drop(lab);
+            drop(run);
             let _ = done_tx.send(result);
         })
         .context("starting the reconstruction thread")?;

@@ -16,16 +16,15 @@ const REMIND_EVERY: Duration = Duration::from_secs(30);
 
 /// The folder named by the first announcement on `topic`; SIGINT or SIGTERM
 /// stops the wait with an error that says nothing was flown.
-pub(crate) fn wait_for_model(topic: &str, quiet: bool) -> anyhow::Result<PathBuf> {
+pub(crate) fn wait_for_model(topic: &str) -> anyhow::Result<PathBuf> {
     let runtime = ros::runtime()?;
     runtime.block_on(async {
         let context = ros::context()?;
         let mut node = ros::node(&context, swarm_msgs::topics::REPLAY_NODE)?;
         let sub = ros::subscription::<StringMsg>(&mut node, topic, &ros::latched())
             .with_context(|| format!("listening for the model on {topic}"))?;
-        if !quiet {
-            log::info!("waiting for a model folder on {topic}");
-        }
+        log::info!(target: crate::PROGRESS, "waiting for a model folder on {topic}");
+
         let stream = sub.async_stream();
         futures::pin_mut!(stream);
         let stop = ros::shutdown_signal();
@@ -44,9 +43,7 @@ pub(crate) fn wait_for_model(topic: &str, quiet: bool) -> anyhow::Result<PathBuf
                     Some(Err(e)) => log::warn!("an undecodable message on {topic}: {e:?}"),
                     None => anyhow::bail!("the subscription to {topic} ended before a model was announced"),
                 },
-                _ = remind.tick() => if !quiet {
-                    log::info!("still waiting for a model folder on {topic}");
-                },
+                _ = remind.tick() => log::info!(target: crate::PROGRESS, "still waiting for a model folder on {topic}"),
             }
         }
     })

@@ -407,13 +407,12 @@ impl<'a> Episode<'a> {
             track_return(scenario, &self.twin_track)?,
             track_return(scenario, &self.observed_track)?,
         );
-        if !flight.args.quiet {
-            log::info!(
-                "episode {} of {episodes}: twin return {twin_return:.2}, observed {observed_return:.2}, {} off-plan steps",
-                self.k + 1,
-                self.off_plan,
-            );
-        }
+        log::info!(target: crate::PROGRESS,
+            "episode {} of {episodes}: twin return {twin_return:.2}, observed {observed_return:.2}, {} off-plan steps",
+            self.k + 1,
+            self.off_plan,
+        );
+
         flown.per_episode.push(EpisodeReport {
             bag_episode: self.bag_episode,
             start: self.start.iter().map(|c| [c.x, c.y]).collect(),

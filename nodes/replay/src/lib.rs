@@ -13,6 +13,9 @@
 //! (arena, entities, both swarms and their trails), and writes a report: JSON and
 //! PNG plots (traces side by side, coverage heat maps, the metrics over time).
 
+/// The log target of progress lines, which `--quiet` hides (warnings stay).
+pub const PROGRESS: &str = concat!(module_path!(), "::progress");
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -44,6 +47,7 @@ use report::summarise;
 
 /// How replay publishes its goals.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum GoalMode {
     /// `{namespace}/cf{i}/goal_pose`, PoseStamped, one per drone.
@@ -96,35 +100,22 @@ pub struct Settings {
     pub seed: u64,
     /// How the goals go out.
     pub goals: GoalMode,
-    /// No progress lines on stderr.
-    pub quiet: bool,
-    /// Print the summary as one JSON object on stdout.
-    pub json: bool,
 }
 
-/// `swarmtwin replay`.
-pub fn run(args: &Settings) -> anyhow::Result<()> {
-    let report = match &args.model_topic {
+/// `swarmtwin replay`: waits for the model announced on `model_topic` where
+/// one is named, then flies it.
+pub fn run(args: &Settings) -> anyhow::Result<ReplayReport> {
+    match &args.model_topic {
         Some(topic) => {
-            let model = announced::wait_for_model(topic, args.quiet)?;
+            let model = announced::wait_for_model(topic)?;
             replay(&Settings {
                 model,
                 model_topic: None,
                 ..args.clone()
-            })?
+            })
         }
-        None => replay(args)?,
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        print_summary(&report);
+        None => replay(args),
     }
-    Ok(())
-}
-
-fn print_summary(r: &ReplayReport) {
-    print!("{}", summary_text(r));
 }
 
 /// Loads the model and the scenario it must fly, refusing a mismatch before

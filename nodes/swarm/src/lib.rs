@@ -4,6 +4,9 @@
 //! `/cf{i}/pose` at 20 Hz of simulated time, `/arena/entities` and, at each
 //! episode's start, `/arena/episode`.
 
+/// The log target of progress lines, which `--quiet` hides (warnings stay).
+pub const PROGRESS: &str = concat!(module_path!(), "::progress");
+
 use std::time::{Duration, Instant};
 
 use swarm_models::Controller;
@@ -39,8 +42,6 @@ pub struct Settings {
     pub duration_s: Option<f64>,
     /// Wall seconds to wait before the first episode.
     pub delay_s: f64,
-    /// No progress lines on stderr.
-    pub quiet: bool,
 }
 
 /// Runs the swarm node until its episodes are flown, `--duration` passes, or
@@ -140,14 +141,12 @@ async fn fly(
                 }
             }
         }
-        if !args.quiet {
-            log::info!(
-                "{}: episode {} of {total} flown ({published} poses published, {dropped} dropped by a full send window, {unsent} markers or entity arrays not sent, {:.0} s of simulated time)",
-                scenario.name,
-                flight.index + 1,
-                flight.end_s()
-            );
-        }
+        log::info!(target: crate::PROGRESS,
+            "{}: episode {} of {total} flown ({published} poses published, {dropped} dropped by a full send window, {unsent} markers or entity arrays not sent, {:.0} s of simulated time)",
+            scenario.name,
+            flight.index + 1,
+            flight.end_s()
+        );
     }
     Ok(())
 }

@@ -10,6 +10,9 @@
 //! The goal handling is the core (`core`, no DDS); this module is the node
 //! around it: the goal listeners, who wrote each goal, and the pose loop.
 
+/// The log target of progress lines, which `--quiet` hides (warnings stay).
+pub const PROGRESS: &str = concat!(module_path!(), "::progress");
+
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -45,8 +48,6 @@ pub struct Settings {
     pub seed: u64,
     /// Stop after this many wall seconds.
     pub duration_s: Option<f64>,
-    /// No progress lines on stderr.
-    pub quiet: bool,
 }
 
 struct Goal {
@@ -162,17 +163,16 @@ pub fn run(args: &Settings) -> anyhow::Result<()> {
     let commander = Commander::parse(&args.commander)?;
     let runtime = ros::runtime()?;
     let counts = runtime.block_on(serve(&scenario, &ns, commander, args))?;
-    if !args.quiet {
-        log::info!(
-            "stopped: {} goals ({} clamped), {} rejected, {} unauthorised, {} holds, {} poses published",
-            counts.goals,
-            counts.clamped,
-            counts.rejected,
-            counts.unauthorised,
-            counts.holds,
-            counts.poses
-        );
-    }
+    log::info!(target: crate::PROGRESS,
+        "stopped: {} goals ({} clamped), {} rejected, {} unauthorised, {} holds, {} poses published",
+        counts.goals,
+        counts.clamped,
+        counts.rejected,
+        counts.unauthorised,
+        counts.holds,
+        counts.poses
+    );
+
     Ok(())
 }
 
@@ -238,17 +238,16 @@ async fn serve(
     let writers = learn_writers(&context, &mut node, &commander)?;
     let starts = start_cells(scenario, args.seed);
     let twin = TwinCore::new(scenario, &starts, Duration::from_secs_f64(args.watchdog_s))?;
-    if !args.quiet {
-        log::info!(
-            "{}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose or {ns}/goals from {}, {}x real time",
-            scenario.name,
-            match &commander {
-                Commander::Anyone => "any node".to_string(),
-                Commander::Node(name) => name.clone(),
-            },
-            args.time_scale
-        );
-    }
+    log::info!(target: crate::PROGRESS,
+        "{}: {n} drones on {ns}/cf*/pose, goals on {ns}/cf*/goal_pose or {ns}/goals from {}, {}x real time",
+        scenario.name,
+        match &commander {
+            Commander::Anyone => "any node".to_string(),
+            Commander::Node(name) => name.clone(),
+        },
+        args.time_scale
+    );
+
     let flight = Flight {
         twin,
         topics,

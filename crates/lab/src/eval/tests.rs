@@ -60,7 +60,6 @@ fn settings(model: &Path, scenario: &Path, bag: Option<PathBuf>, init: InitFrom)
         bag,
         seed: 7,
         expert: None,
-        json: true,
     }
 }
 

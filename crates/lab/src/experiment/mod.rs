@@ -35,7 +35,7 @@ use swarm_models::Controller;
 use swarm_reconstruction::{Algo, Preset, Recipe};
 
 pub use paper::paper;
-pub use results::{ArmResult, InitResult, ObservedPool, Results, ScenarioResult};
+pub use results::{ArmResult, InitResult, ObservedPool, Published, Results, ScenarioResult};
 pub use sweep::sweep;
 pub use zoo::zoo;
 
@@ -209,7 +209,7 @@ fn run_scenarios(
             plan.epsilons,
             plan.budget,
         )?;
-        println!("experiment {}: {} ...", plan.experiment, bench.key());
+        log::info!("{}: {} ...", plan.experiment, bench.key());
         let models = plan.models_root.join(bench.key());
         let mut algorithms: BTreeMap<String, ArmResult> =
             bench.baseline_rows.iter().cloned().collect();
@@ -223,11 +223,7 @@ fn run_scenarios(
         }
         each(&bench, &algorithms, learner.as_ref())?;
         let wall = t0.elapsed().as_secs_f64();
-        println!(
-            "experiment {}: {} done in {wall:.0} s",
-            plan.experiment,
-            bench.key()
-        );
+        log::info!("{}: {} done in {wall:.0} s", plan.experiment, bench.key());
         scenarios.insert(
             bench.key(),
             ScenarioResult {

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::figures::scenario_figures;
-use super::results::{ArmResult, Report, publish, results};
+use super::results::{ArmResult, Published, Report, publish, results};
 use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of, with_experts};
 use swarm_figures::charts::{BarGroup, BoxPanel, box_plots, grouped_bars};
 use swarm_reconstruction::{Algo, Preset};
@@ -109,7 +109,7 @@ impl Panels {
 }
 
 /// `swarmtwin experiment paper`.
-pub fn paper(args: &Settings) -> anyhow::Result<()> {
+pub fn paper(args: &Settings) -> anyhow::Result<Published> {
     let start = Instant::now();
     let budget = Budget::of(args, 3);
     let chosen = with_experts(scenarios_of(args)?);

@@ -148,19 +148,40 @@ pub(super) struct Report<'a> {
 
 /// Writes `results.json` and `results.md` (`report`'s title, the header, its
 /// figures paragraph and the tables) to `out` and says where they are.
-pub(super) fn publish(out: &Path, results: &Results, report: &Report) -> anyhow::Result<()> {
+pub(super) fn publish(out: &Path, results: &Results, report: &Report) -> anyhow::Result<Published> {
     let mut md = String::new();
     header(&mut md, report, results);
     let _ = writeln!(md, "\n{}", report.figures);
     table(&mut md, results, report.keys);
     write_results(out, results, &md)?;
-    println!(
-        "experiment {}: {:.0} s; results in {}",
-        results.experiment,
-        results.wall_time_s,
-        out.join("results.md").display()
-    );
-    Ok(())
+    Ok(Published {
+        experiment: results.experiment.to_string(),
+        wall_time_s: results.wall_time_s,
+        results_md: out.join("results.md"),
+    })
+}
+
+/// Where an experiment's results went.
+#[derive(Debug, Clone)]
+pub struct Published {
+    /// `paper`, `sweep` or `zoo`.
+    pub experiment: String,
+    /// Seconds the experiment took.
+    pub wall_time_s: f64,
+    /// `results.md` (beside it `results.json` and the figures).
+    pub results_md: std::path::PathBuf,
+}
+
+impl Published {
+    /// The line an experiment ends with.
+    pub fn line(&self) -> String {
+        format!(
+            "experiment {}: {:.0} s; results in {}",
+            self.experiment,
+            self.wall_time_s,
+            self.results_md.display()
+        )
+    }
 }
 
 /// The results of `experiment`, timed from `start`.

@@ -307,7 +307,7 @@ impl Bench {
         let (r, dr) = self.fly_model(&model, &Init::Random, n)?;
         let nd = normalized(mean(&d), self.random_means.0, self.expert_means.0);
         let nr = normalized(mean(&r), self.random_means.1, self.expert_means.1);
-        println!(
+        log::info!(
             "  [{}] {} seed {seed}: trained in {:.1} s; normalised {} from dataset starts, {} from random starts",
             self.key(),
             arm.label,

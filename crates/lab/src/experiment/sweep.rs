@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use swarm_learn::magail::DiscInputs;
 
-use super::results::{ArmResult, Report, publish, results};
+use super::results::{ArmResult, Published, Report, publish, results};
 use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of, with_experts};
 use swarm_figures::charts::{BarGroup, grouped_bars};
 use swarm_figures::plot::{Series, line_chart};
@@ -149,7 +149,7 @@ impl Panels<'_> {
 }
 
 /// `swarmtwin experiment sweep`.
-pub fn sweep(args: &Settings) -> anyhow::Result<()> {
+pub fn sweep(args: &Settings) -> anyhow::Result<Published> {
     let start = Instant::now();
     let budget = Budget::of(args, 1);
     let chosen = with_experts(scenarios_of(args)?);

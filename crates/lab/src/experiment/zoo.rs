@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::bail;
 use swarm_sim::{Scenario, zoo};
 
-use super::results::{ArmResult, Report, ScenarioResult, fmt_opt, publish, results};
+use super::results::{ArmResult, Published, Report, ScenarioResult, fmt_opt, publish, results};
 use super::{Arm, Budget, Plan, Settings, prepare, run_scenarios, scenarios_of};
 use swarm_figures::charts::{BarGroup, grouped_bars};
 use swarm_models::Controller;
@@ -263,7 +263,7 @@ fn draw(
 }
 
 /// `swarmtwin experiment zoo`.
-pub fn zoo(args: &Settings) -> anyhow::Result<()> {
+pub fn zoo(args: &Settings) -> anyhow::Result<Published> {
     let start = Instant::now();
     let mut budget = Budget::of(args, 3);
     if budget.quick {

@@ -170,8 +170,6 @@ fn settings() -> Settings {
         out: "out".into(),
         seed: 4,
         goals: GoalMode::PerDrone,
-        quiet: true,
-        json: false,
     }
 }
 

@@ -5,7 +5,83 @@ use swarm_lab::bench::{
 };
 use swarm_proc::reset_peak_rss;
 
-use crate::args::{BenchArgs, BenchWhich};
+use clap::{Args, ValueEnum};
+
+use super::flags::positive_seconds;
+
+/// Which benchmark `bench` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchWhich {
+    /// Control-layer throughput and the motion layer's real-time factor.
+    Env,
+    /// PS-MAPPO training throughput.
+    Train,
+    /// Bag writing, reading and ingestion.
+    Bag,
+    /// The observer over loopback DDS: robots x rate for a while, drops, latency,
+    /// memory (opens DDS sockets on a private domain, discovery on loopback).
+    Observer,
+    /// MA-GAIL throughput at 3, 10, 30 and 100 agents (minutes at 100), and
+    /// MA-GAIL with the paper's preset against its generator's PS-MAPPO alone.
+    Magail,
+    /// The replay node's control tick at 3 and 100 agents, goals published over
+    /// loopback DDS (opens DDS sockets on a private domain, discovery on loopback).
+    Replay,
+    /// An hour of recording (`--minutes`): `--robots` x `--rate-hz` to the
+    /// observer with bag splitting on; messages lost, the observer's memory
+    /// minute by minute, files written, the longest pause. Not part of a plain
+    /// `bench` (opens DDS sockets on a private domain, discovery on loopback).
+    Soak,
+}
+
+/// `swarmtwin bench`
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The benchmark; all of them when left out (about 5 minutes here; `observer`
+    /// and `replay` open DDS sockets on a private domain kept on loopback).
+    #[arg(value_enum)]
+    pub which: Option<BenchWhich>,
+    /// Environments stepped side by side in the control-layer benchmark.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub envs: u32,
+    /// Seconds of measurement per figure.
+    #[arg(long, default_value_t = 1.0, value_parser = positive_seconds)]
+    pub seconds: f64,
+    /// Episodes in the pool that `bench bag` ingests.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub pool_episodes: u32,
+    /// PS-MAPPO updates timed by `bench train` (after one warm-up update).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub updates: u32,
+    /// Learner episodes per MA-GAIL run in `bench magail`.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(32..=100_000))]
+    pub magail_episodes: u64,
+    /// Learner episodes of `bench magail`'s MA-GAIL run with the paper's preset
+    /// and of its generator's PS-MAPPO alone (the paper's budget by default).
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(32..=100_000))]
+    pub magail_paper_episodes: u64,
+    /// Robots (PoseStamped topics) that `bench observer` publishes.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub robots: u32,
+    /// Poses per second per robot in `bench observer`.
+    #[arg(long, default_value_t = 100.0, value_parser = positive_seconds)]
+    pub rate_hz: f64,
+    /// Seconds `bench observer` publishes for.
+    #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
+    pub observer_seconds: f64,
+    /// Minutes `bench soak` records for.
+    #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
+    pub minutes: f64,
+    /// `bench soak`: the observer starts a new bag file every this many seconds.
+    #[arg(long = "split-every", default_value_t = 60.0, value_parser = positive_seconds)]
+    pub split_every_s: f64,
+    /// Control ticks timed at each swarm size by `bench replay`.
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u32).range(10..=1_000_000))]
+    pub ticks: u32,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// The JSON object `bench --json` prints.
 type Json = serde_json::Map<String, serde_json::Value>;

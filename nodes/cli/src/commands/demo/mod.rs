@@ -27,7 +27,48 @@ use report::print_table;
 pub use report::{DemoReport, DemoRow};
 use stage::{Stage, s};
 
-use crate::args::DemoArgs;
+use clap::Args;
+
+use super::flags::time_scale;
+
+/// `swarmtwin demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Scenario: aggregation, homing, obstacle_avoidance, or `all`.
+    #[arg(long, default_value = "aggregation")]
+    pub scenario: String,
+    /// Where the bag, the model, the report and the logs go (default
+    /// swarmtwin-demo, or swarmtwin-demo-2, ... when that exists).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Episodes the black-box swarm flies for the observer.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(2..=100_000))]
+    pub episodes: u64,
+    /// MA-GAIL's episode budget.
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub train_episodes: u64,
+    /// Episodes replayed on the twin.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub replay_episodes: u64,
+    /// Simulated seconds per wall second for the swarm, the twin and the replay.
+    #[arg(long, default_value_t = 200.0, value_parser = time_scale)]
+    pub time_scale: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The hidden swarm's controller: `expert` (the shipped policy), `scripted`,
+    /// a zoo member that keeps state (`swarmtwin swarm --help` lists them), or
+    /// a model folder.
+    #[arg(long, default_value = "expert")]
+    pub controller: String,
+    /// Memory cues the reconstruction's learner observes (`reconstruct
+    /// --memory`), comma separated.
+    #[arg(long, value_delimiter = ',', value_name = "CUES", value_parser = crate::commands::flags::memory_cue)]
+    pub memory: Vec<swarm_sim::MemoryCue>,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
 
 fn demo_dir(requested: Option<&Path>) -> anyhow::Result<PathBuf> {
     if let Some(dir) = requested {

@@ -1,8 +1,41 @@
-//! The value parsers of the flags: a number parsed and kept when it lies within
-//! the flag's bounds, with an error that names the bounds.
+//! What several commands share: where a bag's robot poses come from
+//! ([`PoseSourceArgs`]), `--quiet`, and the value parsers of the flags (a
+//! number parsed and kept when it lies within the flag's bounds, with an error
+//! that names the bounds).
 
 use std::fmt::Display;
 use std::str::FromStr;
+
+use clap::Args;
+use swarm_ingest::PoseSource;
+use swarm_msgs::topics::POSE_PATTERN;
+
+/// Where robot poses come from in a bag.
+#[derive(Debug, Args, Clone)]
+pub struct PoseSourceArgs {
+    /// PoseStamped topics of the robots; `*` names the robot.
+    #[arg(long, default_value = POSE_PATTERN)]
+    pub topics: String,
+    /// Read robots from `/tf` instead: child frames matching this pattern (e.g. `cf*`).
+    #[arg(long, conflicts_with = "odom")]
+    pub tf: Option<String>,
+    /// Read robots from Odometry topics matching this pattern (e.g. `/cf*/odom`).
+    #[arg(long)]
+    pub odom: Option<String>,
+}
+
+impl From<PoseSourceArgs> for PoseSource {
+    fn from(a: PoseSourceArgs) -> Self {
+        PoseSource::from_flags(a.topics, a.tf, a.odom)
+    }
+}
+
+/// `--quiet`: no progress lines from here on (warnings and errors stay).
+pub(crate) fn quiet_logs(quiet: bool) {
+    if quiet {
+        crate::logging::hide_progress();
+    }
+}
 
 /// Parses `text` as a number and keeps it when `within` holds; else the error
 /// is the number followed by `outside`. A `text` that is no number is "not
@@ -24,7 +57,7 @@ fn number<T: FromStr + Display>(
 }
 
 /// Seconds in [0, 86400].
-pub(super) fn non_negative_seconds(text: &str) -> Result<f64, String> {
+pub(crate) fn non_negative_seconds(text: &str) -> Result<f64, String> {
     number(
         text,
         "a number of seconds",
@@ -34,7 +67,7 @@ pub(super) fn non_negative_seconds(text: &str) -> Result<f64, String> {
 }
 
 /// Simulated seconds per wall second, in [0.01, 10000].
-pub(super) fn time_scale(text: &str) -> Result<f64, String> {
+pub(crate) fn time_scale(text: &str) -> Result<f64, String> {
     number(
         text,
         "a number",
@@ -44,7 +77,7 @@ pub(super) fn time_scale(text: &str) -> Result<f64, String> {
 }
 
 /// A probability, in [0, 1].
-pub(super) fn probability(text: &str) -> Result<f64, String> {
+pub(crate) fn probability(text: &str) -> Result<f64, String> {
     number(
         text,
         "a number",
@@ -54,7 +87,7 @@ pub(super) fn probability(text: &str) -> Result<f64, String> {
 }
 
 /// Any positive finite number (of seconds, or of MB).
-pub(super) fn positive_seconds_any(text: &str) -> Result<f64, String> {
+pub(crate) fn positive_seconds_any(text: &str) -> Result<f64, String> {
     number(
         text,
         "a number",
@@ -64,7 +97,7 @@ pub(super) fn positive_seconds_any(text: &str) -> Result<f64, String> {
 }
 
 /// A probability as `f32`, in [0, 1].
-pub(super) fn unit_interval(text: &str) -> Result<f32, String> {
+pub(crate) fn unit_interval(text: &str) -> Result<f32, String> {
     number(
         text,
         "a number",
@@ -74,7 +107,7 @@ pub(super) fn unit_interval(text: &str) -> Result<f32, String> {
 }
 
 /// Seconds in (0, 3600] (or a positive rate up to 3600).
-pub(super) fn positive_seconds(text: &str) -> Result<f64, String> {
+pub(crate) fn positive_seconds(text: &str) -> Result<f64, String> {
     number(
         text,
         "a number",
@@ -84,7 +117,7 @@ pub(super) fn positive_seconds(text: &str) -> Result<f64, String> {
 }
 
 /// A grid size `WxH`, each side 2 to 1024 cells (as a scenario allows).
-pub(super) fn grid_size(text: &str) -> Result<(u16, u16), String> {
+pub(crate) fn grid_size(text: &str) -> Result<(u16, u16), String> {
     let side = |t: &str| {
         t.trim()
             .parse::<u16>()
@@ -101,7 +134,7 @@ pub(super) fn grid_size(text: &str) -> Result<(u16, u16), String> {
 }
 
 /// A memory cue by name (`--memory`).
-pub(super) fn memory_cue(text: &str) -> Result<swarm_sim::MemoryCue, String> {
+pub(crate) fn memory_cue(text: &str) -> Result<swarm_sim::MemoryCue, String> {
     swarm_sim::MemoryCue::from_name(text.trim()).ok_or_else(|| {
         let names: Vec<&str> = swarm_sim::MemoryCue::ALL.iter().map(|c| c.name()).collect();
         format!("`{text}` is not a memory cue; use {}", names.join(", "))

@@ -1,0 +1,45 @@
+//! `swarmtwin scenario from-bag`: a scenario file for a recorded swarm.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use swarm_lab::scenario_cmd;
+
+use super::flags::{PoseSourceArgs, grid_size};
+
+/// `swarmtwin scenario from-bag`
+#[derive(Debug, Args)]
+pub struct ScenarioFromBagArgs {
+    /// A rosbag2 folder or a single .mcap file.
+    pub bag: PathBuf,
+    /// Where robot poses come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
+    /// The scenario file to write (must not exist); stdout without it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The scenario's name (default: the bag's file or folder name).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Cells along x and y, `WxH`, when the arena is larger than what the
+    /// robots were seen in (default: the cells they and the fixed entities were
+    /// seen in).
+    #[arg(long, value_parser = grid_size)]
+    pub grid: Option<(u16, u16)>,
+}
+
+/// Runs `swarmtwin scenario from-bag` and prints what it returns.
+pub fn run(a: ScenarioFromBagArgs) -> anyhow::Result<()> {
+    let written = scenario_cmd::from_bag(&scenario_cmd::FromBagSettings {
+        bag: a.bag,
+        source: a.source.into(),
+        out: a.out.clone(),
+        name: a.name,
+        grid: a.grid,
+    })?;
+    match &a.out {
+        None => print!("{}", written.text),
+        Some(out) => println!("{}", scenario_cmd::written_line(out, &written.scenario)),
+    }
+    Ok(())
+}
