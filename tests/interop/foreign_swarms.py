@@ -65,6 +65,9 @@ class Preset:
     controllers: tuple = ("gatherer",)  # cycled over the robots
     store: str = "humble"  # rosbags typestore: humble or jazzy
     origin: tuple = (0.0, 0.0)  # the arena's corner (least x and y) in the world frame, metres
+    profile: str = "smoothstep"  # a move's shape: linear, smoothstep, minjerk or poly7
+    move_s: float = MOVE_S  # seconds a move takes
+    noise_m: float = NOISE_M  # standard deviation of the position noise, metres
     description: str = ""
 
     def robot_names(self):
@@ -111,7 +114,7 @@ PRESETS = {p.name: p for p in [
     Preset("centred", origin=(-1.5, -1.5), controllers=("walker", "gatherer"),
            description="the arena centred on the origin (Crazyswarm2's default), x and y in "
                        "[-1.5, 1.5] m; markers and entities"),
-    Preset("offset", origin=(0.75, -2.1), markers=False, entities=False, pause_s=4.0,
+    Preset("offset", origin=(0.7, -2.1), markers=False, entities=False, pause_s=4.0,
            controllers=("walker",), store="jazzy",
            description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
                        "grid through 0; no markers: 4 s pauses"),
@@ -270,6 +273,21 @@ def smoothstep(s):
     return s * s * (3.0 - 2.0 * s)
 
 
+def shaped(profile, s):
+    """How far along a move is, 0 to 1, at `s` of its duration: linear; smoothstep
+    (zero speed at the ends); minimum jerk (zero speed and acceleration); poly7
+    (zero speed, acceleration and jerk: the septic polynomial of Crazyswarm2's
+    high-level commander's go_to between rest points)."""
+    s = min(1.0, max(0.0, s))
+    if profile == "linear":
+        return s
+    if profile == "minjerk":
+        return s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    if profile == "poly7":
+        return s ** 4 * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s ** 3)
+    return smoothstep(s)
+
+
 def position(preset, cells, agent, t):
     """Where `agent` is `t` seconds into an episode (no noise): climbing over its start
     cell during take-off, then the goal of step k set at takeoff + (k - 1) * period."""
@@ -280,7 +298,7 @@ def position(preset, cells, agent, t):
     since = t - (preset.takeoff_s + (k - 1) * preset.period_s)
     (ax, ay), (bx, by) = (centre(cells[k - 1][agent], preset.origin),
                           centre(cells[k][agent], preset.origin))
-    s = smoothstep(since / MOVE_S)
+    s = shaped(preset.profile, since / preset.move_s)
     return ax + (bx - ax) * s, ay + (by - ay) * s, HOVER_M
 
 
@@ -309,8 +327,8 @@ def timeline(preset, all_cells, rng):
             poses = []
             for agent in range(preset.robots):
                 x, y, z = position(preset, cells, agent, t)
-                poses.append((x + rng.gauss(0, NOISE_M), y + rng.gauss(0, NOISE_M),
-                              z + rng.gauss(0, NOISE_M)))
+                n = preset.noise_m
+                poses.append((x + rng.gauss(0, n), y + rng.gauss(0, n), z + rng.gauss(0, n)))
             events.append(("poses", ns, poses))
         t0 += round((times[-1] + preset.pause_s) * 1e9)
     return events, starts

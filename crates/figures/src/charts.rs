@@ -301,12 +301,12 @@ pub struct TracePanel {
     pub marks: Vec<(f64, f64, &'static str)>,
 }
 
-/// Position traces side by side over an arena of `arena` metres (the paper's
-/// Figure 1).
+/// Position traces side by side over the arena `[min x, max x, min y, max y]`,
+/// metres (the paper's Figure 1).
 pub fn traces(
     path: &Path,
     title: &str,
-    arena: (f64, f64),
+    arena: [f64; 4],
     panels: &[TracePanel],
 ) -> anyhow::Result<()> {
     register_font();
@@ -322,7 +322,7 @@ pub fn traces(
                 .margin(10)
                 .x_label_area_size(30)
                 .y_label_area_size(36)
-                .build_cartesian_2d(0f64..arena.0, 0f64..arena.1)?;
+                .build_cartesian_2d(arena[0]..arena[1], arena[2]..arena[3])?;
             chart
                 .configure_mesh()
                 .x_desc("x (m)")

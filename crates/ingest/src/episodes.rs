@@ -110,8 +110,8 @@ impl<'a> Ingest<'a> {
             self.report.non_finite += 1;
             return;
         }
-        let m = &self.scenario.motion;
-        if !(0.0..=m.arena_x_m).contains(&x) || !(0.0..=m.arena_y_m).contains(&y) {
+        let [x0, x1, y0, y1] = self.scenario.motion.arena_bounds();
+        if !(x0..=x1).contains(&x) || !(y0..=y1).contains(&y) {
             self.report.off_arena += 1;
             return;
         }

@@ -196,7 +196,7 @@ pub fn why_none(q: &QualityReport) -> String {
     let mut why = Vec::new();
     if q.off_arena > 0 {
         why.push(format!(
-            "{} poses off the arena (is the arena the swarm's? it starts at (0, 0); `scenario from-bag` reads the swarm's)",
+            "{} poses off the arena (is the arena the swarm's, its corner [motion] arena_origin_m included? `scenario from-bag` reads the swarm's)",
             q.off_arena
         ));
     }

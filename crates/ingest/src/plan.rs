@@ -106,6 +106,8 @@ impl Plan {
         }
         if let Some(w) = cell_mismatch(scenario, estimate) {
             plan.warnings.push(w);
+        } else if let Some(w) = corner_mismatch(scenario, estimate) {
+            plan.warnings.push(w);
         }
         if !estimate.used_markers {
             plan.boundaries_ns = estimate.boundaries_ns.clone();
@@ -135,6 +137,25 @@ fn cell_mismatch(scenario: &Scenario, estimate: &TimingEstimate) -> Option<Strin
         format!(
             "the robots hover on cells of {:.3} m x {:.3} m, the scenario's are {:.3} m x {:.3} m ([motion] arena_x_m / [grid] width, arena_y_m / height): change the arena with the grid, or write a scenario for this swarm with `swarmtwin scenario from-bag`",
             lattice.cell_x_m, lattice.cell_y_m, ours.0, ours.1
+        )
+    })
+}
+
+/// A warning when the robots hover on cells whose corners lie elsewhere than
+/// the scenario's (`[motion] arena_origin_m` plus whole cells, by more than a
+/// fifth of a cell along an axis): an arena laid out in another frame.
+fn corner_mismatch(scenario: &Scenario, estimate: &TimingEstimate) -> Option<String> {
+    let lattice = estimate.lattice().ok()?;
+    let map = swarm_sim::GridMap::of(scenario);
+    let off = |seen: f64, ours: f64, cell: f64| {
+        let d = (seen - ours).rem_euclid(cell);
+        d.min(cell - d) > 0.2 * cell
+    };
+    let [x, y] = map.origin_m;
+    (off(lattice.origin_m[0], x, map.cell_x_m) || off(lattice.origin_m[1], y, map.cell_y_m)).then(|| {
+        format!(
+            "the robots hover on cells with a corner at ({:.3}, {:.3}) m, off the scenario's grid, whose corner is [motion] arena_origin_m = [{x:.3}, {y:.3}]: every pose is read into the wrong cell; set arena_origin_m to the arena's corner, or write a scenario for this swarm with `swarmtwin scenario from-bag`",
+            lattice.origin_m[0], lattice.origin_m[1]
         )
     })
 }

@@ -33,6 +33,10 @@ pub struct FromBagSettings {
     /// Cells along x and y, when the arena is larger than what the robots were
     /// seen in (default: the cells they were seen in and the fixed entities').
     pub grid: Option<(u16, u16)>,
+    /// The arena's corner of least x and y, world frame, metres, when it lies
+    /// beyond what the robots were seen in (default: the corner of the cells
+    /// seen, or the world's origin where the cells line up with it).
+    pub origin: Option<[f64; 2]>,
 }
 
 /// What `scenario from-bag` wrote: the scenario file's text (in `--out`, when
@@ -115,41 +119,79 @@ fn needed(bag: &Path, s: &Survey) -> anyhow::Result<(Lattice, InferredTiming, u3
     Ok((lattice, timing, steps))
 }
 
-/// The cell of a position on `lattice` (the arena's corner at (0, 0)).
-fn cell_of(p: &[f64; 3], lattice: &Lattice) -> [u16; 2] {
-    let index = |v: f64, cell: f64| (v / cell).floor().clamp(0.0, f64::from(u16::MAX)) as u16;
-    [index(p[0], lattice.cell_x_m), index(p[1], lattice.cell_y_m)]
-}
-
-/// The lattice grown to hold the fixed entities too, or set to `grid` (which
-/// must hold everything seen).
+/// The lattice grown to hold the fixed entities too, then moved to the corner
+/// `origin` and set to `grid`, where given (which must hold everything seen).
 fn sized(
     bag: &Path,
     s: &Survey,
     lattice: &Lattice,
     grid: Option<(u16, u16)>,
+    origin: Option<[f64; 2]>,
 ) -> anyhow::Result<Lattice> {
     let mut out = lattice.clone();
     for p in s.entities.iter().flatten() {
-        let [x, y] = cell_of(p, lattice);
-        out.width = out.width.max(x.saturating_add(1));
-        out.height = out.height.max(y.saturating_add(1));
+        out = out.covering([p[0], p[0], p[1], p[1]]);
+    }
+    if let Some(pinned) = origin {
+        out = moved_to(bag, out, pinned)?;
     }
     let Some((width, height)) = grid else {
         return Ok(out);
     };
     if width < out.width || height < out.height {
         anyhow::bail!(
-            "--grid {width}x{height} is smaller than what {} shows: robots or fixed entities in {} x {} cells of {:.3} m x {:.3} m; give at least that",
+            "--grid {width}x{height} is smaller than what {} shows: robots or fixed entities in {} x {} cells of {:.3} m x {:.3} m from the corner ({:.3}, {:.3}) m; give at least that",
             bag.display(),
             out.width,
             out.height,
             lattice.cell_x_m,
-            lattice.cell_y_m
+            lattice.cell_y_m,
+            out.origin_m[0],
+            out.origin_m[1]
         );
     }
     out.width = width;
     out.height = height;
+    Ok(out)
+}
+
+/// `lattice` with its corner at `pinned` (`--origin`), which must lie on the
+/// lattice's cell edges (within a fifth of a cell) and at or below every cell
+/// seen.
+fn moved_to(bag: &Path, lattice: Lattice, pinned: [f64; 2]) -> anyhow::Result<Lattice> {
+    let mut out = lattice.clone();
+    let cells = [lattice.cell_x_m, lattice.cell_y_m];
+    for axis in 0..2 {
+        let cell = cells[axis];
+        let shift = (lattice.origin_m[axis] - pinned[axis]) / cell;
+        if (shift - shift.round()).abs() > 0.2 {
+            anyhow::bail!(
+                "--origin {},{} is not on the grid the robots of {} hover on: its cell edges lie at {:.3} + k * {cell:.3} m along {}; give a corner on them",
+                pinned[0],
+                pinned[1],
+                bag.display(),
+                lattice.origin_m[axis],
+                ["x", "y"][axis]
+            );
+        }
+        if shift.round() < 0.0 {
+            anyhow::bail!(
+                "--origin {},{} lies inside what {} shows: robots or fixed entities were seen from ({:.3}, {:.3}) m on; give a corner at or below that",
+                pinned[0],
+                pinned[1],
+                bag.display(),
+                lattice.origin_m[0],
+                lattice.origin_m[1]
+            );
+        }
+        let extra = shift.round() as u16;
+        out.origin_m[axis] = lattice.origin_m[axis] - f64::from(extra) * cell;
+        if axis == 0 {
+            out.width = out.width.saturating_add(extra);
+        } else {
+            out.height = out.height.saturating_add(extra);
+        }
+    }
     Ok(out)
 }
 
@@ -165,7 +207,7 @@ fn entities_table(s: &Survey, lattice: &Lattice, hover_m: f64) -> String {
     let cells: Vec<String> = entities
         .iter()
         .map(|p| {
-            let [x, y] = cell_of(p, lattice);
+            let [x, y] = lattice.cell_of(p[0], p[1]).unwrap_or([0, 0]);
             format!("[{x}, {y}]")
         })
         .collect();
@@ -199,6 +241,13 @@ fn motion_table(s: &Survey, lattice: &Lattice, timing: &InferredTiming, hover_m:
     let mut out = String::from(
         "[motion]\n# The arena, the recording's timing and pose rate, for the twin that flies what\n# was learned. Other fields (speed and acceleration limits, geofence, ranger)\n# keep the Crazyflie defaults.\n",
     );
+    let [ox, oy] = lattice.origin_m;
+    if [ox, oy] != [0.0, 0.0] {
+        let _ = writeln!(
+            out,
+            "arena_origin_m = [{ox:.3}, {oy:.3}] # the arena's corner of least x and y, world frame"
+        );
+    }
     let _ = writeln!(
         out,
         "arena_x_m = {:.3} # {} cells of {:.3} m\narena_y_m = {:.3} # {} cells of {:.3} m\nhover_height_m = {:.3} # the robots' median height while hovering\ncontrol_period_s = {:.2} # seconds between goals; inferred {:.4} s from {} moves\ntakeoff_s = {:.2} # seconds from an episode's start to its first goal (the phase); inferred {:.3} s\npose_rate_hz = {rate} # poses per second, as recorded (about {:.1} Hz)",
@@ -239,9 +288,10 @@ pub fn scenario_text(
     s: &Survey,
     name: &str,
     grid: Option<(u16, u16)>,
+    origin: Option<[f64; 2]>,
 ) -> anyhow::Result<String> {
     let (lattice, timing, steps) = needed(bag, s)?;
-    let lattice = sized(bag, s, &lattice, grid)?;
+    let lattice = sized(bag, s, &lattice, grid, origin)?;
     let hover_m = s
         .hover_height_m
         .unwrap_or(MotionConfig::default().hover_height_m);
@@ -249,7 +299,7 @@ pub fn scenario_text(
     let mut out = String::new();
     let _ = write!(
         out,
-        "# A scenario for the swarm recorded in {bag}, written by `swarmtwin scenario\n# from-bag`. Everything but [reward] and agents.perception_range was read from\n# the recording; choose the reward the swarm is judged by in [reward].\nname = \"{name}\"\ndescription = \"the swarm recorded in {bag}\"\n\n[grid]\n# Cells along x and y: the robots hover at cell centres, (i + 0.5) * cell from\n# the arena's corner at (0, 0). {}\nwidth = {}\nheight = {}\n\n[agents]\ncount = {} # robots, in agent order: {}\n# Cells (Chebyshev) within which an agent sees the others; poses cannot tell it:\n# {} sees the whole grid. Narrow it if the swarm's robots see less.\nperception_range = {}\n\n",
+        "# A scenario for the swarm recorded in {bag}, written by `swarmtwin scenario\n# from-bag`. Everything but [reward] and agents.perception_range was read from\n# the recording; choose the reward the swarm is judged by in [reward].\nname = \"{name}\"\ndescription = \"the swarm recorded in {bag}\"\n\n[grid]\n# Cells along x and y: the robots hover at cell centres, (i + 0.5) * cell from\n# the arena's corner, [motion] arena_origin_m. {}\nwidth = {}\nheight = {}\n\n[agents]\ncount = {} # robots, in agent order: {}\n# Cells (Chebyshev) within which an agent sees the others; poses cannot tell it:\n# {} sees the whole grid. Narrow it if the swarm's robots see less.\nperception_range = {}\n\n",
         if grid.is_some() {
             "Set by --grid."
         } else {
@@ -309,7 +359,7 @@ pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<FromBag> {
         return Err(swarm_ingest::load::no_robots(&bag, &args.bag, &args.source).into());
     }
     let name = args.name.clone().unwrap_or_else(|| name_of(&args.bag));
-    let text = scenario_text(&args.bag, &surveyed, &name, args.grid)?;
+    let text = scenario_text(&args.bag, &surveyed, &name, args.grid, args.origin)?;
     let origin = args
         .out
         .as_ref()
@@ -342,6 +392,7 @@ mod tests {
                 cell_y_m: 0.3,
                 width: 8,
                 height: 9,
+                origin_m: [0.0, 0.0],
             }),
             lattice_problem: None,
             entities,
@@ -354,8 +405,14 @@ mod tests {
 
     #[test]
     fn the_written_scenario_validates_and_says_what_was_read() {
-        let text =
-            scenario_text(Path::new("runs/their_swarm"), &survey(None), "theirs", None).unwrap();
+        let text = scenario_text(
+            Path::new("runs/their_swarm"),
+            &survey(None),
+            "theirs",
+            None,
+            None,
+        )
+        .unwrap();
         let s = Scenario::from_toml(&text, "from-bag").unwrap();
         assert_eq!(s.n_agents(), 3);
         assert_eq!((s.grid.width, s.grid.height), (8, 9));
@@ -373,7 +430,8 @@ mod tests {
     #[test]
     fn entities_widen_the_grid_and_grid_overrides_must_hold_them() {
         let hovering = Some(vec![[2.55, 0.45, 0.8], [0.45, 0.45, 0.8]]);
-        let text = scenario_text(Path::new("b"), &survey(hovering.clone()), "b", None).unwrap();
+        let text =
+            scenario_text(Path::new("b"), &survey(hovering.clone()), "b", None, None).unwrap();
         let s = Scenario::from_toml(&text, "from-bag").unwrap();
         assert_eq!((s.grid.width, s.grid.height), (9, 9));
         assert_eq!(
@@ -386,11 +444,19 @@ mod tests {
             &survey(hovering.clone()),
             "b",
             Some((10, 10)),
+            None,
         );
         let s = Scenario::from_toml(&wide.unwrap(), "from-bag").unwrap();
         assert_eq!((s.grid.width, s.grid.height), (10, 10));
         assert!((s.motion.arena_x_m - 3.0).abs() < 1e-9);
-        let err = scenario_text(Path::new("b"), &survey(hovering), "b", Some((8, 9))).unwrap_err();
+        let err = scenario_text(
+            Path::new("b"),
+            &survey(hovering.clone()),
+            "b",
+            Some((8, 9)),
+            None,
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("9 x 9 cells"), "{err}");
     }
 
@@ -398,11 +464,43 @@ mod tests {
     fn what_cannot_be_told_is_an_error_that_says_so() {
         let mut s = survey(None);
         s.timing.as_mut().unwrap().steps = None;
-        let err = scenario_text(Path::new("b"), &s, "b", None).unwrap_err();
+        let err = scenario_text(Path::new("b"), &s, "b", None, None).unwrap_err();
         assert!(err.to_string().contains("episodes' length"), "{err}");
         s.lattice = None;
         s.lattice_problem = Some("hover positions are not on half cells".into());
-        let err = scenario_text(Path::new("b"), &s, "b", None).unwrap_err();
+        let err = scenario_text(Path::new("b"), &s, "b", None, None).unwrap_err();
         assert!(err.to_string().contains("not on half cells"), "{err}");
+    }
+
+    #[test]
+    fn a_centred_arena_keeps_its_corner_and_can_be_pinned() {
+        // Crazyswarm2's arena centred on the origin: the robots were seen from
+        // the corner of column 2 and row 1 of its 10 x 10 cells of 0.3 m.
+        let mut s = survey(Some(vec![[-0.45, 0.15, 0.8]]));
+        s.lattice = Some(Lattice {
+            cell_x_m: 0.3,
+            cell_y_m: 0.3,
+            width: 6,
+            height: 7,
+            origin_m: [-0.9, -1.2],
+        });
+        let text = scenario_text(Path::new("b"), &s, "b", None, None).unwrap();
+        let seen = Scenario::from_toml(&text, "from-bag").unwrap();
+        assert_eq!(seen.motion.arena_origin_m, [-0.9, -1.2]);
+        assert_eq!(seen.entities.cells, [[1, 4]]);
+        // The lab's arena pinned: its corner and its size.
+        let pinned = scenario_text(Path::new("b"), &s, "b", Some((10, 10)), Some([-1.5, -1.5]));
+        let pinned = Scenario::from_toml(&pinned.unwrap(), "from-bag").unwrap();
+        assert_eq!(pinned.motion.arena_origin_m, [-1.5, -1.5]);
+        assert_eq!((pinned.grid.width, pinned.grid.height), (10, 10));
+        assert_eq!(pinned.entities.cells, [[3, 5]]);
+        let map = swarm_sim::GridMap::of(&pinned);
+        let (x, y) = map.centre(swarm_sim::Cell::new(3, 5));
+        assert!((x + 0.45).abs() < 1e-9 && (y - 0.15).abs() < 1e-9);
+        // A corner off the cells' edges, or inside what was seen, is refused.
+        let off = scenario_text(Path::new("b"), &s, "b", None, Some([-1.4, -1.5])).unwrap_err();
+        assert!(off.to_string().contains("not on the grid"), "{off}");
+        let inside = scenario_text(Path::new("b"), &s, "b", None, Some([-0.6, -1.5])).unwrap_err();
+        assert!(inside.to_string().contains("inside what"), "{inside}");
     }
 }

@@ -61,7 +61,7 @@ fn traces_figure(
             "{}: episode 1, observed swarm and twin (dot: start)",
             scenario.name
         ),
-        (scenario.motion.arena_x_m, scenario.motion.arena_y_m),
+        scenario.motion.arena_bounds(),
         &[
             TracePanel {
                 title: format!("observed swarm ({})", report.against),

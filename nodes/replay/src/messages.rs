@@ -86,7 +86,7 @@ pub(crate) fn markers_message(
     twin: &[Vec<Vector3<f64>>],
     observed: &[Vec<Vector3<f64>>],
 ) -> MarkerArray {
-    let (ax, ay) = (scenario.motion.arena_x_m, scenario.motion.arena_y_m);
+    let [x0, x1, y0, y1] = scenario.motion.arena_bounds();
     let mut markers = vec![marker(
         "arena",
         0,
@@ -94,10 +94,10 @@ pub(crate) fn markers_message(
         0.02,
         colour(0.3, 0.3, 0.3),
         vec![
-            point(0.0, 0.0, 0.0),
-            point(ax, 0.0, 0.0),
-            point(ax, ay, 0.0),
-            point(0.0, ay, 0.0),
+            point(x0, y0, 0.0),
+            point(x1, y0, 0.0),
+            point(x1, y1, 0.0),
+            point(x0, y1, 0.0),
             point(0.0, 0.0, 0.0),
         ],
     )];

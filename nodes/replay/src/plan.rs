@@ -166,12 +166,10 @@ mod tests {
                     assert_eq!(replaced, 0, "{name}: {here:?} -> {goals:?}");
                     for c in &safe {
                         let p = world.goal_position(*c);
-                        assert!(
-                            p.x >= m.geofence_margin_m && p.x <= m.arena_x_m - m.geofence_margin_m
-                        );
-                        assert!(
-                            p.y >= m.geofence_margin_m && p.y <= m.arena_y_m - m.geofence_margin_m
-                        );
+                        let [x0, x1, y0, y1] = m.arena_bounds();
+                        let g = m.geofence_margin_m;
+                        assert!(p.x >= x0 + g && p.x <= x1 - g);
+                        assert!(p.y >= y0 + g && p.y <= y1 - g);
                     }
                     // Every seventh step the twin fails to move (a blocked drone).
                     if step % 7 != 3 {

@@ -118,10 +118,7 @@ pub(super) fn scenario_figures(
             "{}: motion-layer positions over one 300 s episode (dot: start)",
             s.name
         ),
-        (
-            f64::from(s.grid.width) * map.cell_x_m,
-            f64::from(s.grid.height) * map.cell_y_m,
-        ),
+        s.motion.arena_bounds(),
         &panels,
     )
 }

@@ -12,6 +12,12 @@ pub struct MotionConfig {
     pub arena_x_m: f64,
     /// Arena size along y, metres.
     pub arena_y_m: f64,
+    /// Where the arena's corner of least x and y lies in the world frame,
+    /// metres: `[0, 0]` (the default) for an arena from the origin,
+    /// `[-1.5, -1.5]` for Crazyswarm2's 3 m arena centred on it. Cell `(i, j)`
+    /// is centred at `origin + ((i + 0.5) * cell_x, (j + 0.5) * cell_y)`.
+    #[serde(skip_serializing_if = "is_origin")]
+    pub arena_origin_m: [f64; 2],
     /// Hover height, metres.
     pub hover_height_m: f64,
     /// Simulated seconds per control step.
@@ -50,6 +56,7 @@ impl Default for MotionConfig {
         Self {
             arena_x_m: 3.0,
             arena_y_m: 3.0,
+            arena_origin_m: [0.0, 0.0],
             hover_height_m: 0.5,
             control_period_s: 6.0,
             takeoff_s: 3.0,
@@ -67,6 +74,11 @@ impl Default for MotionConfig {
             time_scale: 1.0,
         }
     }
+}
+
+/// Whether an arena's corner is the world's origin (not written to a file).
+fn is_origin(origin: &[f64; 2]) -> bool {
+    *origin == [0.0, 0.0]
 }
 
 /// A field's name and what is wrong with its value.
@@ -118,6 +130,11 @@ impl MotionConfig {
             ("time_scale", self.time_scale),
         ];
         check_each(&positive, |v| v.is_finite() && v > 0.0, "> 0")?;
+        let anywhere = [
+            ("arena_origin_m[0]", self.arena_origin_m[0]),
+            ("arena_origin_m[1]", self.arena_origin_m[1]),
+        ];
+        check_each(&anywhere, f64::is_finite, "(metres)")?;
         let non_negative = [
             ("takeoff_s", self.takeoff_s),
             ("geofence_margin_m", self.geofence_margin_m),
@@ -194,6 +211,12 @@ impl MotionConfig {
             ));
         }
         Ok(())
+    }
+
+    /// The arena in the world frame: `(min x, max x, min y, max y)`, metres.
+    pub fn arena_bounds(&self) -> [f64; 4] {
+        let [x, y] = self.arena_origin_m;
+        [x, x + self.arena_x_m, y, y + self.arena_y_m]
     }
 
     /// Physics step, seconds.

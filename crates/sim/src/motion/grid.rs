@@ -14,6 +14,8 @@ pub struct GridMap {
     pub cell_x_m: f64,
     /// Cell size along y, metres.
     pub cell_y_m: f64,
+    /// The arena's corner of least x and y, world frame, metres.
+    pub origin_m: [f64; 2],
 }
 
 impl GridMap {
@@ -25,14 +27,15 @@ impl GridMap {
             height: scenario.grid.height,
             cell_x_m: m.arena_x_m / f64::from(scenario.grid.width),
             cell_y_m: m.arena_y_m / f64::from(scenario.grid.height),
+            origin_m: m.arena_origin_m,
         }
     }
 
-    /// The centre of `cell`, metres: `((x + 0.5) * cell, (y + 0.5) * cell)`.
+    /// The centre of `cell`, metres: `origin + ((x + 0.5) * cell, (y + 0.5) * cell)`.
     pub fn centre(&self, cell: Cell) -> (f64, f64) {
         (
-            (f64::from(cell.x) + 0.5) * self.cell_x_m,
-            (f64::from(cell.y) + 0.5) * self.cell_y_m,
+            self.origin_m[0] + (f64::from(cell.x) + 0.5) * self.cell_x_m,
+            self.origin_m[1] + (f64::from(cell.y) + 0.5) * self.cell_y_m,
         )
     }
 
@@ -47,10 +50,10 @@ impl GridMap {
         if !(x_m.is_finite() && y_m.is_finite()) {
             return None;
         }
-        let cx = (x_m / self.cell_x_m)
+        let cx = ((x_m - self.origin_m[0]) / self.cell_x_m)
             .floor()
             .clamp(0.0, f64::from(self.width - 1));
-        let cy = (y_m / self.cell_y_m)
+        let cy = ((y_m - self.origin_m[1]) / self.cell_y_m)
             .floor()
             .clamp(0.0, f64::from(self.height - 1));
         Some(Cell::new(cx as i16, cy as i16))

@@ -64,9 +64,10 @@ impl MotionWorld {
     pub(super) fn clamp_to_geofence(&self, p: Vector3<f64>) -> Vector3<f64> {
         let c = &self.config;
         let m = c.geofence_margin_m;
+        let [x0, x1, y0, y1] = c.arena_bounds();
         Vector3::new(
-            p.x.clamp(m, c.arena_x_m - m),
-            p.y.clamp(m, c.arena_y_m - m),
+            p.x.clamp(x0 + m, x1 - m),
+            p.y.clamp(y0 + m, y1 - m),
             p.z.clamp(0.0, c.ceiling_m),
         )
     }

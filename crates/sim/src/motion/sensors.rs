@@ -14,7 +14,8 @@ impl MotionWorld {
         let c = &self.config;
         let p = me.position;
         let r = c.body_radius_m;
-        let walls = [c.arena_x_m - p.x, p.x, c.arena_y_m - p.y, p.y];
+        let [x0, x1, y0, y1] = c.arena_bounds();
+        let walls = [x1 - p.x, p.x - x0, y1 - p.y, p.y - y0];
         let dirs: [(usize, f64); 4] = [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)];
         let bodies = self
             .other_drones(drone)

@@ -18,6 +18,36 @@ fn hovering(name: &str, cells: &[(i16, i16)]) -> MotionWorld {
 }
 
 #[test]
+fn a_centred_arena_flies_in_its_own_frame() {
+    // Crazyswarm2's layout: the 3 m arena centred on the origin.
+    let mut scenario = Scenario::resolve("homing").unwrap();
+    scenario.motion.arena_origin_m = [-1.5, -1.5];
+    let mut w = MotionWorld::new(&scenario);
+    w.reset(&[Cell::new(0, 9)]).unwrap();
+    w.advance(ticks_for(w.config(), w.config().takeoff_s));
+    let p = w.drones()[0].position;
+    assert!(
+        (p.x + 1.35).abs() < 0.02 && (p.y - 1.35).abs() < 0.02,
+        "{p:?}"
+    );
+    assert_eq!(w.map().cell_of(p.x, p.y), Some(Cell::new(0, 9)));
+    assert_eq!(w.cells(), [Cell::new(0, 9)]);
+    // The geofence is the arena's, wherever it lies.
+    let out = w.set_goal(0, Vector3::new(-4.0, 0.2, 0.5)).unwrap();
+    assert!(out.clamped);
+    assert!((out.goal.x + 1.45).abs() < 1e-9 && (out.goal.y - 0.2).abs() < 1e-9);
+    // The range sensors (+x, -x, +y, -y) see the arena's walls: 0.15 m to
+    // x = -1.5 and to y = 1.5, 2.85 m to the far ones.
+    let r = w.ranges(0).unwrap();
+    let want = [2.85, 0.15, 0.15, 2.85];
+    assert!(
+        r.iter().zip(want).all(|(a, b)| (a - b).abs() < 0.03),
+        "{r:?}"
+    );
+    assert_eq!(scenario.motion.arena_bounds(), [-1.5, 1.5, -1.5, 1.5]);
+}
+
+#[test]
 fn takes_off_to_hover_height() {
     let w = hovering("homing", &[(1, 1)]);
     let d = &w.drones()[0];

@@ -117,6 +117,23 @@ pub(crate) fn positive_seconds(text: &str) -> Result<f64, String> {
 }
 
 /// A grid size `WxH`, each side 2 to 1024 cells (as a scenario allows).
+/// A point `X,Y` in metres, each finite and within 10 km.
+pub(crate) fn origin(text: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y] = parts[..] else {
+        return Err(format!("`{text}` is not X,Y (metres, e.g. -1.5,-1.5)"));
+    };
+    let metres = |v: &str| {
+        number(
+            v,
+            "a number of metres",
+            |m: &f64| m.is_finite() && m.abs() <= 10_000.0,
+            "is not a finite number of metres within 10 km",
+        )
+    };
+    Ok([metres(x)?, metres(y)?])
+}
+
 pub(crate) fn grid_size(text: &str) -> Result<(u16, u16), String> {
     let side = |t: &str| {
         t.trim()

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use swarm_lab::scenario_cmd;
 
-use super::flags::{PoseSourceArgs, grid_size};
+use super::flags::{PoseSourceArgs, grid_size, origin};
 
 /// `swarmtwin scenario from-bag`
 #[derive(Debug, Args)]
@@ -26,6 +26,12 @@ pub struct ScenarioFromBagArgs {
     /// seen in).
     #[arg(long, value_parser = grid_size)]
     pub grid: Option<(u16, u16)>,
+    /// The arena's corner of least x and y in the world frame, `X,Y` metres
+    /// (`-1.5,-1.5` for Crazyswarm2's centred 3 m arena), when the arena
+    /// reaches beyond what the robots were seen in (default: the corner of the
+    /// cells seen, or the world's origin where the cells line up with it).
+    #[arg(long, value_parser = origin, allow_hyphen_values = true)]
+    pub origin: Option<[f64; 2]>,
 }
 
 /// Runs `swarmtwin scenario from-bag` and prints what it returns.
@@ -36,6 +42,7 @@ pub fn run(a: ScenarioFromBagArgs) -> anyhow::Result<()> {
         out: a.out.clone(),
         name: a.name,
         grid: a.grid,
+        origin: a.origin,
     })?;
     match &a.out {
         None => print!("{}", written.text),
