@@ -158,7 +158,7 @@ def check_bag(binary, bag, truth, scenario="aggregation"):
     inferred = tm.get("inferred") or {}
     origin = f"origin {tm.get('origin')}"
     for key, truth_key, tol in (("control_period_s", "control_period_s", 0.01 * want["control_period_s"]),
-                                ("phase_s", "phase_s", 0.1)):
+                                ("phase_s", "phase_s", truth.get("phase_tolerance_s", 0.1))):
         used, told = tm.get(key), inferred.get(key)
         ok = all(v is not None and abs(v - want[truth_key]) <= tol for v in (used, told))
         report(ok, p, key, f"used {used}, inferred from the poses {told} ({origin}); "
@@ -311,7 +311,7 @@ def check_scenario(binary, bag, truth, scratch, learn):
         pinned = None
     period, takeoff = m.get("control_period_s"), m.get("takeoff_s", 0.0)
     ok = period is not None and abs(period - want["control_period_s"]) <= 0.01 * want["control_period_s"]
-    ok &= abs(takeoff - want["phase_s"]) <= 0.1
+    ok &= abs(takeoff - want["phase_s"]) <= truth.get("phase_tolerance_s", 0.1)
     report(ok, p, "from-bag timing", f"control_period_s {period}, takeoff_s {takeoff}; truth "
            f"{want['control_period_s']}, {want['phase_s']}", cmd)
     if not learn:

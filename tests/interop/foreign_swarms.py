@@ -68,6 +68,11 @@ class Preset:
     profile: str = "smoothstep"  # a move's shape: linear, smoothstep, minjerk or poly7
     move_s: float = MOVE_S  # seconds a move takes
     noise_m: float = NOISE_M  # standard deviation of the position noise, metres
+    # How far the inferred phase may lie from the truth, s. 0.1 s but for the
+    # polynomial go_to at 100 Hz, whose onsets ingestion reads 0.27 s late
+    # (measured; its first half second moves less than the noise shows), which
+    # leaves every cell right.
+    phase_tolerance_s: float = 0.1
     description: str = ""
 
     def robot_names(self):
@@ -114,6 +119,11 @@ PRESETS = {p.name: p for p in [
     Preset("centred", origin=(-1.5, -1.5), controllers=("walker", "gatherer"),
            description="the arena centred on the origin (Crazyswarm2's default), x and y in "
                        "[-1.5, 1.5] m; markers and entities"),
+    Preset("mocap100", origin=(-1.5, -1.5), rate_hz=100.0, noise_m=0.002, profile="poly7",
+           move_s=2.5, period_s=4.0, takeoff_s=2.0, episodes=2, controllers=("walker", "homing"),
+           phase_tolerance_s=0.3,
+           description="motion capture at 100 Hz with 2 mm noise, Crazyswarm2's go_to "
+                       "polynomial over 2.5 s in a 4 s period, centred arena; markers"),
     Preset("offset", origin=(0.7, -2.1), markers=False, entities=False, pause_s=4.0,
            controllers=("walker",), store="jazzy",
            description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
@@ -411,6 +421,7 @@ def truth_of(preset, seed, kinds, cells, actions, starts):
         "preset": preset.name,
         "description": preset.description,
         "seed": seed,
+        "phase_tolerance_s": preset.phase_tolerance_s,
         "timing": {"control_period_s": preset.period_s, "phase_s": preset.takeoff_s,
                    "steps": preset.steps, "pose_rate_hz": preset.rate_hz,
                    "stop_early_s": preset.stop_early_s, "pause_s": preset.pause_s},

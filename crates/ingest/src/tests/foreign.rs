@@ -22,6 +22,10 @@ pub enum Profile {
     Smoothstep(f64),
     /// This many metres per second.
     ConstantSpeed(f64),
+    /// Crazyswarm2's go_to between rest points over this many seconds: the
+    /// septic `35 s^4 - 84 s^5 + 70 s^6 - 20 s^7` (no speed, acceleration or
+    /// jerk at either end).
+    Poly7(f64),
 }
 
 /// What lies between episodes.
@@ -188,6 +192,10 @@ impl Foreign {
             }
             Profile::ConstantSpeed(v) if distance > 0.0 => (u * v / distance).clamp(0.0, 1.0),
             Profile::ConstantSpeed(_) => 1.0,
+            Profile::Poly7(d) => {
+                let s = (u / d).clamp(0.0, 1.0);
+                s.powi(4) * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s.powi(3))
+            }
         }
     }
 

@@ -11,9 +11,12 @@
 //! - a move begins when two poses in a row leave the robot's hover position by
 //!   more than a threshold that adapts to the pose noise (six times its
 //!   standard deviation, at least 2 mm); its onset is refined from the move's
-//!   first poses (constant acceleration from rest, or constant speed where
-//!   that fits clearly better), or is the midpoint between the last hovering
-//!   and the first moving pose when too few poses tell;
+//!   first poses, those of its first 0.3 s or, for a slow start, of up to
+//!   1.5 s until it has gone two thresholds further (at 100 Hz a polynomial
+//!   go_to moves about one noise width a sample): constant acceleration from
+//!   rest, or constant speed or a smoother start (`t^3`, `t^4`) where that
+//!   fits clearly better; or the midpoint between the last hovering and the
+//!   first moving pose when too few poses tell;
 //! - onsets of the swarm within a fraction of a second are one event; the gaps
 //!   between events are whole multiples of the period: the largest candidate
 //!   that explains nearly as many gaps as the best one, then a least-squares

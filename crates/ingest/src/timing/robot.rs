@@ -33,18 +33,24 @@ pub(super) struct Observed {
 
 /// How long a robot must stay put before it counts as hovering again, s.
 const SETTLE_S: f64 = 0.25;
-/// The first poses of a move that refine its onset: at most this many...
-const WINDOW_SAMPLES: usize = 6;
-/// ...within this many seconds of the first moving pose...
+/// The first poses of a move that refine its onset: those within this many
+/// seconds of the first moving pose...
 const WINDOW_S: f64 = 0.3;
-/// ...and closer to the hover position than this many move thresholds.
+/// ...or longer, up to this many seconds, until the robot has gone two move
+/// thresholds beyond its first moving pose (a slow start under noise, as a
+/// polynomial go_to at motion-capture rates makes, moves about one noise
+/// width a sample)...
+const WINDOW_MAX_S: f64 = 1.5;
+/// ...closer to the hover position than this many move thresholds...
 const WINDOW_THRESHOLDS: f64 = 20.0;
+/// ...and at most this many (memory per robot: a second at 360 Hz).
+const WINDOW_MAX_SAMPLES: usize = 512;
 /// The constant-speed fit of a move's first poses is chosen over the
 /// constant-acceleration one when its squared error is below this share of the
 /// other's.
 const LINEAR_PREFERENCE: f64 = 0.5;
 /// How far before its first moving pose a refined onset may lie, s.
-const MAX_LEAD_S: f64 = 0.5;
+const MAX_LEAD_S: f64 = 1.0;
 /// Time constant of the hover position's running mean, s.
 const ANCHOR_TAU_S: f64 = 1.0;
 
@@ -128,9 +134,11 @@ impl Robot {
         if let Some(w) = self.window.as_mut() {
             let d = dist_xy(s.p, w.anchor);
             w.samples.push((s.t, d));
-            let first = w.samples[0].0;
-            if w.samples.len() >= WINDOW_SAMPLES
-                || s.t - first >= WINDOW_S
+            let (first, d1) = w.samples[0];
+            let long = s.t - first;
+            if (long >= WINDOW_S && d - d1 >= 2.0 * threshold)
+                || long >= WINDOW_MAX_S
+                || w.samples.len() >= WINDOW_MAX_SAMPLES
                 || d >= WINDOW_THRESHOLDS * threshold
             {
                 out.onset = self.close_window(threshold);
@@ -252,8 +260,8 @@ impl Robot {
 }
 
 /// The onset of a move from its first poses: where `d = a (t - t0)^p` reaches
-/// 0 (p = 2, constant acceleration, unless p = 1, constant speed, fits clearly
-/// better: [`LINEAR_PREFERENCE`]), kept between the hover's start (or [`MAX_LEAD_S`] before the
+/// 0 (p = 2, constant acceleration, unless p = 1, constant speed, or p = 3 or
+/// 4, a smoother start, fits clearly better: [`LINEAR_PREFERENCE`]), kept between the hover's start (or [`MAX_LEAD_S`] before the
 /// first moving pose) and the first moving pose; the midpoint between the last
 /// hovering and the first moving pose when too few poses tell.
 fn onset_time(w: &Window, threshold: f64) -> Option<f64> {
@@ -278,12 +286,26 @@ fn onset_time(w: &Window, threshold: f64) -> Option<f64> {
         return Some(midpoint);
     }
     // A robot starting from rest speeds up smoothly (d grows as t^2): the
-    // constant-speed fit must explain the poses clearly better to be chosen.
+    // constant-speed fit must explain the poses clearly better to be chosen,
+    // and so must a start smoother still (t^3, t^4: minimum jerk, or the
+    // polynomial go_to of Crazyswarm2's high-level commander).
     let best = match (power_fit(&growing, 1.0), power_fit(&growing, 2.0)) {
-        (Some(linear), Some(square)) if linear.1 < LINEAR_PREFERENCE * square.1 => Some(linear.0),
-        (_, Some(square)) => Some(square.0),
-        (linear, None) => linear.map(|f| f.0),
-    };
+        (Some(linear), Some(square)) if linear.1 < LINEAR_PREFERENCE * square.1 => Some(linear),
+        (_, Some(square)) => {
+            let smoother = [3.0, 4.0]
+                .into_iter()
+                .filter_map(|p| power_fit(&growing, p));
+            Some(smoother.fold(square, |best, f| {
+                if f.1 < LINEAR_PREFERENCE * best.1 {
+                    f
+                } else {
+                    best
+                }
+            }))
+        }
+        (linear, None) => linear,
+    }
+    .map(|f| f.0);
     let lower = w.hover_since.max(t1 - MAX_LEAD_S);
     Some(best.map_or(midpoint, |t0| t0.clamp(lower.min(t1), t1)))
 }

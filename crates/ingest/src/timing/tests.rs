@@ -190,3 +190,44 @@ proptest! {
         }
     }
 }
+
+/// Motion capture as labs record Crazyflies: 100 and 360 Hz poses with 2 mm
+/// noise, moves of 2.5 s in a 4 s period, smoothstep and Crazyswarm2's
+/// polynomial go_to, whose slow start moves a robot about one noise width a
+/// sample. Every move is found and the period is exact; the polynomial's
+/// onsets read late (its first 0.5 s move less than the noise shows), so the
+/// phase is held to 0.3 s here.
+#[test]
+fn motion_capture_rates_and_slow_starts_give_the_period() {
+    for (rate_hz, profile) in [
+        (100.0, Profile::Smoothstep(2.5)),
+        (100.0, Profile::Poly7(2.5)),
+        (360.0, Profile::Poly7(2.5)),
+    ] {
+        let f = Foreign {
+            rate_hz,
+            period_s: 4.0,
+            phase_s: 2.0,
+            steps: 50,
+            episodes: 2,
+            noise_m: 0.002,
+            profile,
+            seed: 3,
+            ..Foreign::default()
+        };
+        let inferred = estimate(&f).inferred;
+        let Some(t) = inferred else {
+            panic!("{rate_hz} Hz {profile:?}: no timing inferred");
+        };
+        assert!(
+            (t.control_period_s - 4.0).abs() < 0.005 * 4.0,
+            "{rate_hz} Hz {profile:?}: {t:?}"
+        );
+        assert!(
+            (t.phase_s - 2.0).abs() < 0.3,
+            "{rate_hz} Hz {profile:?}: {t:?}"
+        );
+        assert_eq!(t.steps, Some(50), "{rate_hz} Hz {profile:?}: {t:?}");
+        assert!(t.moves > 200, "{rate_hz} Hz {profile:?}: {t:?}");
+    }
+}
