@@ -233,5 +233,38 @@ pub fn ingest(
     })?;
     let (demos, mut report) = state.into_results();
     decoder.into_report(&mut report);
+    report.never_moved = never_moved(&demos, &report.robots);
+    if !report.never_moved.is_empty() {
+        report.warnings.push(format!(
+            "robot {} never moved in any of the {} complete demonstrations: a fixed entity or a parked drone, not an agent of the swarm? A learner would take it for an agent that always stays; if it is not one, leave it out (name the swarm's robots with --topics) and give it to [entities]",
+            report.never_moved.join(", "),
+            demos.len()
+        ));
+    }
     Ok((demos, report))
+}
+
+/// The robots (by name, `robots` in agent order) that stood in one cell for
+/// the whole of every demonstration; none from a single step of poses.
+fn never_moved(demos: &[Demonstration], robots: &[String]) -> Vec<String> {
+    let rows: usize = demos.iter().map(|d| d.cells.len().saturating_sub(1)).sum();
+    let agents = demos
+        .first()
+        .and_then(|d| d.cells.first())
+        .map_or(0, Vec::len);
+    if rows == 0 {
+        return Vec::new();
+    }
+    robots
+        .iter()
+        .take(agents)
+        .enumerate()
+        .filter(|&(agent, _)| {
+            demos.iter().all(|d| {
+                let first = d.cells.first().and_then(|row| row.get(agent));
+                d.cells.iter().all(|row| row.get(agent) == first)
+            })
+        })
+        .map(|(_, name)| name.clone())
+        .collect()
 }

@@ -67,6 +67,10 @@ pub struct QualityReport {
     pub used_markers: bool,
     /// The timing the poses were resampled with, and where it came from.
     pub timing: RecordingTiming,
+    /// Robots that stood in one cell for the whole of every complete
+    /// demonstration: a fixed entity or a parked drone, more likely than a
+    /// swarm agent that always stops.
+    pub never_moved: Vec<String>,
     /// What the user should know about the recording, one sentence each: a
     /// channel whose schema is not the type it claims, a timing that fell back
     /// to the scenario's, episodes cut by fixed length.

@@ -67,6 +67,16 @@ fn too_few_moves_fall_back_to_the_scenarios_timing() {
     );
     assert_eq!(demos.len(), 1, "{report:?}");
     assert_eq!(demos[0].cells.len(), 11);
+    // Robots 2 and 3 hovered all along: reported; robot 1 (one move) not.
+    assert_eq!(report.never_moved, ["2", "3"], "{report:?}");
+    assert!(
+        report
+            .warnings
+            .iter()
+            .any(|w| w.contains("robot 2, 3 never moved")),
+        "{:?}",
+        report.warnings
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
