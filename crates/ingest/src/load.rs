@@ -119,9 +119,44 @@ pub struct Recordings {
     pub timing: Vec<(String, RecordingTiming)>,
 }
 
-/// The demonstrations of `bags` for `scenario`, refusing a bag without robots,
-/// without a complete episode, recorded around other fixed entities, or whose
-/// episodes are not the scenario's length.
+/// Whether `dir` holds a bag itself: a `metadata.yaml` or an `.mcap` file.
+fn holds_a_bag(dir: &Path) -> bool {
+    dir.join(swarm_bags::metadata::FILE_NAME).is_file()
+        || swarm_bags::reader::mcap_files_in(dir).is_ok_and(|f| !f.is_empty())
+}
+
+/// `paths` with each folder of bags (a folder that holds no bag itself but
+/// folders that do, as labs keep one bag per run) replaced by those bags, in
+/// name order; every other path as given.
+pub fn expand_bags(paths: &[PathBuf]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for path in paths {
+        let runs = (path.is_dir() && !holds_a_bag(path))
+            .then(|| std::fs::read_dir(path).ok())
+            .flatten()
+            .map(|entries| {
+                let mut runs: Vec<PathBuf> = entries
+                    .filter_map(Result::ok)
+                    .map(|e| e.path())
+                    .filter(|p| p.is_dir() && holds_a_bag(p))
+                    .collect();
+                runs.sort();
+                runs
+            })
+            .unwrap_or_default();
+        if runs.is_empty() {
+            out.push(path.clone());
+        } else {
+            out.extend(runs);
+        }
+    }
+    out
+}
+
+/// The demonstrations of `bags` (bags, or folders of one bag per run:
+/// [`expand_bags`]) for `scenario`, refusing a bag without robots, without a
+/// complete episode, recorded around other fixed entities, or whose episodes
+/// are not the scenario's length.
 pub fn load_recordings(
     bags: &[PathBuf],
     scenario: &Scenario,
@@ -129,7 +164,7 @@ pub fn load_recordings(
 ) -> Result<Recordings, LoadError> {
     let options = ingest_options(source)?;
     let mut out = Recordings::default();
-    for path in bags {
+    for path in &expand_bags(bags) {
         let bag = Bag::open(path)?;
         let (found, quality) =
             ingest(&bag, scenario, &options).map_err(|source| LoadError::Ingest {

@@ -248,3 +248,39 @@ fn poses_just_before_the_first_marker_belong_to_its_episode() {
     let _ = std::fs::remove_dir_all(&first);
     let _ = std::fs::remove_dir_all(&late);
 }
+
+/// A lab keeps one bag per run in a folder: the folder stands for its bags,
+/// in name order, and a bag named directly stays as it is.
+#[test]
+fn a_folder_of_runs_loads_every_bag_in_name_order() {
+    let scenario = Scenario::resolve("homing").unwrap();
+    let root = temp("runs");
+    let first = record(&root.join("run_a"), &scenario, 2);
+    let second = record(&root.join("run_b"), &scenario, 1);
+    std::fs::write(root.join("notes.txt"), "flown on Tuesday").unwrap();
+    let source = swarm_ingest::PoseSource::PoseTopics(swarm_msgs::topics::POSE_PATTERN.into());
+    let loaded =
+        swarm_ingest::load_recordings(std::slice::from_ref(&root), &scenario, &source).unwrap();
+    let want: Vec<_> = first
+        .iter()
+        .chain(&second)
+        .map(|e| e.cells.clone().unwrap())
+        .collect();
+    assert_eq!(loaded.tracks, want);
+    let bags: Vec<&str> = loaded.timing.iter().map(|(b, _)| b.as_str()).collect();
+    assert!(
+        bags[0].ends_with("run_a") && bags[1].ends_with("run_b"),
+        "{bags:?}"
+    );
+    assert_eq!(
+        swarm_ingest::load::expand_bags(&[root.join("run_b")]),
+        [root.join("run_b")]
+    );
+    // A folder with no bag in it stays, for Bag::open to say so.
+    let empty = temp("no_runs");
+    std::fs::create_dir_all(&empty).unwrap();
+    let alone = std::slice::from_ref(&empty);
+    assert_eq!(swarm_ingest::load::expand_bags(alone), alone);
+    std::fs::remove_dir_all(&root).unwrap();
+    std::fs::remove_dir_all(&empty).unwrap();
+}
