@@ -25,6 +25,7 @@
 pub mod builtin_interfaces;
 pub mod diagnostic_msgs;
 pub mod geometry_msgs;
+pub mod motion_capture_tracking_interfaces;
 pub mod nav_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;

@@ -71,6 +71,8 @@ def last_line(text, limit=400):
 def robot_ids(truth):
     """What the pose pattern's `*` stands for in each robot's name."""
     flags = truth["flags"]
+    if flags and flags[0] == "--poses":
+        return truth["robots"]  # the names in the messages
     pattern = flags[1] if flags else "/cf*/pose"
     prefix, suffix = pattern.split("*")
     if pattern.startswith("/"):
@@ -98,6 +100,11 @@ def read_back(bag, truth):
             topic, msg = m.channel.topic, m.ros_msg
             if topic == "/arena/episode":
                 markers.append((m.log_time_ns, msg.data))
+            elif topic == "/poses":
+                for named in msg.poses:
+                    if named.name in tracks:
+                        v = named.pose.position
+                        tracks[named.name].append((m.log_time_ns, v.x, v.y))
             elif topic == "/tf":
                 for t in msg.transforms:
                     if t.child_frame_id in tracks:

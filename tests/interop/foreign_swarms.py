@@ -42,6 +42,12 @@ HOME_CELLS = ((7, 7), (8, 7), (7, 8))
 # swarm_sim::ACTION_DELTAS: 0 stay, 1 +x, 2 -x, 3 +y, 4 -y.
 ACTION_DELTAS = ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1))
 BAG_START_NS = 1_760_000_000 * 10**9
+# Crazyflies named by radio id: agents in the order of their numbers, as
+# swarmtwin orders robots (a sort by name would put cf17 and cf231 before cf5).
+RADIO_IDS = (5, 17, 231, 240, 1000)
+# motion_capture_tracking_interfaces, as IMRCLab/motion_capture_tracking defines it.
+NAMED_POSE_MSG = "string name\ngeometry_msgs/Pose pose\n"
+NAMED_POSE_ARRAY_MSG = "std_msgs/Header header\nNamedPose[] poses\n"
 
 
 @dataclass(frozen=True)
@@ -55,8 +61,9 @@ class Preset:
     steps: int = 50
     episodes: int = 3
     robots: int = 3
-    naming: str = "cf"  # "cf": /cf1/pose.. ; "robot": robot_0..
-    source: str = "pose"  # "pose": PoseStamped topics; "tf": TFMessage on /tf
+    naming: str = "cf"  # "cf": /cf1/pose.. ; "robot": robot_0.. ; "radio": cf231, cf5, cf17..
+    source: str = "pose"  # "pose": PoseStamped topics; "tf": TFMessage on /tf; "named":
+    #                       one NamedPoseArray on /poses, as motion_capture_tracking publishes
     markers: bool = True  # /arena/episode before each episode
     entities: bool = True  # /arena/entities at each episode start
     first_marker: int = 0  # the first /arena/episode value
@@ -79,6 +86,8 @@ class Preset:
         """The robots' names as the bag spells them (frames for tf, topic parts else)."""
         if self.naming == "cf":
             return [f"cf{i + 1}" for i in range(self.robots)]
+        if self.naming == "radio":
+            return [f"cf{r}" for r in RADIO_IDS[:self.robots]]
         return [f"robot_{i}" for i in range(self.robots)]
 
     def topic(self, i):
@@ -87,6 +96,8 @@ class Preset:
 
     def flags(self):
         """The swarmtwin flags that name this preset's pose source."""
+        if self.source == "named":
+            return ["--poses", "/poses"]
         if self.source == "tf":
             return ["--tf", "robot_*" if self.naming == "robot" else "cf*"]
         if self.naming == "robot":
@@ -124,6 +135,10 @@ PRESETS = {p.name: p for p in [
            phase_tolerance_s=0.3,
            description="motion capture at 100 Hz with 2 mm noise, Crazyswarm2's go_to "
                        "polynomial over 2.5 s in a 4 s period, centred arena; markers"),
+    Preset("namedposes", origin=(-1.5, -1.5), source="named", naming="radio", rate_hz=100.0,
+           controllers=("walker", "gatherer"), store="jazzy",
+           description="motion_capture_tracking's /poses: one NamedPoseArray at 100 Hz holding "
+                       "cf5, cf17, cf231 by name; centred arena, markers and entities"),
     Preset("offset", origin=(0.7, -2.1), markers=False, entities=False, pause_s=4.0,
            controllers=("walker",), store="jazzy",
            description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
@@ -347,8 +362,14 @@ def timeline(preset, all_cells, rng):
 # ------------------------------------------------------------------- writing
 
 def typestore(preset):
-    from rosbags.typesys import Stores, get_typestore
-    return get_typestore({"humble": Stores.ROS2_HUMBLE, "jazzy": Stores.ROS2_JAZZY}[preset.store])
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    store = get_typestore({"humble": Stores.ROS2_HUMBLE, "jazzy": Stores.ROS2_JAZZY}[preset.store])
+    if preset.source == "named":
+        types = get_types_from_msg(NAMED_POSE_MSG, "motion_capture_tracking_interfaces/msg/NamedPose")
+        types.update(get_types_from_msg(NAMED_POSE_ARRAY_MSG,
+                                        "motion_capture_tracking_interfaces/msg/NamedPoseArray"))
+        store.register(types)
+    return store
 
 
 class Messages:
@@ -362,6 +383,8 @@ class Messages:
         self.PoseArray, self.UInt32 = t["geometry_msgs/msg/PoseArray"], t["std_msgs/msg/UInt32"]
         self.TF, self.TS = t["tf2_msgs/msg/TFMessage"], t["geometry_msgs/msg/TransformStamped"]
         self.Transform, self.Vec3 = t["geometry_msgs/msg/Transform"], t["geometry_msgs/msg/Vector3"]
+        self.NamedPose = t.get("motion_capture_tracking_interfaces/msg/NamedPose")
+        self.NamedPoseArray = t.get("motion_capture_tracking_interfaces/msg/NamedPoseArray")
 
     def header(self, ns, frame="world"):
         return self.Header(stamp=self.Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame)
@@ -376,6 +399,10 @@ class Messages:
     def entities(self, ns, origin):
         return self.PoseArray(header=self.header(ns),
                               poses=[self.pose(*centre(c, origin), HOVER_M) for c in ENTITY_CELLS])
+
+    def named_poses(self, ns, names, poses):
+        return self.NamedPoseArray(header=self.header(ns), poses=[
+            self.NamedPose(name=n, pose=self.pose(*p)) for n, p in zip(names, poses)])
 
     def tf(self, ns, child, p):
         t = self.TS(header=self.header(ns), child_frame_id=child,
@@ -406,6 +433,8 @@ def write_bag(preset, events, path):
                 put("/arena/episode", m.UInt32(data=ev[2]), ev[1])
             elif ev[0] == "entities":
                 put("/arena/entities", m.entities(ev[1], preset.origin), ev[1])
+            elif preset.source == "named":
+                put("/poses", m.named_poses(ev[1], names, ev[2]), ev[1])
             elif preset.source == "tf":
                 for name, p in zip(names, ev[2]):
                     put("/tf", m.tf(ev[1], name, p), ev[1])

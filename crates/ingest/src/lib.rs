@@ -98,17 +98,27 @@ pub enum PoseSource {
     Tf(String),
     /// `nav_msgs/Odometry` topics matching the pattern (e.g. `/cf*/odom`).
     Odometry(String),
+    /// `motion_capture_tracking_interfaces/NamedPoseArray` on this topic
+    /// (`motion_capture_tracking`'s `/poses`): every rigid body in it is a
+    /// robot, named by its `name`.
+    NamedPoses(String),
 }
 
 impl PoseSource {
-    /// The source that a command line's flags name: `/tf` child frames when
-    /// `tf` is given, else Odometry topics when `odom` is, else the PoseStamped
-    /// `topics`.
-    pub fn from_flags(topics: String, tf: Option<String>, odom: Option<String>) -> Self {
-        match (tf, odom) {
-            (Some(tf), _) => Self::Tf(tf),
-            (None, Some(odom)) => Self::Odometry(odom),
-            (None, None) => Self::PoseTopics(topics),
+    /// The source that a command line's flags name: a NamedPoseArray topic
+    /// when `poses` is given, else `/tf` child frames when `tf` is, else
+    /// Odometry topics when `odom` is, else the PoseStamped `topics`.
+    pub fn from_flags(
+        topics: String,
+        tf: Option<String>,
+        odom: Option<String>,
+        poses: Option<String>,
+    ) -> Self {
+        match (poses, tf, odom) {
+            (Some(poses), _, _) => Self::NamedPoses(poses),
+            (None, Some(tf), _) => Self::Tf(tf),
+            (None, None, Some(odom)) => Self::Odometry(odom),
+            (None, None, None) => Self::PoseTopics(topics),
         }
     }
 }

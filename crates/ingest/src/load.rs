@@ -85,9 +85,11 @@ pub enum LoadError {
 pub fn ingest_options(source: &PoseSource) -> Result<IngestOptions, LoadError> {
     let pattern = match source {
         PoseSource::PoseTopics(p) | PoseSource::Tf(p) | PoseSource::Odometry(p) => p,
+        // The robots are the names in the messages, not parts of the topic.
+        PoseSource::NamedPoses(_) => "*",
     };
     if pattern.matches('*').count() != 1 {
-        return Err(LoadError::Pattern(pattern.clone()));
+        return Err(LoadError::Pattern(pattern.to_string()));
     }
     Ok(IngestOptions {
         source: source.clone(),
@@ -104,6 +106,7 @@ pub fn no_robots(bag: &Bag, bag_path: &Path, source: &PoseSource) -> LoadError {
             PoseSource::PoseTopics(p) => format!("PoseStamped topics {p}"),
             PoseSource::Tf(p) => format!("/tf child frames {p}"),
             PoseSource::Odometry(p) => format!("Odometry topics {p}"),
+            PoseSource::NamedPoses(t) => format!("NamedPoseArray on {t}"),
         },
         hint: pose_topics_hint(bag),
     }
@@ -317,6 +320,11 @@ fn pose_topics_hint(bag: &Bag) -> String {
             Some(p) => format!("it has {ty} on {listed}: try {flag} '{p}'"),
             None => format!("it has {ty} on {listed}: name them with {flag} PATTERN"),
         });
+    }
+    for topic in of("motion_capture_tracking_interfaces/msg/NamedPoseArray") {
+        hints.push(format!(
+            "it has motion_capture_tracking_interfaces/msg/NamedPoseArray on {topic}: try --poses {topic}"
+        ));
     }
     if !of("tf2_msgs/msg/TFMessage").is_empty() {
         hints.push("it has /tf: try --tf with the robots' child frames, e.g. --tf 'cf*'".into());

@@ -9,6 +9,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
+use swarm_msgs::motion_capture_tracking_interfaces::NamedPoseArray;
 use swarm_msgs::nav_msgs::Odometry;
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::tf2_msgs::TFMessage;
@@ -144,6 +145,16 @@ impl<'o> Decoder<'o> {
                 if let Some(robot) = match_star(pattern, topic) {
                     let p = self.decoded::<Odometry>(m)?.map(|o| o.pose.pose.position);
                     seen(t, robot_seen(robot, p.map(|v| [v.x, v.y, v.z])));
+                }
+            }
+            PoseSource::NamedPoses(poses_topic) => {
+                if topic == poses_topic
+                    && let Some(array) = self.decoded::<NamedPoseArray>(m)?
+                {
+                    for named in &array.poses {
+                        let v = named.pose.position;
+                        seen(t, robot_seen(&named.name, Some([v.x, v.y, v.z])));
+                    }
                 }
             }
             PoseSource::Tf(pattern) => {

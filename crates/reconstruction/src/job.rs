@@ -36,6 +36,9 @@ pub struct ResumeJob {
     pub tf: Option<String>,
     /// Odometry topics of the robots, when they came from those.
     pub odom: Option<String>,
+    /// The NamedPoseArray topic of the robots, when they came from one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poses: Option<String>,
     /// SHA-256 of the demonstrations' cells: the bags must still hold them.
     pub demonstrations_digest: String,
     /// Wall seconds trained when the checkpoint was saved.
@@ -49,18 +52,29 @@ pub struct ResumeJob {
 impl ResumeJob {
     /// Where the robot poses came from.
     pub fn source(&self) -> PoseSource {
-        PoseSource::from_flags(self.topics.clone(), self.tf.clone(), self.odom.clone())
+        PoseSource::from_flags(
+            self.topics.clone(),
+            self.tf.clone(),
+            self.odom.clone(),
+            self.poses.clone(),
+        )
     }
 
-    /// The job's fields for robots from `source`.
-    pub(super) fn source_fields(source: &PoseSource) -> (String, Option<String>, Option<String>) {
+    /// The job's fields for robots from `source`: `topics`, `tf`, `odom`,
+    /// `poses`.
+    pub(super) fn source_fields(source: &PoseSource) -> SourceFields {
+        let pattern = || POSE_PATTERN.to_string();
         match source {
-            PoseSource::PoseTopics(p) => (p.clone(), None, None),
-            PoseSource::Tf(p) => (POSE_PATTERN.into(), Some(p.clone()), None),
-            PoseSource::Odometry(p) => (POSE_PATTERN.into(), None, Some(p.clone())),
+            PoseSource::PoseTopics(p) => (p.clone(), None, None, None),
+            PoseSource::Tf(p) => (pattern(), Some(p.clone()), None, None),
+            PoseSource::Odometry(p) => (pattern(), None, Some(p.clone()), None),
+            PoseSource::NamedPoses(t) => (pattern(), None, None, Some(t.clone())),
         }
     }
 }
+
+/// A [`ResumeJob`]'s `topics`, `tf`, `odom` and `poses`.
+pub(super) type SourceFields = (String, Option<String>, Option<String>, Option<String>);
 
 /// Where and how often a run checkpoints, what it was asked to do, and the
 /// curve of the checkpoint it continues.

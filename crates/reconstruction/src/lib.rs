@@ -159,7 +159,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
     let recordings = ingest_demos(&bags, &scenario, &args.source, args.demos as usize)?;
     let demos = &recordings.tracks;
     let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
-    let (topics, tf, odom) = ResumeJob::source_fields(&args.source);
+    let (topics, tf, odom, poses) = ResumeJob::source_fields(&args.source);
     let job = ResumeJob {
         scenario: name.clone(),
         bags: bags.iter().map(PathBuf::from).collect(),
@@ -167,6 +167,7 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         topics,
         tf,
         odom,
+        poses,
         demonstrations_digest: demos_digest(demos)?,
         wall_s: 0.0,
         memory: args.memory.clone(),

@@ -10,6 +10,7 @@ use std::time::Duration;
 use swarm_msgs::RosMessage;
 use swarm_msgs::diagnostic_msgs::DiagnosticArray;
 use swarm_msgs::geometry_msgs::{Pose, PoseArray, PoseStamped};
+use swarm_msgs::motion_capture_tracking_interfaces::NamedPoseArray;
 use swarm_msgs::nav_msgs::Odometry;
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::tf2_msgs::TFMessage;
@@ -27,10 +28,11 @@ pub(crate) enum Kind {
     Odom,
     Diagnostics,
     Markers,
+    Named,
 }
 
 impl Kind {
-    const ALL: [Kind; 7] = [
+    const ALL: [Kind; 8] = [
         Kind::Pose,
         Kind::Array,
         Kind::Episode,
@@ -38,6 +40,7 @@ impl Kind {
         Kind::Odom,
         Kind::Diagnostics,
         Kind::Markers,
+        Kind::Named,
     ];
 
     pub(crate) fn ros_type(self) -> &'static str {
@@ -49,6 +52,7 @@ impl Kind {
             Kind::Odom => Odometry::TYPE_NAME,
             Kind::Diagnostics => DiagnosticArray::TYPE_NAME,
             Kind::Markers => MarkerArray::TYPE_NAME,
+            Kind::Named => NamedPoseArray::TYPE_NAME,
         }
     }
 
@@ -73,6 +77,7 @@ pub(crate) enum Sample {
     Odom(Box<Odometry>),
     Diagnostics(Box<DiagnosticArray>),
     Markers(Box<MarkerArray>),
+    Named(Box<NamedPoseArray>),
     /// A sample that did not decode as its topic's type.
     Undecodable(String),
 }
@@ -185,6 +190,12 @@ impl TopicState {
                 tf.transforms
                     .first()
                     .map_or(0, |t| t.header.stamp.as_nanos())
+            }
+            Sample::Named(n) => {
+                if !n.poses.iter().all(|p| finite(&p.pose)) {
+                    return self.reject("a named pose with a NaN or infinite value");
+                }
+                n.header.stamp.as_nanos()
             }
             Sample::Episode(_) => 0,
             Sample::Diagnostics(d) => d.header.stamp.as_nanos(),

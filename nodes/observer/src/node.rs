@@ -17,6 +17,7 @@ use swarm_bags::{BagWriter, TopicId};
 use swarm_msgs::RosMessage;
 use swarm_msgs::diagnostic_msgs::DiagnosticArray;
 use swarm_msgs::geometry_msgs::{PoseArray, PoseStamped};
+use swarm_msgs::motion_capture_tracking_interfaces::NamedPoseArray;
 use swarm_msgs::nav_msgs::Odometry;
 use swarm_msgs::std_msgs::UInt32;
 use swarm_msgs::tf2_msgs::TFMessage;
@@ -132,7 +133,7 @@ impl Observer {
             }
             let Some(kind) = Kind::of_dds(&dds_type) else {
                 log::warn!(
-                    "{topic} matches but its type `{dds_type}` is not one the observer records (PoseStamped, PoseArray, UInt32, TFMessage, Odometry, DiagnosticArray, MarkerArray); skipped"
+                    "{topic} matches but its type `{dds_type}` is not one the observer records (PoseStamped, PoseArray, UInt32, TFMessage, Odometry, DiagnosticArray, MarkerArray, NamedPoseArray); skipped"
                 );
                 self.ignored.insert(topic);
                 continue;
@@ -215,6 +216,7 @@ impl Observer {
                 self.listen_as::<DiagnosticArray>(on, |m| Sample::Diagnostics(Box::new(m)))
             }
             Kind::Markers => self.listen_as::<MarkerArray>(on, |m| Sample::Markers(Box::new(m))),
+            Kind::Named => self.listen_as::<NamedPoseArray>(on, |m| Sample::Named(Box::new(m))),
         }
     }
 
@@ -247,6 +249,7 @@ impl Observer {
             Sample::Odom(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
             Sample::Diagnostics(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
             Sample::Markers(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
+            Sample::Named(m) => self.writer.write(id, r.log_ns, publish_ns, m.as_ref()),
             Sample::Undecodable(_) => Ok(()),
         };
         written.with_context(|| {

@@ -20,13 +20,18 @@ pub struct PoseSourceArgs {
     #[arg(long, conflicts_with = "odom")]
     pub tf: Option<String>,
     /// Read robots from Odometry topics matching this pattern (e.g. `/cf*/odom`).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "poses")]
     pub odom: Option<String>,
+    /// Read robots from a NamedPoseArray topic instead, as
+    /// motion_capture_tracking publishes `/poses`: every named rigid body in it
+    /// is a robot.
+    #[arg(long, value_name = "TOPIC", conflicts_with = "tf")]
+    pub poses: Option<String>,
 }
 
 impl From<PoseSourceArgs> for PoseSource {
     fn from(a: PoseSourceArgs) -> Self {
-        PoseSource::from_flags(a.topics, a.tf, a.odom)
+        PoseSource::from_flags(a.topics, a.tf, a.odom, a.poses)
     }
 }
 

@@ -19,7 +19,7 @@ pub struct ObserveArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "/cf*/pose,/cf*/odom,/tf,/arena/*"
+        default_value = "/cf*/pose,/cf*/odom,/poses,/tf,/arena/*"
     )]
     pub topics: Vec<String>,
     /// Stop after this many seconds (else at SIGINT or SIGTERM).
