@@ -349,6 +349,17 @@ def check_scenario(binary, bag, truth, scratch, learn):
     return pinned
 
 
+def check_continuous(binary, bag, truth, scratch):
+    """A swarm in continuous space: `scenario from-bag` and `bag check` refuse it,
+    saying plainly that it does not move cell to cell, without a panic."""
+    p = truth["preset"]
+    out = scratch / f"{p}_from_bag.toml"
+    cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--out", out]
+    code, _, err = run(cmd)
+    report(code == 1 and "cell to cell" in err and not out.exists(), p, "from-bag refuses",
+           f"exit {code} (want 1), says 'cell to cell': {'cell to cell' in err}; {last_line(err)}", cmd)
+
+
 def write_mcap(path, preset, events, odom_robot=None):
     """`events` as one .mcap file written with the `mcap` library, every pose topic
     typed PoseStamped; with `odom_robot`, that robot's channel carries
@@ -434,6 +445,10 @@ def main():
     for name in args.presets.split(","):
         t = time.time()
         bag, truth = fs.write(fs.PRESETS[name], scratch)
+        if truth.get("continuous"):
+            check_continuous(binary, bag, truth, scratch)
+            print(f"     {name}: {time.time() - t:.1f} s", flush=True)
+            continue
         problem, count = verify(bag.parent)
         if not report(problem is None, name, "generator", problem or
                       f"{count} messages; mcap-ros2-support and rosbags read back every truth cell"):

@@ -80,6 +80,9 @@ class Preset:
     # (measured; its first half second moves less than the noise shows), which
     # leaves every cell right.
     phase_tolerance_s: float = 0.1
+    # A swarm in continuous space (a flock that never hovers): no cells to check,
+    # only that swarmtwin says it does not move cell to cell.
+    continuous: bool = False
     description: str = ""
 
     def robot_names(self):
@@ -139,6 +142,9 @@ PRESETS = {p.name: p for p in [
            controllers=("walker", "gatherer"), store="jazzy",
            description="motion_capture_tracking's /poses: one NamedPoseArray at 100 Hz holding "
                        "cf5, cf17, cf231 by name; centred arena, markers and entities"),
+    Preset("flock", origin=(-1.5, -1.5), robots=5, rate_hz=100.0, continuous=True, episodes=2,
+           steps=20, description="a flock of five in continuous space: never hovering, "
+                                 "0.2-0.4 m/s around a drifting centre, 100 Hz; markers"),
     Preset("offset", origin=(0.7, -2.1), markers=False, entities=False, pause_s=4.0,
            controllers=("walker",), store="jazzy",
            description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
@@ -471,10 +477,46 @@ def truth_of(preset, seed, kinds, cells, actions, starts):
     }
 
 
+def flock_timeline(preset, rng):
+    """A flock that never hovers: each robot circles a centre that drifts across
+    the arena, at its own radius and speed; markers at each episode's start."""
+    events, starts = [], []
+    t0 = BAG_START_NS
+    times = sample_times(preset)
+    (x0, y0), side = preset.origin, GRID * CELL_M
+    for e in range(preset.episodes):
+        starts.append(t0)
+        if preset.markers:
+            events.append(("marker", t0, preset.first_marker + e))
+        phases = [rng.uniform(0, 2 * math.pi) for _ in range(preset.robots)]
+        radii = [rng.uniform(0.2, 0.35) for _ in range(preset.robots)]
+        rates = [rng.uniform(0.8, 1.2) for _ in range(preset.robots)]
+        for t in times:
+            cx = x0 + side * (0.5 + 0.25 * math.sin(0.05 * t + e))
+            cy = y0 + side * (0.5 + 0.25 * math.cos(0.04 * t + 2 * e))
+            poses = []
+            for r in range(preset.robots):
+                a = phases[r] + rates[r] * t
+                poses.append((cx + radii[r] * math.cos(a) + rng.gauss(0, preset.noise_m),
+                              cy + radii[r] * math.sin(a) + rng.gauss(0, preset.noise_m),
+                              HOVER_M + rng.gauss(0, preset.noise_m)))
+            events.append(("poses", t0 + round(t * 1e9), poses))
+        t0 += round((times[-1] + preset.pause_s) * 1e9)
+    return events, starts
+
+
 def write(preset, out, seed=7):
     """Writes OUT/PRESET/bag and OUT/PRESET/truth.json; returns (bag path, truth)."""
     folder = Path(out) / preset.name
     folder.mkdir(parents=True, exist_ok=False)
+    if preset.continuous:
+        events, starts = flock_timeline(preset, random.Random(seed + 1))
+        bag = folder / "bag"
+        write_bag(preset, events, bag)
+        truth = truth_of(preset, seed, [], [], [], starts)
+        truth["continuous"] = True
+        (folder / "truth.json").write_text(json.dumps(truth, indent=1))
+        return bag, truth
     kinds, cells, actions = fly(preset, seed)
     events, starts = timeline(preset, cells, random.Random(seed + 1))
     bag = folder / "bag"

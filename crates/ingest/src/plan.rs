@@ -104,6 +104,16 @@ impl Plan {
                 }
             }
         }
+        if let Some(share) = estimate
+            .hover_share()
+            .filter(|&s| s < super::timing::MIN_HOVER_SHARE)
+        {
+            plan.warnings.push(format!(
+                "the robots hovered {:.1}% of the time recorded: {}; the demonstrations are the cells they happened to pass at each sample, not cells they chose",
+                100.0 * share,
+                super::timing::CONTINUOUS
+            ));
+        }
         if let Some(w) = cell_mismatch(scenario, estimate) {
             plan.warnings.push(w);
         } else if let Some(w) = corner_mismatch(scenario, estimate) {

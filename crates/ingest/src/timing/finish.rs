@@ -44,7 +44,16 @@ pub struct TimingEstimate {
     durations_s: Vec<f64>,
     /// Min x, max x, min y, max y of every pose but those of a jump, metres.
     extent: Option<[f64; 4]>,
+    /// Robots times the episodes' seconds: how long robots were recorded.
+    robot_seconds: f64,
 }
+
+/// A swarm whose robots hover less than this share of the time recorded does
+/// not move cell to cell.
+pub const MIN_HOVER_SHARE: f64 = 0.1;
+
+/// What a swarm that does not hover between moves means for swarmtwin.
+pub const CONTINUOUS: &str = "the swarm does not move cell to cell, as a flock or a formation flying in continuous space does; swarmtwin learns swarms that hover on cells between moves, and reading a continuous one onto cells is not built";
 
 impl TimingEstimate {
     /// Control steps per episode with this period and phase: the most common
@@ -88,10 +97,23 @@ impl TimingEstimate {
             .unwrap_or([0.0; 4])
     }
 
+    /// The share of the time recorded (robots times episode seconds) that the
+    /// robots spent hovering; `None` without poses.
+    pub fn hover_share(&self) -> Option<f64> {
+        let hovered: f64 = self.hovers.iter().map(|h| h.1).sum();
+        (self.robot_seconds > 0.0).then(|| (hovered / self.robot_seconds).min(1.0))
+    }
+
     /// The grid of cells the robots hovered on (its cell size from the
     /// hovers, its width and height covering [`Self::extent_m`]), or why none
     /// was found.
     pub fn lattice(&self) -> Result<Lattice, String> {
+        if let Some(share) = self.hover_share().filter(|&s| s < MIN_HOVER_SHARE) {
+            return Err(format!(
+                "the robots hovered {:.1}% of the time recorded: {CONTINUOUS}",
+                100.0 * share
+            ));
+        }
         infer_lattice(&self.hovers).map(|l| l.covering(self.extent_m()))
     }
 }
@@ -164,6 +186,7 @@ impl TimingEstimator {
             move_threshold_m: threshold,
             pose_rate_hz: self.interval_s().map(|i| 1.0 / i),
             hovers: std::mem::take(&mut self.hovers),
+            robot_seconds: durations_s.iter().sum::<f64>() * self.robots.len() as f64,
             durations_s,
             extent: self.extent,
         };

@@ -240,7 +240,7 @@ pub fn infer_lattice(hovers: &[([f64; 3], f64)]) -> Result<Lattice, String> {
             (single(*c, *cell), (*cell, *phase, *low))
         }
         (Axis::Empty, _) | (_, Axis::Empty) => {
-            return Err("no robot ever hovered (every pose was part of a move)".into());
+            return Err("no robot ever hovered between moves (every pose was part of a move): the swarm does not move cell to cell, as a flock or a formation flying in continuous space does; swarmtwin learns swarms that hover between moves, and reading a continuous one onto cells is not built".into());
         }
         (Axis::Single(_), Axis::Single(_)) => {
             return Err("the robots hovered at one position only, so the cell size cannot be told; record the swarm moving between cells".into());
@@ -267,7 +267,7 @@ pub fn infer_lattice(hovers: &[([f64; 3], f64)]) -> Result<Lattice, String> {
 fn irregular(axis: &str, clusters: &[f64]) -> String {
     let shown: Vec<String> = clusters.iter().take(6).map(|c| format!("{c:.3}")).collect();
     format!(
-        "along {axis} the robots hover at {} places ({}{} m) that lie on no regular grid: the swarm does not move cell to cell, or its cells are uneven",
+        "along {axis} the robots hover at {} places ({}{} m) that lie on no regular grid: the swarm does not move cell to cell (a flock or a formation in continuous space), or its cells are uneven; swarmtwin learns swarms that hover on cells between moves",
         clusters.len(),
         shown.join(", "),
         if clusters.len() > shown.len() {

@@ -50,7 +50,7 @@ mod silence;
 
 use serde::Serialize;
 
-pub use finish::TimingEstimate;
+pub use finish::{CONTINUOUS, MIN_HOVER_SHARE, TimingEstimate};
 pub use lattice::{Lattice, infer_lattice};
 
 use histogram::LogHistogram;
