@@ -54,18 +54,29 @@ pub fn check_bag(
 }
 
 /// The timing line: what the poses were resampled with, and where it came from.
+/// How well the fitted grid explains the swarm's move events.
+fn fit_of(i: &swarm_ingest::InferredTiming) -> String {
+    format!(
+        "{} of {} move events on the grid, {:.3} s from their goals (RMS)",
+        i.explained, i.events, i.residual_s
+    )
+}
+
 fn timing_line(t: &RecordingTiming) -> String {
     let origin = match t.origin {
         TimingOrigin::Pinned => "pinned by the scenario".to_string(),
         TimingOrigin::ScenarioFits => match &t.inferred {
             Some(i) => format!(
-                "the scenario's, which fit the poses: inferred {:.3} s, phase {:.3} s from {} moves",
-                i.control_period_s, i.phase_s, i.moves
+                "the scenario's, which fit the poses: inferred {:.3} s, phase {:.3} s from {} moves, {}",
+                i.control_period_s,
+                i.phase_s,
+                i.moves,
+                fit_of(i)
             ),
             None => "the scenario's, which fit the poses".into(),
         },
         TimingOrigin::Inferred => match &t.inferred {
-            Some(i) => format!("inferred from {} moves", i.moves),
+            Some(i) => format!("inferred from {} moves, {}", i.moves, fit_of(i)),
             None => "inferred".into(),
         },
         TimingOrigin::ScenarioFallback => {

@@ -386,6 +386,9 @@ mod tests {
                 phase_s: -0.02,
                 steps: Some(40),
                 moves: 321,
+                events: 160,
+                explained: 158,
+                residual_s: 0.04,
             }),
             lattice: Some(Lattice {
                 cell_x_m: 0.3,

@@ -210,6 +210,9 @@ impl TimingEstimator {
             phase_s,
             steps: estimate.steps_for(grid.period, phase_s),
             moves: self.onsets,
+            events: events.len(),
+            explained: kept,
+            residual_s: grid.residual_s,
         });
         estimate
     }

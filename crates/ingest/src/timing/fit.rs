@@ -127,6 +127,9 @@ pub(super) struct Grid {
     pub offsets: Vec<Option<f64>>,
     /// Per segment: events kept on its grid.
     pub kept: Vec<usize>,
+    /// The root mean square of the kept events' distances from their goals,
+    /// seconds.
+    pub residual_s: f64,
 }
 
 impl Grid {
@@ -144,6 +147,7 @@ pub(super) fn fit_grid(events: &[(f64, usize)], segments: usize, c: f64) -> Grid
         period: c,
         offsets: vec![None; segments],
         kept: vec![0; segments],
+        residual_s: 0.0,
     };
     for _ in 0..4 {
         let c = grid.period;
@@ -195,6 +199,16 @@ pub(super) fn fit_grid(events: &[(f64, usize)], segments: usize, c: f64) -> Grid
             .map(|m| m.map(|(mn, mt)| mt - grid.period * mn))
             .collect();
         grid.kept = kept.iter().map(Vec::len).collect();
+        let (mut sq, mut n) = (0.0, 0usize);
+        for (k, offset) in kept.iter().zip(&grid.offsets) {
+            if let Some(offset) = offset {
+                for &(i, t) in k {
+                    sq += (t - offset - grid.period * i).powi(2);
+                    n += 1;
+                }
+            }
+        }
+        grid.residual_s = if n > 0 { (sq / n as f64).sqrt() } else { 0.0 };
     }
     grid
 }
@@ -305,6 +319,7 @@ mod tests {
             period: 4.0,
             offsets: vec![Some(10.0 - 0.5), Some(20.0 + 3.5)],
             kept: vec![5, 5],
+            residual_s: 0.0,
         };
         assert!((phase(&grid, &[10.0, 20.0]).unwrap() + 0.5).abs() < 1e-9);
     }

@@ -109,6 +109,14 @@ pub struct InferredTiming {
     pub steps: Option<u32>,
     /// Move onsets detected.
     pub moves: usize,
+    /// The swarm's move events (onsets within a fraction of a second merged)
+    /// the grid was fitted to.
+    pub events: usize,
+    /// Events the fitted grid explains (within a tolerance of a goal).
+    pub explained: usize,
+    /// The root mean square of the explained events' distances from their
+    /// goals, seconds: how well the grid fits.
+    pub residual_s: f64,
 }
 
 /// The move threshold is never below this, metres.
