@@ -232,3 +232,27 @@ pub fn topic_summary<'a>(summary: &'a serde_json::Value, name: &str) -> &'a serd
 pub fn path_str(p: &std::path::Path) -> &str {
     p.to_str().expect("a UTF-8 path")
 }
+
+/// The JSON object a successful command printed on stdout; panics with its
+/// stderr if it failed.
+pub fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    serde_json::from_str(stdout(out).trim()).unwrap_or_else(|e| panic!("{e}: {}", stdout(out)))
+}
+
+/// The built-in aggregation scenario with its arena centred on the origin, as
+/// Crazyswarm2 lays it out (`[motion] arena_origin_m = [-1.5, -1.5]`), written
+/// as `dir/centred.toml`.
+pub fn centred_scenario(dir: &std::path::Path) -> PathBuf {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("scenarios/aggregation.toml"))
+        .expect("reading scenarios/aggregation.toml");
+    let text = text.replace("name = \"aggregation\"", "name = \"aggregation_centred\"");
+    let path = dir.join("centred.toml");
+    std::fs::write(
+        &path,
+        format!("{text}\n[motion]\narena_origin_m = [-1.5, -1.5]\n"),
+    )
+    .expect("writing the centred scenario");
+    path
+}

@@ -5,33 +5,12 @@
 //! cells and the bag's cells agree on where each cell is.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::Path;
 use std::time::Duration;
 
-use serde_json::Value;
 use swarm_e2e::{
-    interrupt, json, node_command, path_str as s, spawn_node, stderr, stdout, temp_dir,
-    test_domain, topic_summary as topic,
+    centred_scenario, interrupt, json, node_command, path_str as s, spawn_node, stderr,
+    stdout_json as parse, temp_dir, test_domain, topic_summary as topic,
 };
-
-/// The built-in aggregation scenario with its arena centred on the origin.
-fn centred_scenario(dir: &Path) -> std::path::PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let text = std::fs::read_to_string(root.join("scenarios/aggregation.toml")).unwrap();
-    let text = text.replace("name = \"aggregation\"", "name = \"aggregation_centred\"");
-    let path = dir.join("centred.toml");
-    std::fs::write(
-        &path,
-        format!("{text}\n[motion]\narena_origin_m = [-1.5, -1.5]\n"),
-    )
-    .unwrap();
-    path
-}
-
-fn parse(out: &std::process::Output) -> Value {
-    assert!(out.status.success(), "{}", stderr(out));
-    serde_json::from_str(stdout(out).trim()).unwrap_or_else(|e| panic!("{e}: {}", stdout(out)))
-}
 
 #[test]
 fn a_centred_arena_is_recorded_learned_and_replayed_in_its_own_frame() {

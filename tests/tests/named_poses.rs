@@ -6,7 +6,9 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_e2e::{path_str as s, spawn_watched, stdout, swarmtwin, temp_dir, test_domain};
+use swarm_e2e::{
+    centred_scenario, path_str as s, spawn_watched, stdout, swarmtwin, temp_dir, test_domain,
+};
 use swarm_msgs::geometry_msgs::{Point, Pose};
 use swarm_msgs::motion_capture_tracking_interfaces::{NamedPose, NamedPoseArray};
 use swarm_msgs::topics::world_header;
@@ -85,14 +87,7 @@ fn the_observer_records_named_poses_and_ingestion_names_the_robots() {
     assert!(!plain.status.success());
     let err = String::from_utf8_lossy(&plain.stderr).to_string();
     assert!(err.contains("try --poses /poses"), "{err}");
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let text = std::fs::read_to_string(root.join("scenarios/aggregation.toml")).unwrap();
-    let scenario = dir.join("centred.toml");
-    std::fs::write(
-        &scenario,
-        format!("{text}\n[motion]\narena_origin_m = [-1.5, -1.5]\n"),
-    )
-    .unwrap();
+    let scenario = centred_scenario(&dir);
     let check = swarmtwin(&[
         "bag",
         "check",

@@ -8,18 +8,14 @@ use std::path::Path;
 use std::time::Duration;
 
 use serde_json::Value;
+use swarm_e2e::stdout_json as parse;
 use swarm_e2e::{
-    interrupt, json, node_command, one_line_error, path_str as s, spawn_node, stderr, stdout,
-    swarmtwin, temp_dir, test_domain, topic_summary as topic,
+    interrupt, json, node_command, one_line_error, path_str as s, spawn_node, stderr, swarmtwin,
+    temp_dir, test_domain, topic_summary as topic,
 };
 
 fn count(summary: &Value, name: &str) -> u64 {
     topic(summary, name)["messages"].as_u64().unwrap()
-}
-
-fn parse(out: &std::process::Output) -> Value {
-    assert!(out.status.success(), "{}", stderr(out));
-    serde_json::from_str(stdout(out).trim()).unwrap_or_else(|e| panic!("{e}: {}", stdout(out)))
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use swarm_sim::Scenario;
 
-use super::timing::{InferredTiming, RecordingTiming, TimingEstimate, TimingOrigin};
+use super::timing::{InferredTiming, Lattice, RecordingTiming, TimingEstimate, TimingOrigin};
 
 /// An inferred period within this share of the scenario's fits it.
 const PERIOD_FIT: f64 = 0.01;
@@ -114,10 +114,13 @@ impl Plan {
                 super::timing::CONTINUOUS
             ));
         }
-        if let Some(w) = cell_mismatch(scenario, estimate) {
-            plan.warnings.push(w);
-        } else if let Some(w) = corner_mismatch(scenario, estimate) {
-            plan.warnings.push(w);
+        // The lattice is inferred once (it sorts every hover) for both checks.
+        if let Ok(lattice) = estimate.lattice() {
+            if let Some(w) = cell_mismatch(scenario, &lattice) {
+                plan.warnings.push(w);
+            } else if let Some(w) = corner_mismatch(scenario, &lattice) {
+                plan.warnings.push(w);
+            }
         }
         if !estimate.used_markers {
             plan.boundaries_ns = estimate.boundaries_ns.clone();
@@ -135,8 +138,7 @@ impl Plan {
 /// A warning when the robots hover on cells of another size than the
 /// scenario's (`arena / grid` along each axis, by more than a tenth): a grid
 /// changed without its arena, or another swarm's scenario.
-fn cell_mismatch(scenario: &Scenario, estimate: &TimingEstimate) -> Option<String> {
-    let lattice = estimate.lattice().ok()?;
+fn cell_mismatch(scenario: &Scenario, lattice: &Lattice) -> Option<String> {
     let m = &scenario.motion;
     let ours = (
         m.arena_x_m / f64::from(scenario.grid.width),
@@ -154,8 +156,7 @@ fn cell_mismatch(scenario: &Scenario, estimate: &TimingEstimate) -> Option<Strin
 /// A warning when the robots hover on cells whose corners lie elsewhere than
 /// the scenario's (`[motion] arena_origin_m` plus whole cells, by more than a
 /// fifth of a cell along an axis): an arena laid out in another frame.
-fn corner_mismatch(scenario: &Scenario, estimate: &TimingEstimate) -> Option<String> {
-    let lattice = estimate.lattice().ok()?;
+fn corner_mismatch(scenario: &Scenario, lattice: &Lattice) -> Option<String> {
     let map = swarm_sim::GridMap::of(scenario);
     let off = |seen: f64, ours: f64, cell: f64| {
         let d = (seen - ours).rem_euclid(cell);
