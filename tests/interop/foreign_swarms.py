@@ -69,16 +69,23 @@ class Preset:
     first_marker: int = 0  # the first /arena/episode value
     stop_early_s: float = 0.0  # poses stop this long before each episode's end
     pause_s: float = 0.05  # no poses between an episode's last pose and the next's first
+    # What the robots do between runs: "pause" (no poses for pause_s); "reset" (the
+    # motion capture runs on while every robot flies straight to its next start over
+    # several cells at reset_speed_mps, then hovers reset_hover_s before the run's
+    # first goal); "land" (they land over land_s, sit on the floor ground_s, take off
+    # over takeoff_s where they landed, then fly to their starts as for "reset").
+    between: str = "pause"
+    reset_speed_mps: float = 0.4
+    reset_hover_s: float = 1.5
+    land_s: float = 2.0
+    ground_s: float = 3.0
     controllers: tuple = ("gatherer",)  # cycled over the robots
     store: str = "humble"  # rosbags typestore: humble or jazzy
     origin: tuple = (0.0, 0.0)  # the arena's corner (least x and y) in the world frame, metres
     profile: str = "smoothstep"  # a move's shape: linear, smoothstep, minjerk or poly7
     move_s: float = MOVE_S  # seconds a move takes
     noise_m: float = NOISE_M  # standard deviation of the position noise, metres
-    # How far the inferred phase may lie from the truth, s. 0.1 s but for the
-    # polynomial go_to at 100 Hz, whose onsets ingestion reads 0.27 s late
-    # (measured; its first half second moves less than the noise shows), which
-    # leaves every cell right.
+    # How far the inferred phase may lie from the truth, s.
     phase_tolerance_s: float = 0.1
     # A swarm in continuous space (a flock that never hovers): no cells to check,
     # only that swarmtwin says it does not move cell to cell.
@@ -135,7 +142,6 @@ PRESETS = {p.name: p for p in [
                        "[-1.5, 1.5] m; markers and entities"),
     Preset("mocap100", origin=(-1.5, -1.5), rate_hz=100.0, noise_m=0.002, profile="poly7",
            move_s=2.5, period_s=4.0, takeoff_s=2.0, episodes=2, controllers=("walker", "homing"),
-           phase_tolerance_s=0.3,
            description="motion capture at 100 Hz with 2 mm noise, Crazyswarm2's go_to "
                        "polynomial over 2.5 s in a 4 s period, centred arena; markers"),
     Preset("namedposes", origin=(-1.5, -1.5), source="named", naming="radio", rate_hz=100.0,
@@ -145,6 +151,18 @@ PRESETS = {p.name: p for p in [
     Preset("flock", origin=(-1.5, -1.5), robots=5, rate_hz=100.0, continuous=True, episodes=2,
            steps=20, description="a flock of five in continuous space: never hovering, "
                                  "0.2-0.4 m/s around a drifting centre, 100 Hz; markers"),
+    Preset("resets", origin=(-1.5, -1.5), rate_hz=100.0, noise_m=0.002, profile="minjerk",
+           move_s=2.0, period_s=4.0, takeoff_s=2.0, markers=False, entities=False,
+           between="reset", controllers=("walker", "gatherer"),
+           description="a lab's runs back to back without markers: centred arena, 100 Hz, "
+                       "2 mm noise, minimum-jerk moves of 2 s in a 4 s period; between runs "
+                       "the robots fly straight to the next starts at 0.4 m/s"),
+    Preset("landings", origin=(-1.5, -1.5), rate_hz=200.0, noise_m=0.001, profile="minjerk",
+           move_s=2.5, period_s=5.0, takeoff_s=2.5, markers=False, entities=False,
+           between="land", controllers=("homing", "walker"), store="jazzy",
+           description="runs without markers, a landing between them: 200 Hz, the robots "
+                       "land, sit 3 s on the floor with the motion capture running, take off "
+                       "where they landed and fly to the next starts"),
     Preset("offset", origin=(0.7, -2.1), markers=False, entities=False, pause_s=4.0,
            controllers=("walker",), store="jazzy",
            description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
@@ -341,9 +359,70 @@ def sample_times(preset):
     return [j / preset.rate_hz for j in range(count)]
 
 
+def flown_between(preset, all_cells):
+    """The schedule of a recording whose robots stay tracked between runs: pieces
+    (begin, end, where(agent, t)) in seconds from the bag's start, and each run's
+    start, `takeoff_s` before its first goal (for the first run, its first pose)."""
+    pieces, starts = [], []
+    end_of = lambda cells: lambda a, t: position(preset, cells, a, t)  # noqa: E731
+    t = 0.0
+    for e, cells in enumerate(all_cells):
+        if e > 0:
+            here = [centre(c, preset.origin) for c in all_cells[e - 1][-1]]
+            there = [centre(c, preset.origin) for c in cells[0]]
+            if preset.between == "land":
+                for span, z in ((preset.land_s, lambda u: HOVER_M * (1.0 - smoothstep(u))),
+                                (preset.ground_s, lambda u: 0.0),
+                                (preset.takeoff_s, lambda u: HOVER_M * smoothstep(u))):
+                    pieces.append((t, t + span, lambda a, tt, t0=t, span=span, z=z:
+                                   (*here[a], z((tt - t0) / span))))
+                    t += span
+            far = max(math.dist(h, g) for h, g in zip(here, there))
+            fly_s = max(2.0, far / preset.reset_speed_mps)
+
+            def flight(a, tt, t0=t, fly_s=fly_s, here=here, there=there):
+                s = shaped(preset.profile, (tt - t0) / fly_s)
+                return (here[a][0] + (there[a][0] - here[a][0]) * s,
+                        here[a][1] + (there[a][1] - here[a][1]) * s, HOVER_M)
+            pieces.append((t, t + fly_s + preset.reset_hover_s, flight))
+            t += fly_s + preset.reset_hover_s
+            start = t - preset.takeoff_s
+            pieces.append((t, start + preset.episode_s(),
+                           lambda a, tt, s0=start, f=end_of(cells): f(a, tt - s0)))
+        else:
+            start = t
+            pieces.append((t, t + preset.episode_s(), lambda a, tt, f=end_of(cells): f(a, tt)))
+        starts.append(start)
+        t = start + preset.episode_s()
+    return pieces, starts
+
+
+def timeline_flown(preset, all_cells, rng):
+    """`timeline` for robots tracked between runs ("reset", "land"): one pose of every
+    robot each 1 / rate_hz from the first run's start to the last run's end."""
+    pieces, starts = flown_between(preset, all_cells)
+    events = [("entities", BAG_START_NS)] if preset.entities else []
+    end = pieces[-1][1] - preset.stop_early_s
+    k, j = 0, 0
+    while j / preset.rate_hz <= end + 1e-9:
+        t = j / preset.rate_hz
+        while k + 1 < len(pieces) and t >= pieces[k][1] - 1e-12:
+            k += 1
+        n = preset.noise_m
+        poses = []
+        for agent in range(preset.robots):
+            x, y, z = pieces[k][2](agent, t)
+            poses.append((x + rng.gauss(0, n), y + rng.gauss(0, n), z + rng.gauss(0, n)))
+        events.append(("poses", BAG_START_NS + round(t * 1e9), poses))
+        j += 1
+    return events, [BAG_START_NS + round(s * 1e9) for s in starts]
+
+
 def timeline(preset, all_cells, rng):
     """The events of the whole recording in time order: ("marker", ns, episode),
     ("entities", ns) and ("poses", ns, [(x, y, z) per robot]); and each episode's start."""
+    if preset.between != "pause":
+        return timeline_flown(preset, all_cells, rng)
     events, starts = [], []
     t0 = BAG_START_NS
     times = sample_times(preset)

@@ -119,6 +119,10 @@ impl<'a> Ingest<'a> {
             self.report.out_of_order += 1;
         }
         self.last_seen[i] = self.last_seen[i].max(t);
+        if self.current.is_none() && self.plan.first_start_ns.is_some_and(|s| t < s) {
+            // Before the first run: a take-off and the flight to its starts.
+            return;
+        }
         let episode_len = self.episode_len_ns();
         let boundaries = &self.plan.boundaries_ns;
         let mut passed = false;
@@ -217,6 +221,7 @@ impl<'a> Ingest<'a> {
         self.plan.timing.hover_share =
             (self.rows > 0).then(|| self.hovered_rows as f64 / self.rows as f64);
         self.report.timing = self.plan.timing;
+        self.report.splits = self.plan.splits;
         self.report.warnings = self.plan.warnings;
         (self.demos, self.report)
     }

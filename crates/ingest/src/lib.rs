@@ -80,7 +80,7 @@ pub use load::{LoadError, Recordings, load_demonstrations, load_recordings};
 pub use pool::PoolRecorder;
 pub use report::{Gap, QualityReport, UndecodableTopic};
 pub use scan::{Survey, survey};
-pub use timing::{InferredTiming, Lattice, RecordingTiming, TimingOrigin};
+pub use timing::{InferredTiming, Lattice, RecordingTiming, Split, TimingOrigin};
 
 use messages::Decoder;
 use plan::Plan;

@@ -3,7 +3,9 @@
 
 use swarm_sim::Scenario;
 
-use super::timing::{InferredTiming, Lattice, RecordingTiming, TimingEstimate, TimingOrigin};
+use super::timing::{
+    InferredTiming, Lattice, RecordingTiming, Split, TimingEstimate, TimingOrigin,
+};
 
 /// An inferred period within this share of the scenario's fits it.
 const PERIOD_FIT: f64 = 0.01;
@@ -21,6 +23,10 @@ pub(super) struct Plan {
     /// Without markers: the start of every episode after the first, ns; empty
     /// for episodes of fixed length.
     pub boundaries_ns: Vec<u64>,
+    /// What ended the episode before each boundary.
+    pub splits: Vec<Split>,
+    /// Without markers: poses before this are before the first episode.
+    pub first_start_ns: Option<u64>,
     /// Radius within which a robot's poses around a sample count as a hover, m.
     pub hover_radius_m: f64,
     /// What the user should know about the choice.
@@ -70,6 +76,8 @@ impl Plan {
                 hover_share: None,
             },
             boundaries_ns: Vec::new(),
+            splits: Vec::new(),
+            first_start_ns: None,
             hover_radius_m: HOVER_RADIUS_M,
             warnings: Vec::new(),
         }
@@ -124,6 +132,8 @@ impl Plan {
         }
         if !estimate.used_markers {
             plan.boundaries_ns = estimate.boundaries_ns.clone();
+            plan.splits = estimate.splits.clone();
+            plan.first_start_ns = estimate.first_start_ns;
             if plan.boundaries_ns.is_empty() {
                 plan.warnings.push(format!(
                     "no /arena/episode markers and no pause or reset between episodes: the poses were cut into episodes of {} steps of {:.3} s after {:.3} s; record with markers if the episodes differ",

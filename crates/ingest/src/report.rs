@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::timing::RecordingTiming;
+use super::timing::{RecordingTiming, Split};
 
 /// A stretch without poses from one robot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -65,6 +65,9 @@ pub struct QualityReport {
     /// Whether episodes were split at markers (else at silences and resets, or
     /// by fixed length).
     pub used_markers: bool,
+    /// Without markers: what ended each episode but the last (a silence, a
+    /// reset, a flight to the next starts, a landing).
+    pub splits: Vec<Split>,
     /// The timing the poses were resampled with, and where it came from.
     pub timing: RecordingTiming,
     /// Robots that stood in one cell for the whole of every complete

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde::Serialize;
 use swarm_bags::{Bag, Damage};
-use swarm_ingest::{PoseSource, QualityReport, RecordingTiming, TimingOrigin, ingest};
+use swarm_ingest::{PoseSource, QualityReport, RecordingTiming, Split, TimingOrigin, ingest};
 use swarm_sim::Scenario;
 
 use swarm_ingest::load::{ingest_options, no_robots};
@@ -122,16 +122,17 @@ pub fn report_text(r: &CheckReport, scenario: &Scenario) -> String {
             q.timing.steps, scenario.name, scenario.episode.steps
         );
     }
+    let split = if q.used_markers {
+        "split at /arena/episode".to_string()
+    } else if q.splits.is_empty() {
+        "no markers, and no pause, reset, flight or landing between runs".to_string()
+    } else {
+        format!("no markers: split at {}", splits_text(&q.splits))
+    };
     let _ = writeln!(
         out,
-        "episodes: {} found ({}), {} complete demonstrations",
-        q.episodes_found,
-        if q.used_markers {
-            "split at /arena/episode"
-        } else {
-            "no markers: split where the poses pause or the swarm resets"
-        },
-        q.episodes_kept
+        "episodes: {} found ({split}), {} complete demonstrations",
+        q.episodes_found, q.episodes_kept
     );
     let _ = writeln!(
         out,
@@ -176,4 +177,20 @@ pub fn report_text(r: &CheckReport, scenario: &Scenario) -> String {
         );
     }
     out
+}
+
+/// "2 flights to the next starts and a landing": what ended the episodes.
+fn splits_text(splits: &[Split]) -> String {
+    let mut counts: Vec<(Split, usize)> = Vec::new();
+    for &s in splits {
+        match counts.iter_mut().find(|c| c.0 == s) {
+            Some(c) => c.1 += 1,
+            None => counts.push((s, 1)),
+        }
+    }
+    let parts: Vec<String> = counts
+        .iter()
+        .map(|&(s, n)| format!("{n} x {}", s.describe()))
+        .collect();
+    parts.join(", ")
 }

@@ -226,11 +226,20 @@ fn entities_table(s: &Survey, lattice: &Lattice, hover_m: f64) -> String {
     out
 }
 
+/// `metres` rounded to the millimetre.
+fn millimetres(metres: f64) -> f64 {
+    (metres * 1000.0).round() / 1000.0
+}
+
 /// The `[motion]` table: the arena, the timing and the pose rate; the rest keep
 /// the Crazyflie defaults, adjusted where the arena needs it.
 fn motion_table(s: &Survey, lattice: &Lattice, timing: &InferredTiming, hover_m: f64) -> String {
     let defaults = MotionConfig::default();
-    let cell = lattice.cell_x_m.min(lattice.cell_y_m);
+    // Cells to the millimetre, as a lab lays them out: the hovers tell a
+    // cell's size within a fraction of a millimetre, which would otherwise
+    // make a 3 m arena of ten 0.3 m cells read 2.999 m.
+    let (cx, cy) = (millimetres(lattice.cell_x_m), millimetres(lattice.cell_y_m));
+    let cell = cx.min(cy);
     let rate = s.pose_rate_hz.map_or(defaults.pose_rate_hz, |r| {
         POSE_RATES_HZ
             .iter()
@@ -251,12 +260,12 @@ fn motion_table(s: &Survey, lattice: &Lattice, timing: &InferredTiming, hover_m:
     let _ = writeln!(
         out,
         "arena_x_m = {:.3} # {} cells of {:.3} m\narena_y_m = {:.3} # {} cells of {:.3} m\nhover_height_m = {:.3} # the robots' median height while hovering\ncontrol_period_s = {:.2} # seconds between goals; inferred {:.4} s from {} moves\ntakeoff_s = {:.2} # seconds from an episode's start to its first goal (the phase); inferred {:.3} s\npose_rate_hz = {rate} # poses per second, as recorded (about {:.1} Hz)",
-        f64::from(lattice.width) * lattice.cell_x_m,
+        f64::from(lattice.width) * cx,
         lattice.width,
-        lattice.cell_x_m,
-        f64::from(lattice.height) * lattice.cell_y_m,
+        cx,
+        f64::from(lattice.height) * cy,
         lattice.height,
-        lattice.cell_y_m,
+        cy,
         hover_m,
         centiseconds(timing.control_period_s),
         timing.control_period_s,

@@ -1,8 +1,10 @@
 //! The end of the stream: the episodes (markers, or silences and resets), the
 //! grid of goals fitted to the move events, and what the hovers tell.
 
-use super::fit::{base_period, common_steps, fit_grid, phase};
+use super::between::{Split, Transition, transitions};
+use super::fit::{Grid, base_period, common_steps, fit_grid, phase};
 use super::lattice::{Lattice, infer_lattice};
+use super::shape::{max_rms_m, swarm_profile};
 use super::{InferredTiming, Jump, Span, TimingEstimator};
 
 /// Events kept on the grid needed for an inference, at least...
@@ -32,8 +34,14 @@ pub struct TimingEstimate {
     pub episodes: usize,
     /// Without markers: the start of every episode after the first, ns (a
     /// silence of the whole swarm after which the robots reappeared elsewhere,
-    /// or a reset).
+    /// a reset, a flight to the next starts or a landing).
     pub boundaries_ns: Vec<u64>,
+    /// What ended the episode before each of [`Self::boundaries_ns`].
+    pub splits: Vec<Split>,
+    /// Without markers, where the first episode starts when that is not the
+    /// first pose (the robots took off and flew to the first run's starts
+    /// first), ns.
+    pub first_start_ns: Option<u64>,
     /// The move threshold the noise of the poses called for, metres.
     pub move_threshold_m: f64,
     /// Poses per second of a robot (the median interval), when known.
@@ -123,6 +131,10 @@ impl TimingEstimate {
 struct Boundary {
     start_ns: u64,
     last_before_ns: u64,
+    split: Split,
+    /// After a flight or a landing: the next episode's start is where the
+    /// robots had settled, to be set from its grid.
+    settled: bool,
 }
 
 impl TimingEstimator {
@@ -130,6 +142,12 @@ impl TimingEstimator {
     fn secs(&self, ns: u64) -> f64 {
         let origin = self.origin_ns.unwrap_or(0);
         (i128::from(ns) - i128::from(origin)) as f64 / 1e9
+    }
+
+    /// Nanoseconds of `secs` seconds from the origin.
+    fn ns_at(&self, secs: f64) -> u64 {
+        let origin = self.origin_ns.unwrap_or(0) as f64;
+        (origin + secs * 1e9).round().max(0.0) as u64
     }
 
     /// Ends the stream and fits the grid. `fallback_period_s` stands for the
@@ -148,41 +166,102 @@ impl TimingEstimator {
             if let Some(hover) = seen.hover {
                 self.add_hover(hover);
             }
+            if let Some(l) = seen.landing {
+                self.landings.push((k, l));
+            }
+        }
+        // Every settled move's onset, by the profile that fits the swarm's
+        // moves best.
+        let fits: Vec<_> = self.settled.iter().filter_map(|m| m.fit).collect();
+        let max_rms = max_rms_m(threshold);
+        let profile = swarm_profile(&fits, max_rms);
+        for m in std::mem::take(&mut self.settled) {
+            self.add_onset(m.onset(profile, max_rms));
         }
         let mut events: Vec<f64> = self.events.iter().map(|e| median(&e.times)).collect();
         events.sort_by(f64::total_cmp);
         let used_markers = self.markers > 0;
         let min_period = (3.0 * self.merge_s()).max(0.5);
         let marked_starts: Vec<f64> = self.spans.iter().map(|s| self.secs(s.start_ns)).collect();
-        let gaps: Vec<f64> = events
-            .windows(2)
-            .filter(|w| {
-                !used_markers
-                    || segment_of(&marked_starts, w[0]) == segment_of(&marked_starts, w[1])
-            })
-            .map(|w| w[1] - w[0])
-            .collect();
-        let base = base_period(&gaps, min_period);
-        let spans = if used_markers {
+        let gaps_of = |events: &[f64]| -> Vec<f64> {
+            events
+                .windows(2)
+                .filter(|w| {
+                    !used_markers
+                        || segment_of(&marked_starts, w[0]) == segment_of(&marked_starts, w[1])
+                })
+                .map(|w| w[1] - w[0])
+                .collect()
+        };
+        let mut base = base_period(&gaps_of(&events), min_period);
+        let transitions = if used_markers {
+            Vec::new()
+        } else {
+            let join_s = base.or(fallback_period_s).map_or(2.0, |p| p.max(2.0));
+            transitions(
+                &self.moves,
+                &self.landings,
+                self.move_length_m(),
+                self.robots.len(),
+                join_s,
+            )
+        };
+        if !transitions.is_empty() {
+            // The moves of a flight between runs are on no grid of goals.
+            let merge = self.merge_s();
+            events.retain(|&t| {
+                !transitions
+                    .iter()
+                    .any(|tr| t >= tr.depart - merge && tr.arrive.is_none_or(|a| t <= a + merge))
+            });
+            base = base_period(&gaps_of(&events), min_period).or(base);
+        }
+        let mut spans = if used_markers {
             self.marked_spans(base.or(fallback_period_s))
         } else {
-            self.split_spans(base.or(fallback_period_s))
+            self.split_spans(base.or(fallback_period_s), &transitions, &events)
         };
         let starts: Vec<f64> = spans.iter().map(|s| self.secs(s.start_ns)).collect();
+        let fitted = base.and_then(|base| {
+            let tagged: Vec<(f64, usize)> = events
+                .iter()
+                .map(|&t| (t, segment_of(&starts, t)))
+                .collect();
+            let grid = fit_grid(&tagged, starts.len(), base);
+            let kept = grid.kept_total();
+            if kept < MIN_KEPT_EVENTS || (kept as f64) < MIN_KEPT_SHARE * events.len() as f64 {
+                return None;
+            }
+            let phase_s = self.episode_phase(&grid, &spans, &starts)?;
+            Some((grid, phase_s))
+        });
+        if let Some((grid, phase_s)) = &fitted {
+            self.align_settled(&mut spans, grid, *phase_s);
+        }
         let durations_s: Vec<f64> = spans
             .iter()
             .filter_map(|s| s.last_ns.map(|l| l.saturating_sub(s.start_ns) as f64 / 1e9))
             .collect();
-        let boundaries_ns = if used_markers {
-            Vec::new()
+        let (boundaries_ns, splits) = if used_markers {
+            (Vec::new(), Vec::new())
         } else {
-            spans.iter().skip(1).map(|s| s.start_ns).collect()
+            spans
+                .iter()
+                .skip(1)
+                .map(|s| (s.start_ns, s.split.unwrap_or(Split::Silence)))
+                .unzip()
         };
+        let first_start_ns = spans
+            .first()
+            .filter(|s| !used_markers && s.start_ns != self.first_ns)
+            .map(|s| s.start_ns);
         let mut estimate = TimingEstimate {
             inferred: None,
             used_markers,
             episodes: spans.len(),
             boundaries_ns,
+            splits,
+            first_start_ns,
             move_threshold_m: threshold,
             pose_rate_hz: self.interval_s().map(|i| 1.0 / i),
             hovers: std::mem::take(&mut self.hovers),
@@ -190,31 +269,51 @@ impl TimingEstimator {
             durations_s,
             extent: self.extent,
         };
-        let Some(base) = base else {
-            return estimate;
-        };
-        let tagged: Vec<(f64, usize)> = events
-            .iter()
-            .map(|&t| (t, segment_of(&starts, t)))
-            .collect();
-        let grid = fit_grid(&tagged, starts.len(), base);
-        let kept = grid.kept_total();
-        if kept < MIN_KEPT_EVENTS || (kept as f64) < MIN_KEPT_SHARE * events.len() as f64 {
-            return estimate;
+        if let Some((grid, phase_s)) = fitted {
+            estimate.inferred = Some(InferredTiming {
+                control_period_s: grid.period,
+                phase_s,
+                steps: estimate.steps_for(grid.period, phase_s),
+                moves: self.onsets,
+                events: events.len(),
+                explained: grid.kept_total(),
+                residual_s: grid.residual_s,
+            });
         }
-        let Some(phase_s) = phase(&grid, &starts) else {
-            return estimate;
-        };
-        estimate.inferred = Some(InferredTiming {
-            control_period_s: grid.period,
-            phase_s,
-            steps: estimate.steps_for(grid.period, phase_s),
-            moves: self.onsets,
-            events: events.len(),
-            explained: kept,
-            residual_s: grid.residual_s,
-        });
         estimate
+    }
+
+    /// The phase: from the episodes whose start the poses tell (the first
+    /// pose, a marker, the end of a silence or a reset); where every episode
+    /// began after a flight or a landing, from when the robots had settled
+    /// at their starts.
+    fn episode_phase(&self, grid: &Grid, spans: &[Span], starts: &[f64]) -> Option<f64> {
+        let told: Vec<f64> = spans
+            .iter()
+            .zip(starts)
+            .map(|(s, &t)| if s.settled_ns.is_some() { f64::NAN } else { t })
+            .collect();
+        phase(grid, &told).or_else(|| {
+            let settled: Vec<f64> = spans
+                .iter()
+                .map(|s| s.settled_ns.map_or(f64::NAN, |ns| self.secs(ns)))
+                .collect();
+            phase(grid, &settled)
+        })
+    }
+
+    /// Starts every episode that followed a flight or a landing `phase_s`
+    /// before its first goal: the first of its grid no earlier than a quarter
+    /// period before the robots had settled at their starts.
+    fn align_settled(&self, spans: &mut [Span], grid: &Grid, phase_s: f64) {
+        let c = grid.period;
+        for (span, offset) in spans.iter_mut().zip(&grid.offsets) {
+            let (Some(settled), Some(offset)) = (span.settled_ns, offset) else {
+                continue;
+            };
+            let n = ((self.secs(settled) - offset) / c - 0.25).ceil();
+            span.start_ns = self.ns_at(offset + n * c - phase_s);
+        }
     }
 
     /// The marked episodes; poses before the first marker spanning less than
@@ -277,42 +376,78 @@ impl TimingEstimator {
             .map(|s| Boundary {
                 start_ns: s.after_ns,
                 last_before_ns: s.before_ns,
+                split: Split::Silence,
+                settled: false,
             })
     }
 
     /// Episodes without markers: split at silences after which the swarm is
-    /// elsewhere and at resets.
-    fn split_spans(&self, period: Option<f64>) -> Vec<Span> {
+    /// elsewhere, at resets, and at flights and landings between runs. A
+    /// stretch before a flight or a landing in which no move `events` fell
+    /// (a take-off and a flight to the first run's starts) is no episode.
+    fn split_spans(
+        &self,
+        period: Option<f64>,
+        between: &[Transition],
+        events: &[f64],
+    ) -> Vec<Span> {
         if self.first_ns > self.last_ns {
             return Vec::new();
         }
         let mut boundaries: Vec<Boundary> = self.silence_boundaries(period).collect();
         boundaries.extend(self.resets());
+        let mut last_ns = self.last_ns;
+        for t in between {
+            match t.arrive {
+                Some(arrive) => boundaries.push(Boundary {
+                    start_ns: self.ns_at(arrive),
+                    last_before_ns: self.ns_at(t.depart),
+                    split: t.kind,
+                    settled: true,
+                }),
+                // Landed for good: the recording's last episode ends there.
+                None => last_ns = last_ns.min(self.ns_at(t.depart)),
+            }
+        }
         boundaries.sort_by_key(|b| b.start_ns);
         let min_gap_ns = (period.unwrap_or(1.0) * 1e9) as u64;
         let mut kept: Vec<Boundary> = Vec::new();
         for b in boundaries {
             match kept.last() {
                 Some(k) if b.start_ns < k.start_ns.saturating_add(min_gap_ns) => {}
-                _ if b.start_ns <= self.first_ns => {}
+                _ if b.start_ns <= self.first_ns || b.start_ns > last_ns => {}
                 _ => kept.push(b),
             }
         }
-        let mut spans = Vec::with_capacity(kept.len() + 1);
-        let mut start = self.first_ns;
-        for b in &kept {
-            spans.push(Span {
-                start_ns: start,
-                last_ns: Some(b.last_before_ns.max(start)),
-                marked: false,
-            });
-            start = b.start_ns;
-        }
-        spans.push(Span {
-            start_ns: start,
-            last_ns: Some(self.last_ns),
+        let mut spans: Vec<Span> = Vec::with_capacity(kept.len() + 1);
+        let mut open = Span {
+            start_ns: self.first_ns,
+            last_ns: None,
             marked: false,
-        });
+            split: None,
+            settled_ns: None,
+        };
+        for b in &kept {
+            let (from, until) = (self.secs(open.start_ns), self.secs(b.last_before_ns));
+            let idle = b.settled && !events.iter().any(|&t| t >= from && t <= until);
+            if !idle {
+                open.last_ns = Some(b.last_before_ns.max(open.start_ns));
+                spans.push(open);
+            }
+            open = Span {
+                start_ns: b.start_ns,
+                last_ns: None,
+                marked: false,
+                split: if spans.is_empty() {
+                    None
+                } else {
+                    Some(b.split)
+                },
+                settled_ns: b.settled.then_some(b.start_ns),
+            };
+        }
+        open.last_ns = Some(last_ns.max(open.start_ns));
+        spans.push(open);
         spans
     }
 
@@ -352,6 +487,8 @@ impl TimingEstimator {
                 out.push(Boundary {
                     start_ns: first.ns,
                     last_before_ns: members.iter().map(|m| m.prev_ns).max().unwrap_or(first.ns),
+                    split: Split::Reset,
+                    settled: false,
                 });
             }
             k = j;

@@ -214,7 +214,8 @@ pub(super) fn fit_grid(events: &[(f64, usize)], segments: usize, c: f64) -> Grid
 }
 
 /// The phase: seconds from each segment's start to its grid, in `[-c/4,
-/// 3c/4)`, the median over segments weighted by their kept events.
+/// 3c/4)`, the median over segments weighted by their kept events; a
+/// segment whose start is NaN does not count.
 pub(super) fn phase(grid: &Grid, starts: &[f64]) -> Option<f64> {
     let c = grid.period;
     let per_segment: Vec<(f64, f64)> = grid
@@ -223,7 +224,7 @@ pub(super) fn phase(grid: &Grid, starts: &[f64]) -> Option<f64> {
         .zip(&grid.kept)
         .zip(starts)
         .filter_map(|((o, &k), &s)| o.map(|o| (o - s, k as f64)))
-        .filter(|v| v.1 > 0.0)
+        .filter(|v| v.1 > 0.0 && v.0.is_finite())
         .collect();
     if per_segment.is_empty() {
         return None;

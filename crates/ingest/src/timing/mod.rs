@@ -41,20 +41,23 @@
 //! `lattice` infers the grid of cells from the hover positions, its width and
 //! height covering every pose but those of a jump.
 
+mod between;
 mod finish;
 mod fit;
 mod histogram;
 mod lattice;
 mod robot;
+mod shape;
 mod silence;
 
 use serde::Serialize;
 
+pub use between::Split;
 pub use finish::{CONTINUOUS, MIN_HOVER_SHARE, TimingEstimate};
 pub use lattice::{Lattice, infer_lattice};
 
 use histogram::LogHistogram;
-use robot::{Observed, Robot, Sample};
+use robot::{Landing, Moved, Observed, Robot, Sample, SettledMove};
 use silence::{Silence, Watch};
 
 /// The timing a recording was resampled with.
@@ -135,6 +138,8 @@ const MAX_SILENCES: usize = 1 << 16;
 const MAX_JUMPS: usize = 1 << 16;
 const MAX_EVENTS: usize = 1 << 20;
 const MAX_ONSETS_PER_EVENT: usize = 32;
+const MAX_MOVES: usize = 1 << 20;
+const MAX_LANDINGS: usize = 1 << 16;
 
 /// Onsets of the swarm merged into one event.
 #[derive(Debug, Clone)]
@@ -156,6 +161,11 @@ struct Span {
     start_ns: u64,
     last_ns: Option<u64>,
     marked: bool,
+    /// Without markers: what ended the episode before this one.
+    split: Option<Split>,
+    /// After a flight or a landing: when the robots had settled at their
+    /// starts, ns; the episode's start is then set from its grid of goals.
+    settled_ns: Option<u64>,
 }
 
 /// A pose far from the robot's previous one.
@@ -197,6 +207,12 @@ pub struct TimingEstimator {
     watch: Option<Watch>,
     pause_record_s: f64,
     jumps: Vec<Jump>,
+    /// Every move from hover to hover, with its robot.
+    moves: Vec<(usize, Moved)>,
+    /// Every landing, with its robot.
+    landings: Vec<(usize, Landing)>,
+    /// Moves that settled, whose onsets wait for the swarm's motion profile.
+    settled: Vec<SettledMove>,
 }
 
 impl Default for TimingEstimator {
@@ -231,6 +247,9 @@ impl TimingEstimator {
             watch: None,
             pause_record_s: 0.3,
             jumps: Vec::new(),
+            moves: Vec::new(),
+            landings: Vec::new(),
+            settled: Vec::new(),
         }
     }
 
@@ -242,6 +261,8 @@ impl TimingEstimator {
             start_ns: t_ns,
             last_ns: None,
             marked: true,
+            split: None,
+            settled_ns: None,
         });
     }
 
@@ -274,6 +295,8 @@ impl TimingEstimator {
                 start_ns: t_ns,
                 last_ns: None,
                 marked: false,
+                split: None,
+                settled_ns: None,
             });
         }
         if let Some(span) = self.spans.last_mut() {
@@ -372,8 +395,23 @@ impl TimingEstimator {
         if let Some(hover) = seen.hover {
             self.add_hover(hover);
         }
-        if let Some(d) = seen.moved {
-            self.move_lengths.add(d);
+        if let Some(m) = seen.moved {
+            self.move_lengths.add(m.length_m);
+            if self.moves.len() < MAX_MOVES {
+                self.moves.push((robot, m));
+            }
+        }
+        if let Some(l) = seen.landing
+            && self.landings.len() < MAX_LANDINGS
+        {
+            self.landings.push((robot, l));
+        }
+        if let Some(m) = seen.settled {
+            if self.settled.len() < MAX_MOVES {
+                self.settled.push(m);
+            } else {
+                self.add_onset(m.first_poses);
+            }
         }
         let mut jump = false;
         if let Some((step, dt)) = seen.step {

@@ -3,6 +3,8 @@
 //! begins when two poses in a row lie beyond it. Each move's onset is refined
 //! from the first poses of the move.
 
+use super::shape::{MoveFit, fit_move};
+
 /// One pose: seconds from the estimator's origin, its nanoseconds, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Sample {
@@ -26,11 +28,67 @@ pub(super) struct Observed {
     pub step: Option<(f64, f64)>,
     /// Distance from the previous pose (xyz), when one stretch.
     pub step_3d: Option<f64>,
-    /// A move that ended in a hover: the distance (xy) from the hover it left
-    /// to the new one, metres.
-    pub moved: Option<f64>,
+    /// A move that ended in a hover.
+    pub moved: Option<Moved>,
+    /// A landing that ended (the robot is up again), or, at the end of the
+    /// stream, one that never did.
+    pub landing: Option<Landing>,
+    /// A move that settled, whose onset is chosen once the swarm's motion
+    /// profile is known (instead of [`Self::onset`]).
+    pub settled: Option<SettledMove>,
 }
 
+/// A move that settled at a new hover, and what tells its onset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SettledMove {
+    /// The onset from the move's first poses.
+    pub first_poses: f64,
+    /// How the motion profiles fit the whole move.
+    pub fit: Option<MoveFit>,
+    /// The onset lies between these (the start of the hover it left, its
+    /// first moving pose), seconds.
+    pub bounds: (f64, f64),
+}
+
+impl SettledMove {
+    /// Its onset with the swarm's `profile`, or from its first poses where
+    /// that profile does not fit it within `max_rms_m`.
+    pub(super) fn onset(&self, profile: usize, max_rms_m: f64) -> f64 {
+        self.fit
+            .and_then(|f| f.onset(profile, max_rms_m))
+            .map_or(self.first_poses, |t| t.clamp(self.bounds.0, self.bounds.1))
+    }
+}
+
+/// A move from one hover to the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Moved {
+    /// The distance (xy) from the hover it left to the new one, metres.
+    pub length_m: f64,
+    /// When the robot left its hover, seconds from the estimator's origin.
+    pub left: f64,
+    /// When it settled into the new one.
+    pub arrived: f64,
+}
+
+/// A stretch on the ground between two flights at hover height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Landing {
+    /// The robot's last pose at hover height before it, seconds from the
+    /// estimator's origin.
+    pub down: f64,
+    /// Its first pose back at hover height; `None` for a robot that landed
+    /// and never took off again.
+    pub up: Option<f64>,
+}
+
+/// Poses of a move kept for its whole-move fit; beyond, every other one is
+/// dropped and the rest sampled half as often.
+const TRACK_MAX_SAMPLES: usize = 1024;
+/// A settled move's fit waits this long into the new hover, s, for the hover
+/// position it ended at (the mean of the first poses of a hover lies short
+/// of it by the last of the approach).
+const HOVER_TAIL_S: f64 = 0.5;
 /// How long a robot must stay put before it counts as hovering again, s.
 const SETTLE_S: f64 = 0.25;
 /// The first poses of a move that refine its onset: those within this many
@@ -53,6 +111,12 @@ const LINEAR_PREFERENCE: f64 = 0.5;
 const MAX_LEAD_S: f64 = 1.0;
 /// Time constant of the hover position's running mean, s.
 const ANCHOR_TAU_S: f64 = 1.0;
+/// A robot is on the ground below this share of its hover height...
+const GROUND_SHARE: f64 = 0.3;
+/// ...and at hover height above this share of it.
+const AIRBORNE_SHARE: f64 = 0.8;
+/// A robot that never hovered this high (m) is a ground robot: it never lands.
+const MIN_FLIGHT_M: f64 = 0.15;
 
 /// A move being refined: the hover it left and its first poses.
 #[derive(Debug, Clone)]
@@ -62,6 +126,38 @@ struct Window {
     hover_since: f64,
     /// (seconds, distance from the anchor).
     samples: Vec<(f64, f64)>,
+}
+
+/// A move's poses, for the onset from the whole move.
+#[derive(Debug, Clone, Default)]
+struct MoveTrack {
+    from: [f64; 2],
+    samples: Vec<(f64, [f64; 2])>,
+    /// Keep every `stride`-th pose.
+    stride: usize,
+    seen: usize,
+    /// The onset from the move's first poses, once the window closed
+    /// (`Some(None)`: a jump that stayed, no move).
+    first_poses: Option<Option<f64>>,
+    /// The earliest the onset may be: the start of the hover it left.
+    earliest: f64,
+}
+
+impl MoveTrack {
+    fn push(&mut self, t: f64, p: [f64; 3]) {
+        if self.seen.is_multiple_of(self.stride.max(1)) {
+            self.samples.push((t, [p[0], p[1]]));
+            if self.samples.len() >= TRACK_MAX_SAMPLES {
+                let mut k = 0;
+                self.samples.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.stride = self.stride.max(1) * 2;
+            }
+        }
+        self.seen += 1;
+    }
 }
 
 /// A candidate hover while moving: poses near where it began.
@@ -85,8 +181,21 @@ pub(super) struct Robot {
     suspect: Option<Sample>,
     window: Option<Window>,
     settle: Option<Settle>,
-    /// The position of the hover the robot's move left.
-    left: Option<[f64; 3]>,
+    /// The position of the hover the robot's move left, and when it left.
+    left: Option<([f64; 3], f64)>,
+    /// The highest the robot's hover position (a running mean) ever was, m.
+    high_z: f64,
+    /// The robot's last pose at hover height, seconds.
+    last_high: Option<f64>,
+    /// On the ground since its last pose at hover height (seconds).
+    landed: Option<f64>,
+    /// The move under way, for its whole-move onset.
+    track: Option<MoveTrack>,
+    /// The move that just settled, to be handed out.
+    settled_move: Option<SettledMove>,
+    /// A move that settled, and until when its track takes in the new
+    /// hover's poses, seconds.
+    pending: Option<(MoveTrack, f64)>,
 }
 
 fn dist_xy(a: [f64; 3], b: [f64; 2]) -> f64 {
@@ -120,8 +229,10 @@ impl Robot {
         if s.t < last.t {
             return out;
         }
+        out.landing = self.altitude(s);
         if s.t - last.t > pause_s {
-            out.onset = self.close_window(threshold);
+            out.settled = self.fit_pending(threshold);
+            out.onset = self.close_move(threshold);
             out.hover = self.end_hover(last.t);
             self.settle = None;
             self.suspect = None;
@@ -131,6 +242,11 @@ impl Robot {
         out.step = Some((dist_xy(s.p, [last.p[0], last.p[1]]), s.t - last.t));
         out.step_3d = Some(dist_3d(s.p, last.p));
         self.last = Some(s);
+        if !self.still
+            && let Some(track) = self.track.as_mut()
+        {
+            track.push(s.t, s.p);
+        }
         if let Some(w) = self.window.as_mut() {
             let d = dist_xy(s.p, w.anchor);
             w.samples.push((s.t, d));
@@ -141,7 +257,20 @@ impl Robot {
                 || w.samples.len() >= WINDOW_MAX_SAMPLES
                 || d >= WINDOW_THRESHOLDS * threshold
             {
-                out.onset = self.close_window(threshold);
+                let onset = self.close_window(threshold);
+                match self.track.as_mut() {
+                    Some(track) => track.first_poses = Some(onset),
+                    None => out.onset = onset,
+                }
+            }
+        }
+        if self.still
+            && dist_xy(s.p, [self.anchor[0], self.anchor[1]]) <= threshold
+            && let Some((track, until)) = self.pending.as_mut()
+        {
+            track.push(s.t, s.p);
+            if s.t >= *until {
+                self.settled_move = self.fit_pending(threshold);
             }
         }
         if self.still {
@@ -151,19 +280,44 @@ impl Robot {
         } else {
             out.moved = self.moving_pose(s, threshold);
         }
+        out.settled = self.settled_move.take();
         out
     }
 
-    /// Ends the robot's stream: the move being refined and the open hover.
+    /// Ends the robot's stream: the move being refined, the open hover and a
+    /// landing it never rose from.
     pub(super) fn finish(&mut self, threshold: f64) -> Observed {
         let mut out = Observed {
-            onset: self.close_window(threshold),
+            onset: self.close_move(threshold),
+            landing: self.landed.take().map(|down| Landing { down, up: None }),
+            settled: self.fit_pending(threshold),
             ..Observed::default()
         };
         if let Some(last) = self.last {
             out.hover = self.end_hover(last.t);
         }
         out
+    }
+
+    /// Follows the robot's height: a landing begins when it drops below
+    /// [`GROUND_SHARE`] of its hover height and ends when it is back above
+    /// [`AIRBORNE_SHARE`] of it.
+    fn altitude(&mut self, s: Sample) -> Option<Landing> {
+        if self.high_z < MIN_FLIGHT_M {
+            return None;
+        }
+        let z = s.p[2];
+        if z >= AIRBORNE_SHARE * self.high_z {
+            self.last_high = Some(s.t);
+            return self.landed.take().map(|down| Landing {
+                down,
+                up: Some(s.t),
+            });
+        }
+        if z < GROUND_SHARE * self.high_z && self.landed.is_none() {
+            self.landed = Some(self.last_high.unwrap_or(s.t));
+        }
+        None
     }
 
     fn start_hover(&mut self, s: Sample) {
@@ -196,6 +350,9 @@ impl Robot {
             for (a, v) in self.anchor.iter_mut().zip(s.p) {
                 *a += alpha * (v - *a);
             }
+            if self.anchor_n >= 8 {
+                self.high_z = self.high_z.max(self.anchor[2]);
+            }
             self.last_still = s.t;
             return None;
         }
@@ -203,23 +360,32 @@ impl Robot {
             self.suspect = Some(s);
             return None;
         };
+        self.settled_move = self.fit_pending(threshold);
         self.window = Some(Window {
             anchor,
             last_still: self.last_still,
             hover_since: self.hover_since,
             samples: vec![(first.t, dist_xy(first.p, anchor)), (s.t, d)],
         });
+        let mut track = MoveTrack {
+            from: anchor,
+            earliest: self.hover_since,
+            ..MoveTrack::default()
+        };
+        track.push(first.t, first.p);
+        track.push(s.t, s.p);
+        self.track = Some(track);
         let hover = self.end_hover(self.last_still);
         self.settle = None;
-        self.left = Some(self.anchor);
+        self.left = Some((self.anchor, self.last_still));
         self.moving_pose(s, threshold);
         hover
     }
 
     /// A pose while moving: the robot settles into a hover once its poses stay
-    /// within the threshold of one place for [`SETTLE_S`]; then the distance
-    /// (xy) from the hover the move left, if known.
-    fn moving_pose(&mut self, s: Sample, threshold: f64) -> Option<f64> {
+    /// within the threshold of one place for [`SETTLE_S`]; then the move from
+    /// the hover it left, if known.
+    fn moving_pose(&mut self, s: Sample, threshold: f64) -> Option<Moved> {
         match self.settle {
             Some(mut c) if dist_xy(s.p, [c.first[0], c.first[1]]) <= threshold => {
                 c.n += 1;
@@ -235,8 +401,15 @@ impl Robot {
                     self.anchor_n = c.n;
                     self.hover_since = c.since;
                     self.last_still = s.t;
-                    let left = self.left.take()?;
-                    return Some(dist_xy(self.anchor, [left[0], left[1]]));
+                    if let Some(track) = self.track.take() {
+                        self.pending = Some((track, s.t + HOVER_TAIL_S));
+                    }
+                    let (from, left) = self.left.take()?;
+                    return Some(Moved {
+                        length_m: dist_xy(self.anchor, [from[0], from[1]]),
+                        left,
+                        arrived: c.since,
+                    });
                 }
             }
             _ => {
@@ -249,6 +422,35 @@ impl Robot {
             }
         }
         None
+    }
+
+    /// The move that settled at the robot's hover: its onset from its first
+    /// poses and the profiles' fits of the whole move, ending at the hover's
+    /// position now.
+    fn fit_pending(&mut self, threshold: f64) -> Option<SettledMove> {
+        let (track, _) = self.pending.take()?;
+        let first = match track.first_poses {
+            Some(onset) => onset?,
+            None => onset_time(self.window.as_ref()?, threshold)?,
+        };
+        let to = [self.anchor[0], self.anchor[1]];
+        let first_sample = track.samples.first().map_or(first, |s| s.0);
+        Some(SettledMove {
+            first_poses: first,
+            fit: fit_move(&track.samples, track.from, to, threshold),
+            bounds: (track.earliest.min(first), first_sample.max(first)),
+        })
+    }
+
+    /// Ends a move that never settled (a pause, or the end of the stream):
+    /// its onset from its first poses.
+    fn close_move(&mut self, threshold: f64) -> Option<f64> {
+        let track = self.track.take();
+        let onset = self.close_window(threshold);
+        match track.and_then(|t| t.first_poses) {
+            Some(first) => first,
+            None => onset,
+        }
     }
 
     /// Closes the move being refined: its onset, or `None` for a pose that
@@ -397,6 +599,7 @@ mod tests {
             };
             let o = r.observe(s, 0.002, 1.0);
             onsets.extend(o.onset);
+            onsets.extend(o.settled.map(|m| m.onset(0, 0.002)));
             hovers.extend(o.hover);
             moved.extend(o.moved);
         }
@@ -408,6 +611,9 @@ mod tests {
         assert!((hovers[1].0[0] - 0.45).abs() < 1e-9);
         // The move's length, from hover to hover.
         assert_eq!(moved.len(), 1, "{moved:?}");
-        assert!((moved[0] - 0.3).abs() < 1e-6, "{moved:?}");
+        assert!((moved[0].length_m - 0.3).abs() < 1e-6, "{moved:?}");
+        // It left its hover at about 3 s and settled at about 4.5 s.
+        assert!((moved[0].left - 3.0).abs() < 0.06, "{moved:?}");
+        assert!((moved[0].arrived - 4.5).abs() < 0.06, "{moved:?}");
     }
 }

@@ -54,7 +54,7 @@ fn many_robots_at_100_hz_keep_memory_bounded() {
     // About one event per goal, one hover per move: nothing per pose.
     assert!(e.events.len() <= 2 * 60 + 4, "{} events", e.events.len());
     assert!(
-        e.hovers.len() <= e.onsets + 2 * f.robots,
+        e.hovers.len() <= e.onsets + e.settled.len() + 2 * f.robots,
         "{} hovers",
         e.hovers.len()
     );
