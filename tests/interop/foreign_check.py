@@ -5,15 +5,19 @@ For every preset of `foreign_swarms.py` (bags written by `rosbags`, controllers
 and motion of that module's own), this writes the bag and its truth.json, reads
 the bag back with mcap-ros2-support and rosbags, then checks with the swarmtwin CLI:
 
-- `bag check --json`: the inferred control period within 1 % and the phase within
-  0.1 s of the truth, no gaps, every episode found and kept;
-- `bag export` to CSV and to JSON: every cell and action equal to what the
-  controllers chose, episodes numbered as the bag's markers (or 0.. without);
 - `scenario from-bag`: robots, grid, the arena's corner, control period, take-off
-  and episode length (for an arena not cornered at (0, 0), `bag check` and `bag
-  export` then read the bag with the scenario that `--grid` and `--origin` pin);
-  with an aggregation reward written into its `[reward]` table, `reconstruct
-  --algo bc` and `eval --init dataset --bag` (a `normalized_observed` score);
+  and episode length, as is and with the arena's true size pinned (`--grid`, and
+  `--origin` for an arena not cornered at (0, 0)); with an aggregation reward
+  written into its `[reward]` table, `reconstruct --algo bc` and `eval --init
+  dataset --bag` (a `normalized_observed` score);
+- with the pinned scenario, `bag check --json`: the inferred control period within
+  1 % and the phase within 0.1 s of the truth, no gaps, every episode found and
+  kept; and `bag export` to CSV and to JSON: every cell and action equal to what
+  the controllers chose, episodes numbered as the bag's markers (or 0.. without);
+- `bag check` with the built-in aggregation scenario: exit 1 naming the
+  difference and the pins where the swarm's timing is not that scenario's;
+- a preset that no pose can split into runs (`refuse`): `scenario from-bag` or
+  `bag check` exits 1 naming markers and one bag per run;
 - a malformed bag written with the `mcap` library (`/cf1/pose` typed PoseStamped
   carrying nav_msgs/Odometry's schema and data, an episode that is otherwise
   complete): `bag check` fails without a panic and names `/cf1/pose`, while the
@@ -153,7 +157,7 @@ def verify(folder):
     return None, count
 
 
-def check_bag(binary, bag, truth, scenario="aggregation"):
+def check_bag(binary, bag, truth, scenario):
     """`bag check --json`: timing, gaps, episodes. Returns the quality report or None."""
     p = truth["preset"]
     cmd = [binary, "bag", "check", bag, "--scenario", scenario, *truth["flags"], "--json"]
@@ -179,6 +183,42 @@ def check_bag(binary, bag, truth, scenario="aggregation"):
            + (f"; missing {q.get('missing_robots')[:3]} shared {q.get('shared_cells')}"
               if found != n or kept != n else ""), cmd)
     return q
+
+
+def check_refused(binary, bag, truth, scratch):
+    """A recording whose runs no pose tells apart: `scenario from-bag`, or else
+    `bag check` with the scenario it wrote, exits 1 naming markers and one bag
+    per run; no demonstration is handed on as complete."""
+    p = truth["preset"]
+    toml_path = scratch / f"{p}_from_bag.toml"
+    cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--out", toml_path]
+    code, _, err = run(cmd)
+    if code == 0:
+        cmd = [binary, "bag", "check", bag, "--scenario", toml_path, *truth["flags"]]
+        code, _, err = run(cmd)
+    named = "/arena/episode markers" in err and "own bag" in err
+    report(code == 1 and named, p, "refused", f"exit {code} (want 1) by `{cmd[1]}`, names markers "
+           f"and one bag per run: {named}; {last_line(err)}", cmd)
+
+
+def check_strict(binary, bag, truth, scenario="aggregation"):
+    """A scenario whose numbers the poses contradict is refused, not overridden:
+    `bag check` with the built-in aggregation scenario (6 s after a 3 s take-off,
+    50 steps) exits 1 naming the difference where the swarm's timing differs,
+    and passes where it is the same (and the arena's corner is at (0, 0))."""
+    p, want = truth["preset"], truth["timing"]
+    same = (abs(want["control_period_s"] - 6.0) < 1e-9 and abs(want["phase_s"] - 3.0) < 1e-9
+            and want["steps"] == 50)
+    if same and truth["origin"] != [0.0, 0.0]:
+        return
+    cmd = [binary, "bag", "check", bag, "--scenario", scenario, *truth["flags"]]
+    code, _, err = run(cmd)
+    if same:
+        report(code == 0, p, "scenario agrees", f"exit {code} (want 0) {last_line(err)}", cmd)
+        return
+    named = "in doubt" in err and "pinned" in err and "scenario from-bag" in err
+    report(code == 1 and named, p, "scenario refused", f"exit {code} (want 1), names the "
+           f"difference and the pins: {named}; {last_line(err)}", cmd)
 
 
 def compare_cells(truth, episodes, cells, actions):
@@ -219,7 +259,7 @@ def read_csv(path, steps):
             [robots[a] for a in sorted(robots)])
 
 
-def check_export(binary, bag, truth, scratch, scenario="aggregation"):
+def check_export(binary, bag, truth, scratch, scenario):
     p = truth["preset"]
     steps = truth["timing"]["steps"]
     names = (truth["robots"], robot_ids(truth))
@@ -450,20 +490,21 @@ def main():
             print(f"     {name}: {time.time() - t:.1f} s", flush=True)
             continue
         problem, count = verify(bag.parent)
+        if truth.get("refuse"):
+            report(problem is None, name, "generator", problem or f"{count} messages read back")
+            check_refused(binary, bag, truth, scratch)
+            print(f"     {name}: {time.time() - t:.1f} s", flush=True)
+            continue
         if not report(problem is None, name, "generator", problem or
                       f"{count} messages; mcap-ros2-support and rosbags read back every truth cell"):
             continue
-        if truth["origin"] == [0.0, 0.0]:
-            check_bag(binary, bag, truth)
-            check_export(binary, bag, truth, scratch)
-            check_scenario(binary, bag, truth, scratch, not args.no_learn)
-        else:
-            # No built-in scenario lays its arena out so: the lab writes one with
-            # `scenario from-bag`, pinning the arena it knows.
-            pinned = check_scenario(binary, bag, truth, scratch, not args.no_learn)
-            if report(pinned is not None, name, "pinned scenario", str(pinned)):
-                check_bag(binary, bag, truth, pinned)
-                check_export(binary, bag, truth, scratch, pinned)
+        # The lab writes a scenario for its swarm with `scenario from-bag`,
+        # pinning the arena it knows, and checks the bag with it.
+        pinned = check_scenario(binary, bag, truth, scratch, not args.no_learn)
+        if report(pinned is not None, name, "pinned scenario", str(pinned)):
+            check_bag(binary, bag, truth, pinned)
+            check_export(binary, bag, truth, scratch, pinned)
+        check_strict(binary, bag, truth)
         print(f"     {name}: {time.time() - t:.1f} s", flush=True)
     malformed(binary, scratch)
     print(f"{'FAILED: ' + ', '.join(FAILURES) if FAILURES else 'all checks passed'} "

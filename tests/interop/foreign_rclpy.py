@@ -160,8 +160,11 @@ def main():
             abs(a - b) for a, b in zip(p, sent[i][s])) > 1e-9]
         fc.report(not wrong and len(mine) >= 0.98 * len(sent[i]), LIVE.name, f"{topic}",
                   f"{len(mine)} of {len(sent[i])} poses recorded, {len(wrong)} never sent")
-    fc.check_bag(binary, bag, truth)
-    fc.check_export(binary, bag, truth, folder)
+    pinned = fc.check_scenario(binary, bag, truth, folder, False)
+    if fc.report(pinned is not None, LIVE.name, "pinned scenario", str(pinned)):
+        fc.check_bag(binary, bag, truth, pinned)
+        fc.check_export(binary, bag, truth, folder, pinned)
+    fc.check_strict(binary, bag, truth)
     print(f"{'FAILED: ' + ', '.join(fc.FAILURES) if fc.FAILURES else 'all checks passed'} "
           f"({time.time() - started:.0f} s)")
     return 1 if fc.FAILURES else 0

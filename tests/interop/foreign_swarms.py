@@ -73,7 +73,9 @@ class Preset:
     # motion capture runs on while every robot flies straight to its next start over
     # several cells at reset_speed_mps, then hovers reset_hover_s before the run's
     # first goal); "land" (they land over land_s, sit on the floor ground_s, take off
-    # over takeoff_s where they landed, then fly to their starts as for "reset").
+    # over takeoff_s where they landed, then fly to their starts as for "reset");
+    # "hover" (the motion capture runs on while the robots hover where the run
+    # ended for reset_hover_s, and the next run starts from there).
     between: str = "pause"
     reset_speed_mps: float = 0.4
     reset_hover_s: float = 1.5
@@ -90,6 +92,9 @@ class Preset:
     # A swarm in continuous space (a flock that never hovers): no cells to check,
     # only that swarmtwin says it does not move cell to cell.
     continuous: bool = False
+    # A recording whose runs cannot be told apart from the poses: swarmtwin must
+    # refuse it, naming markers or one bag per run, rather than cut it wrongly.
+    refuse: bool = False
     description: str = ""
 
     def robot_names(self):
@@ -163,6 +168,13 @@ PRESETS = {p.name: p for p in [
            description="runs without markers, a landing between them: 200 Hz, the robots "
                        "land, sit 3 s on the floor with the motion capture running, take off "
                        "where they landed and fly to the next starts"),
+    Preset("hoverpause", origin=(-1.5, -1.5), rate_hz=100.0, noise_m=0.002, profile="minjerk",
+           move_s=2.0, period_s=4.0, takeoff_s=2.0, markers=False, entities=False,
+           between="hover", reset_hover_s=9.3, controllers=("walker", "gatherer"), refuse=True,
+           description="runs back to back without markers, the motion capture running while "
+                       "the robots hover 9.3 s where a run ended, the next run starting there: "
+                       "no pose tells where one run ends, so swarmtwin must refuse, naming "
+                       "markers or one bag per run"),
     Preset("offset", origin=(0.7, -2.1), markers=False, entities=False, pause_s=4.0,
            controllers=("walker",), store="jazzy",
            description="the arena's corner at (0.75, -2.1) m, a third of a cell off any "
@@ -278,9 +290,10 @@ def start_cells(rng, n):
     return rng.sample(free, n)
 
 
-def run_episode(preset, controllers, rng):
-    """One episode's cells, `[step][agent]` (step 0 the start), and the actions taken."""
-    cells = start_cells(rng, preset.robots)
+def run_episode(preset, controllers, rng, start=None):
+    """One episode's cells, `[step][agent]` (step 0 the start, `start` if given), and
+    the actions taken."""
+    cells = list(start) if start else start_cells(rng, preset.robots)
     for c, cell in zip(controllers, cells):
         c.reset(cell)
     rows, actions = [list(cells)], []
@@ -306,7 +319,10 @@ def fly(preset, seed):
     rng = random.Random(seed * 1000 + sum(map(ord, preset.name)))
     kinds = [preset.controllers[i % len(preset.controllers)] for i in range(preset.robots)]
     controllers = [CONTROLLERS[k](random.Random(rng.random())) for k in kinds]
-    episodes = [run_episode(preset, controllers, rng) for _ in range(preset.episodes)]
+    episodes = []
+    for _ in range(preset.episodes):
+        start = episodes[-1][0][-1] if episodes and preset.between == "hover" else None
+        episodes.append(run_episode(preset, controllers, rng, start))
     return kinds, [e[0] for e in episodes], [e[1] for e in episodes]
 
 
@@ -378,10 +394,10 @@ def flown_between(preset, all_cells):
                                    (*here[a], z((tt - t0) / span))))
                     t += span
             far = max(math.dist(h, g) for h, g in zip(here, there))
-            fly_s = max(2.0, far / preset.reset_speed_mps)
+            fly_s = 0.0 if preset.between == "hover" else max(2.0, far / preset.reset_speed_mps)
 
             def flight(a, tt, t0=t, fly_s=fly_s, here=here, there=there):
-                s = shaped(preset.profile, (tt - t0) / fly_s)
+                s = shaped(preset.profile, (tt - t0) / fly_s) if fly_s > 0 else 1.0
                 return (here[a][0] + (there[a][0] - here[a][0]) * s,
                         here[a][1] + (there[a][1] - here[a][1]) * s, HOVER_M)
             pieces.append((t, t + fly_s + preset.reset_hover_s, flight))
@@ -553,6 +569,7 @@ def truth_of(preset, seed, kinds, cells, actions, starts):
         "cells": [[[list(c) for c in row] for row in ep] for ep in cells],
         "actions": actions,
         "preset_fields": asdict(preset),
+        "refuse": preset.refuse,
     }
 
 
@@ -614,6 +631,8 @@ def main():
     w.add_argument("out")
     w.add_argument("--seed", type=int, default=7)
     w.add_argument("--episodes", type=int)
+    w.add_argument("--controllers", help="comma-separated, cycled over the robots: "
+                   + ", ".join(sorted(CONTROLLERS)))
     v = sub.add_parser("verify")
     v.add_argument("folder")
     args = ap.parse_args()
@@ -625,6 +644,12 @@ def main():
         preset = PRESETS[args.preset]
         if args.episodes:
             preset = replace(preset, episodes=args.episodes)
+        if args.controllers:
+            names = tuple(args.controllers.split(","))
+            unknown = [n for n in names if n not in CONTROLLERS]
+            if unknown:
+                ap.error(f"unknown controllers {unknown}: choose from {sorted(CONTROLLERS)}")
+            preset = replace(preset, controllers=names)
         bag, truth = write(preset, args.out, args.seed)
         print(f"{bag}: {len(truth['cells'])} episodes of {preset.steps} steps, robots {truth['robots']}")
         return 0

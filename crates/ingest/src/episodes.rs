@@ -223,6 +223,7 @@ impl<'a> Ingest<'a> {
         self.report.timing = self.plan.timing;
         self.report.splits = self.plan.splits;
         self.report.warnings = self.plan.warnings;
+        self.report.doubts = self.plan.doubts;
         (self.demos, self.report)
     }
 }

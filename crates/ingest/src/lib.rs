@@ -19,19 +19,26 @@
 //!   phase and steps from the poses ([`timing`]); where the scenario's period is
 //!   within 1 % of the inferred one and its take-off within 0.1 s of the phase,
 //!   the scenario's exact numbers are used ([`TimingOrigin::ScenarioFits`]),
-//!   else the inferred ones ([`TimingOrigin::Inferred`]; the steps may then
-//!   differ from the scenario's, which the report shows); with too few moves to
-//!   infer, the scenario's ([`TimingOrigin::ScenarioFallback`], with a
-//!   warning). The second pass resamples.
+//!   else the inferred ones ([`TimingOrigin::Inferred`]); with too few moves
+//!   to infer, the scenario's ([`TimingOrigin::ScenarioFallback`], with a
+//!   warning). The second pass resamples. Where the scenario's numbers
+//!   (period, take-off, steps) disagree with the poses, or the robots moved
+//!   often but on no grid the fit found, the report carries a [`Doubt`] that
+//!   names what to pin: `bag check` exits 1 and [`load`] refuses.
 //!
 //! Episodes start at `/arena/episode` markers. Without markers, pinned timing
 //! cuts episodes of fixed length (`takeoff_s + steps * control_period_s`);
 //! auto timing splits where every robot's poses fall silent for more than a
 //! few pose intervals and the robots reappear elsewhere (a silence after which
-//! they are where they were is a dropout), or at a reset (several robots
-//! jumping at once between two poses, far faster than any move), and cuts
-//! fixed lengths with the chosen timing when there is neither. Each episode's
-//! goals are fitted on a grid of its own, from its own start.
+//! they are where they were is a dropout), at a reset (several robots jumping
+//! at once between two poses, far faster than any move), at a flight to the
+//! next run's starts (moves over several cells at once) and at a landing (z to
+//! the ground and back), and cuts fixed lengths with the chosen timing when
+//! there is none of these. Each episode's goals are fitted on a grid of its
+//! own, from its own start; after a flight or a landing the start is the goal
+//! grid's, one phase before its first goal once the robots had settled. An
+//! episode found so that went on moving after its last step is in doubt (two
+//! runs with no boundary found between them).
 //!
 //! Everything odd is counted in a [`QualityReport`]: gaps, jumps of more than
 //! one cell per step, robots missing from an episode, NaN or infinite poses,
@@ -64,6 +71,7 @@ mod episodes;
 pub mod load;
 mod messages;
 mod plan;
+pub use plan::MOVES_TO_FIT;
 pub mod pool;
 mod report;
 mod resample;
@@ -78,7 +86,7 @@ use swarm_sim::{Cell, GridMap, Scenario, Timing};
 
 pub use load::{LoadError, Recordings, load_demonstrations, load_recordings};
 pub use pool::PoolRecorder;
-pub use report::{Gap, QualityReport, UndecodableTopic};
+pub use report::{Doubt, Gap, QualityReport, UndecodableTopic};
 pub use scan::{Survey, survey};
 pub use timing::{InferredTiming, Lattice, RecordingTiming, Split, TimingOrigin};
 

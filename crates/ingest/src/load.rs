@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use swarm_bags::{Bag, BagError};
 use swarm_sim::{Scenario, Track};
 
-use crate::{IngestOptions, PoseSource, QualityReport, RecordingTiming, ingest};
+use crate::{Doubt, IngestOptions, PoseSource, QualityReport, RecordingTiming, ingest};
 
 /// Why recordings could not be loaded as demonstrations.
 #[derive(Debug, thiserror::Error)]
@@ -52,23 +52,13 @@ pub enum LoadError {
         /// The scenario.
         scenario: String,
     },
-    /// The bag's episodes have another number of control steps.
-    #[error(
-        "{}: its episodes are {steps} control steps of {period_s:.2} s long, scenario `{scenario}` has {wanted}; write a scenario for this swarm with `swarmtwin scenario from-bag {}`",
-        .bag.display(),
-        .bag.display()
-    )]
-    EpisodeLength {
+    /// The timing or the episode boundaries are in doubt.
+    #[error("{}: {doubts}; see `swarmtwin bag check`", .bag.display())]
+    InDoubt {
         /// The bag.
         bag: PathBuf,
-        /// The bag's episode length, control steps.
-        steps: u32,
-        /// The bag's control period, seconds.
-        period_s: f64,
-        /// The scenario.
-        scenario: String,
-        /// The scenario's episode length, control steps.
-        wanted: u32,
+        /// What is in doubt and what to pin, every doubt.
+        doubts: String,
     },
     /// Ingestion made no complete demonstration; `why` says what went wrong.
     #[error("{}: {why}; see `swarmtwin bag check`", .bag.display())]
@@ -208,13 +198,10 @@ fn usable(
             scenario: scenario.name.clone(),
         });
     }
-    if quality.timing.steps != scenario.episode.steps {
-        return Err(LoadError::EpisodeLength {
+    if !quality.doubts.is_empty() {
+        return Err(LoadError::InDoubt {
             bag: path.to_path_buf(),
-            steps: quality.timing.steps,
-            period_s: quality.timing.control_period_s,
-            scenario: scenario.name.clone(),
-            wanted: scenario.episode.steps,
+            doubts: doubts_text(&quality.doubts),
         });
     }
     if found == 0 {
@@ -224,6 +211,15 @@ fn usable(
         });
     }
     Ok(())
+}
+
+/// Every doubt and its pin, in one paragraph.
+pub fn doubts_text(doubts: &[Doubt]) -> String {
+    doubts
+        .iter()
+        .map(|d| format!("in doubt: {}; pin: {}", d.what, d.pin))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Why ingestion made no complete demonstration, in one clause.

@@ -3,6 +3,7 @@
 
 use swarm_sim::Scenario;
 
+use super::report::Doubt;
 use super::timing::{
     InferredTiming, Lattice, RecordingTiming, Split, TimingEstimate, TimingOrigin,
 };
@@ -14,6 +15,16 @@ const PHASE_FIT_S: f64 = 0.1;
 /// A robot hovers at a sample when its poses around it lie within this radius
 /// of each other, metres, when the noise of the poses is not known (pinned).
 const HOVER_RADIUS_M: f64 = 0.01;
+/// With this many moves or more, a swarm whose moves fit no grid of goals is
+/// in doubt rather than a swarm that hovers.
+pub const MOVES_TO_FIT: usize = 12;
+/// Move events this far past an episode's last step (periods), and at least
+/// this many, say that another run follows within it.
+const LATE_PERIODS: f64 = 0.5;
+const LATE_EVENTS: usize = 2;
+/// A fit that leaves more than this share of the move events off its grid
+/// is in doubt.
+const MAX_OFF_GRID: f64 = 0.1;
 
 /// How the second pass resamples.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +42,8 @@ pub(super) struct Plan {
     pub hover_radius_m: f64,
     /// What the user should know about the choice.
     pub warnings: Vec<String>,
+    /// Where the choice is in doubt: what, and what to pin.
+    pub doubts: Vec<Doubt>,
 }
 
 /// `takeoff` moved by whole periods into `[-period / 4, 3 period / 4)`, the
@@ -80,6 +93,7 @@ impl Plan {
             first_start_ns: None,
             hover_radius_m: HOVER_RADIUS_M,
             warnings: Vec::new(),
+            doubts: Vec::new(),
         }
     }
 
@@ -93,10 +107,20 @@ impl Plan {
         match &estimate.inferred {
             None => {
                 plan.timing.origin = TimingOrigin::ScenarioFallback;
-                plan.warnings.push(format!(
-                    "too few moves between cells to infer the recording's control period: resampled with the scenario's (control_period_s = {period} s, takeoff_s = {takeoff} s, {} steps)",
-                    scenario.episode.steps
-                ));
+                if estimate.moves >= MOVES_TO_FIT {
+                    plan.doubts.push(Doubt {
+                        what: format!(
+                            "the robots moved {} times, but on no grid of goals that the timing fit could find: the scenario's control period ({period} s after a take-off of {takeoff} s, {} steps) was used unchecked",
+                            estimate.moves, scenario.episode.steps
+                        ),
+                        pin: "if those are the swarm's numbers, pin them: `[episode] timing = \"pinned\"`, with `[motion] control_period_s` and `takeoff_s` and `[episode] steps`".into(),
+                    });
+                } else {
+                    plan.warnings.push(format!(
+                        "too few moves between cells to infer the recording's control period: resampled with the scenario's (control_period_s = {period} s, takeoff_s = {takeoff} s, {} steps)",
+                        scenario.episode.steps
+                    ));
+                }
             }
             Some(inferred) => {
                 let fits = scenario_fits(scenario, estimate, inferred);
@@ -109,6 +133,23 @@ impl Plan {
                     t.control_period_s = inferred.control_period_s;
                     t.phase_s = inferred.phase_s;
                     t.steps = inferred.steps.unwrap_or(t.steps);
+                }
+                if let Some(d) = off_the_grid(inferred) {
+                    plan.doubts.push(d);
+                }
+                if !fits || t.steps != scenario.episode.steps {
+                    plan.doubts.push(Doubt {
+                        what: format!(
+                            "scenario `{}` says {} steps of {period} s after a take-off of {takeoff} s; the poses say {} steps of {:.3} s after {:.3} s (from {} moves)",
+                            scenario.name,
+                            scenario.episode.steps,
+                            t.steps,
+                            inferred.control_period_s,
+                            inferred.phase_s,
+                            inferred.moves
+                        ),
+                        pin: "write a scenario for this swarm with `swarmtwin scenario from-bag`; or, if the scenario's numbers are right, resample with them: `[episode] timing = \"pinned\"`".into(),
+                    });
                 }
             }
         }
@@ -131,6 +172,12 @@ impl Plan {
             }
         }
         if !estimate.used_markers {
+            // Episodes cut by fixed length (no boundary found) are the
+            // scenario's steps by construction.
+            let t = &plan.timing;
+            if let Some(d) = late_moves(estimate, t.control_period_s, t.phase_s, t.steps) {
+                plan.doubts.push(d);
+            }
             plan.boundaries_ns = estimate.boundaries_ns.clone();
             plan.splits = estimate.splits.clone();
             plan.first_start_ns = estimate.first_start_ns;
@@ -143,6 +190,53 @@ impl Plan {
         }
         plan
     }
+}
+
+/// A fit that left many of the swarm's move events off its grid of goals:
+/// a period that is not the swarm's, or runs whose goals lie on different
+/// grids within one episode.
+pub(super) fn off_the_grid(inferred: &InferredTiming) -> Option<Doubt> {
+    let off = inferred.events.saturating_sub(inferred.explained);
+    ((off as f64) > MAX_OFF_GRID * inferred.events as f64).then(|| Doubt {
+        what: format!(
+            "{off} of the swarm's {} move events lie off the fitted grid of goals (every {:.3} s after {:.3} s): the period is not the swarm's, or an episode holds runs with no boundary found between them",
+            inferred.events, inferred.control_period_s, inferred.phase_s
+        ),
+        pin: "record with /arena/episode markers, or each run as its own bag (`--bag runs/`); if the swarm's period is known, pin it: `[episode] timing = \"pinned\"` with `[motion] control_period_s` and `takeoff_s`".into(),
+    })
+}
+
+/// Episodes found without markers (split at a pause, a reset, a flight or a
+/// landing: not cut by fixed length) in which the swarm went on moving after
+/// their last step had ended: two runs with no boundary found between them.
+pub(super) fn late_moves(
+    estimate: &TimingEstimate,
+    period_s: f64,
+    phase_s: f64,
+    steps: u32,
+) -> Option<Doubt> {
+    if estimate.used_markers || estimate.boundaries_ns.is_empty() {
+        return None;
+    }
+    let end = phase_s + (f64::from(steps) + LATE_PERIODS) * period_s;
+    let late: Vec<(usize, usize, f64)> = estimate
+        .episode_events_s
+        .iter()
+        .enumerate()
+        .filter_map(|(k, events)| {
+            let after: Vec<f64> = events.iter().copied().filter(|&t| t > end).collect();
+            (after.len() >= LATE_EVENTS).then(|| (k, after.len(), after[0]))
+        })
+        .collect();
+    let &(first, moves, at) = late.first()?;
+    Some(Doubt {
+        what: format!(
+            "without /arena/episode markers, {} episodes went on moving after their {} steps had ended (first: episode {first}, {moves} moves from {at:.1} s after its start): each may hold two runs with no pause, flight or landing found between them",
+            late.len(),
+            steps
+        ),
+        pin: "record with /arena/episode markers, or each run as its own bag (`--bag runs/`); or, if the episodes are longer, `[episode] steps`".into(),
+    })
 }
 
 /// A warning when the robots hover on cells of another size than the

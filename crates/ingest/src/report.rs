@@ -26,6 +26,16 @@ pub struct UndecodableTopic {
     pub first_error: String,
 }
 
+/// Why the demonstrations may be wrong although every step had a pose: what
+/// is in doubt, and the number to pin so that it is not.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Doubt {
+    /// What is in doubt, one sentence.
+    pub what: String,
+    /// What to pin, and how.
+    pub pin: String,
+}
+
 /// Everything odd that ingestion met.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct QualityReport {
@@ -74,6 +84,9 @@ pub struct QualityReport {
     /// demonstration: a fixed entity or a parked drone, more likely than a
     /// swarm agent that always stops.
     pub never_moved: Vec<String>,
+    /// Where the timing or the episode boundaries are in doubt: `bag check`
+    /// exits 1 and the commands that learn refuse while any is.
+    pub doubts: Vec<Doubt>,
     /// What the user should know about the recording, one sentence each: a
     /// channel whose schema is not the type it claims, a timing that fell back
     /// to the scenario's, episodes cut by fixed length.

@@ -7,6 +7,8 @@ use std::collections::HashMap;
 use serde::Serialize;
 
 use super::messages::{Decoder, Seen};
+use super::plan::{late_moves, off_the_grid};
+use super::report::Doubt;
 use super::timing::{InferredTiming, Lattice, TimingEstimate, TimingEstimator};
 use super::{Clock, PoseSource, robot_key};
 use swarm_bags::BagError;
@@ -129,6 +131,10 @@ pub struct Survey {
     pub pose_rate_hz: Option<f64>,
     /// Messages in the bag.
     pub messages: u64,
+    /// Moves seen, whether or not a grid of goals explained them.
+    pub moves: usize,
+    /// Where the inferred timing or episodes are in doubt.
+    pub doubts: Vec<Doubt>,
 }
 
 impl Survey {
@@ -139,6 +145,13 @@ impl Survey {
         entities: Option<Vec<[f64; 3]>>,
         messages: u64,
     ) -> Self {
+        let mut doubts = Vec::new();
+        if let Some(t) = &estimate.inferred {
+            doubts.extend(off_the_grid(t));
+            if let Some(steps) = t.steps {
+                doubts.extend(late_moves(estimate, t.control_period_s, t.phase_s, steps));
+            }
+        }
         let (lattice, lattice_problem) = match estimate.lattice() {
             Ok(l) => (Some(l), None),
             Err(why) => (None, Some(why)),
@@ -155,6 +168,8 @@ impl Survey {
             extent_m: estimate.extent_m(),
             pose_rate_hz: estimate.pose_rate_hz,
             messages,
+            moves: estimate.moves,
+            doubts,
         }
     }
 }

@@ -2,7 +2,8 @@
 //! into demonstrations, and what was found: the timing the poses were resampled
 //! with, gaps, jumps, missing and extra robots, bad values, and what a foreign
 //! bag's schemas say. It fails (exit 1) when no complete demonstration can be
-//! made, saying why.
+//! made, or when the timing or the episodes are in doubt, saying why and what
+//! to pin.
 
 use std::path::Path;
 
@@ -95,8 +96,8 @@ fn timing_line(t: &RecordingTiming) -> String {
     )
 }
 
-/// The human-readable report of `bag check` for `scenario`.
-pub fn report_text(r: &CheckReport, scenario: &Scenario) -> String {
+/// The human-readable report of `bag check`.
+pub fn report_text(r: &CheckReport) -> String {
     use std::fmt::Write as _;
     let q = &r.quality;
     let mut out = String::new();
@@ -115,13 +116,6 @@ pub fn report_text(r: &CheckReport, scenario: &Scenario) -> String {
             .join(", ")
     );
     let _ = writeln!(out, "{}", timing_line(&q.timing));
-    if q.timing.steps != scenario.episode.steps {
-        let _ = writeln!(
-            out,
-            "  the episodes are {} steps long, scenario `{}` has {}: `swarmtwin scenario from-bag` writes a scenario for this swarm",
-            q.timing.steps, scenario.name, scenario.episode.steps
-        );
-    }
     let split = if q.used_markers {
         "split at /arena/episode".to_string()
     } else if q.splits.is_empty() {
@@ -168,6 +162,9 @@ pub fn report_text(r: &CheckReport, scenario: &Scenario) -> String {
     }
     for w in &q.warnings {
         let _ = writeln!(out, "  warning: {w}");
+    }
+    for d in &q.doubts {
+        let _ = writeln!(out, "  in doubt: {}\n    pin: {}", d.what, d.pin);
     }
     for g in q.gaps.iter().take(10) {
         let _ = writeln!(

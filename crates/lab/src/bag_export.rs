@@ -186,6 +186,13 @@ pub fn export(args: &ExportSettings) -> anyhow::Result<Exported> {
     if quality.robots.is_empty() {
         return Err(no_robots(&bag, &args.bag, &args.source).into());
     }
+    if !quality.doubts.is_empty() {
+        anyhow::bail!(
+            "{}: {}; nothing written (see `swarmtwin bag check`)",
+            args.bag.display(),
+            swarm_ingest::load::doubts_text(&quality.doubts)
+        );
+    }
     if demos.is_empty() {
         anyhow::bail!(
             "{}: {}; nothing written (see `swarmtwin bag check`)",

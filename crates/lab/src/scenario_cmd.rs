@@ -107,10 +107,22 @@ fn needed(bag: &Path, s: &Survey) -> anyhow::Result<(Lattice, InferredTiming, u3
         );
     };
     let Some(timing) = s.timing.clone() else {
+        if s.moves >= swarm_ingest::MOVES_TO_FIT {
+            anyhow::bail!(
+                "{at}: the robots moved {} times, but on no single grid of goals: runs flown back to back with no pause, flight or landing found between them, or a swarm without a control period; record with /arena/episode markers or each run as its own bag, or write the scenario by hand with `[episode] timing = \"pinned\"`",
+                s.moves
+            );
+        }
         anyhow::bail!(
             "{at}: too few moves between cells to infer the control period; record more of the swarm"
         );
     };
+    if !s.doubts.is_empty() {
+        anyhow::bail!(
+            "{at}: {}; nothing written",
+            swarm_ingest::load::doubts_text(&s.doubts)
+        );
+    }
     let Some(steps) = timing.steps else {
         anyhow::bail!(
             "{at}: the episodes' length could not be told (no /arena/episode markers, and no pause or reset between episodes); record with markers, or write [episode] steps by hand"
@@ -412,6 +424,8 @@ mod tests {
             extent_m: [0.15, 2.25, 0.15, 2.55],
             pose_rate_hz: Some(9.98),
             messages: 1000,
+            moves: 321,
+            doubts: Vec::new(),
         }
     }
 

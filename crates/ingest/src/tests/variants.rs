@@ -42,6 +42,15 @@ fn ingests_completely(name: &str, f: &Foreign, steps: u32) -> (f64, f64) {
         t.hover_share
     );
     assert_eq!(t.origin, TimingOrigin::Inferred, "{name}");
+    // The scenario's numbers were not silently replaced: the report doubts them.
+    assert!(
+        report.doubts.len() == 1
+            && report.doubts[0]
+                .what
+                .contains("6 s after a take-off of 3 s"),
+        "{name}: {:?}",
+        report.doubts
+    );
     assert!(
         (inferred.control_period_s - f.period_s).abs() <= 0.01 * f.period_s,
         "{name}: {inferred:?}"

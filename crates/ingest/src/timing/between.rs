@@ -10,8 +10,10 @@ use super::robot::{Landing, Moved};
 /// of a flight to the next runs' starts: a swarm's own actions move one cell
 /// (an L of two moves without a hover between them covers 1.4)...
 const FLIGHT_MOVES: f64 = 1.75;
-/// ...when at least two robots make one at once, and one of them is at least
-/// this many moves long (two moves in a row without a hover cover two).
+/// ...and one of them must be at least this many moves long (two moves in a
+/// row without a hover cover two): no control step of a swarm that moves
+/// cell to cell takes a robot so far, so one robot's such move is a flight
+/// even when the others' next starts lie near where they are.
 const FLIGHT_FARTHEST_MOVES: f64 = 2.5;
 
 /// Why an episode ended without a marker.
@@ -84,8 +86,9 @@ fn together(stretches: &[Stretch], join_s: f64) -> Vec<(f64, Option<f64>, usize,
     out
 }
 
-/// The flights and landings of the swarm between runs: a flight of at least
-/// two robots at once ([`FLIGHT_MOVES`]), a landing of at least two (and half
+/// The flights and landings of the swarm between runs: a flight of long moves
+/// at once ([`FLIGHT_MOVES`]), one of them longer still
+/// ([`FLIGHT_FARTHEST_MOVES`]); a landing of at least two robots (and half
 /// the swarm of `robots`); a landing followed within `join_s` by a flight
 /// (the take-off, then the flight to the next starts) is one transition.
 pub(super) fn transitions(
@@ -95,7 +98,6 @@ pub(super) fn transitions(
     robots: usize,
     join_s: f64,
 ) -> Vec<Transition> {
-    let pair = robots.clamp(1, 2);
     let long: Vec<(usize, Moved)> = typical_move_m
         .map(|typical| {
             moves
@@ -114,13 +116,13 @@ pub(super) fn transitions(
         .collect();
     let flights = together(&flights, 0.0)
         .into_iter()
-        .filter(|g| g.2 >= pair && g.3.iter().any(|&k| long[k].1.length_m >= farthest))
+        .filter(|g| g.3.iter().any(|&k| long[k].1.length_m >= farthest))
         .map(|(depart, arrive, _, _)| Transition {
             depart,
             arrive,
             kind: Split::Flight,
         });
-    let need = pair.max(robots.div_ceil(2));
+    let need = robots.clamp(1, 2).max(robots.div_ceil(2));
     let mut downs: Vec<Stretch> = landings.iter().map(|&(r, l)| (r, l.down, l.up)).collect();
     downs.sort_by(|a, b| a.1.total_cmp(&b.1));
     let downs = together(&downs, 0.0)
@@ -172,17 +174,27 @@ mod tests {
             (0, moved(1.2, 10.0, 14.0)),
             (1, moved(0.9, 10.1, 13.0)),
             (2, moved(0.3, 10.0, 12.0)),
-            // One robot alone over several cells: not the swarm's.
-            (2, moved(1.5, 30.0, 34.0)),
+            // One robot alone over two cells: an L of the swarm's own moves.
+            (2, moved(0.6, 30.0, 34.0)),
+            // One robot alone over several cells, the others near their next
+            // starts: a flight.
+            (1, moved(1.2, 50.0, 54.0)),
         ];
         let t = transitions(&moves, &[], Some(0.3), 3, 2.0);
         assert_eq!(
             t,
-            vec![Transition {
-                depart: 10.0,
-                arrive: Some(14.0),
-                kind: Split::Flight
-            }]
+            vec![
+                Transition {
+                    depart: 10.0,
+                    arrive: Some(14.0),
+                    kind: Split::Flight
+                },
+                Transition {
+                    depart: 50.0,
+                    arrive: Some(54.0),
+                    kind: Split::Flight
+                }
+            ]
         );
         // Without a typical move, no move is long.
         assert!(transitions(&moves, &[], None, 3, 2.0).is_empty());

@@ -50,6 +50,11 @@ pub struct TimingEstimate {
     pub hovers: Vec<([f64; 3], f64)>,
     /// Per episode: seconds from its start to its last pose.
     durations_s: Vec<f64>,
+    /// Per episode: when the swarm's move events came, seconds from its
+    /// start (the moves of flights and landings between runs left out).
+    pub episode_events_s: Vec<Vec<f64>>,
+    /// Moves seen (onsets), whether or not a grid of goals explained them.
+    pub moves: usize,
     /// Min x, max x, min y, max y of every pose but those of a jump, metres.
     extent: Option<[f64; 4]>,
     /// Robots times the episodes' seconds: how long robots were recorded.
@@ -238,6 +243,14 @@ impl TimingEstimator {
         if let Some((grid, phase_s)) = &fitted {
             self.align_settled(&mut spans, grid, *phase_s);
         }
+        let aligned: Vec<f64> = spans.iter().map(|s| self.secs(s.start_ns)).collect();
+        let mut episode_events_s = vec![Vec::new(); spans.len()];
+        for &t in &events {
+            let k = segment_of(&aligned, t);
+            if let (Some(list), Some(&start)) = (episode_events_s.get_mut(k), aligned.get(k)) {
+                list.push(t - start);
+            }
+        }
         let durations_s: Vec<f64> = spans
             .iter()
             .filter_map(|s| s.last_ns.map(|l| l.saturating_sub(s.start_ns) as f64 / 1e9))
@@ -267,6 +280,8 @@ impl TimingEstimator {
             hovers: std::mem::take(&mut self.hovers),
             robot_seconds: durations_s.iter().sum::<f64>() * self.robots.len() as f64,
             durations_s,
+            episode_events_s,
+            moves: self.onsets,
             extent: self.extent,
         };
         if let Some((grid, phase_s)) = fitted {

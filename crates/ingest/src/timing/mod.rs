@@ -10,13 +10,15 @@
 //!
 //! - a move begins when two poses in a row leave the robot's hover position by
 //!   more than a threshold that adapts to the pose noise (six times its
-//!   standard deviation, at least 2 mm); its onset is refined from the move's
-//!   first poses, those of its first 0.3 s or, for a slow start, of up to
-//!   1.5 s until it has gone two thresholds further (at 100 Hz a polynomial
-//!   go_to moves about one noise width a sample): constant acceleration from
-//!   rest, or constant speed or a smoother start (`t^3`, `t^4`) where that
-//!   fits clearly better; or the midpoint between the last hovering and the
-//!   first moving pose when too few poses tell;
+//!   standard deviation, at least 2 mm). A move that settles in a new hover is
+//!   fitted whole (`shape`: constant speed, smoothstep, minimum jerk and
+//!   Crazyswarm2's septic go_to, each by its duration and midpoint), and its
+//!   onset comes from the profile that fits the swarm's moves best, once all
+//!   are seen: every pose of the move tells, where at 100 Hz a go_to's first
+//!   poses move about one noise width a sample. A move that fits no profile,
+//!   or never settles, takes its onset from its first poses (those of its
+//!   first 0.3 s, or up to 1.5 s for a slow start: constant acceleration from
+//!   rest, constant speed or a smoother start);
 //! - onsets of the swarm within a fraction of a second are one event; the gaps
 //!   between events are whole multiples of the period: the largest candidate
 //!   that explains nearly as many gaps as the best one, then a least-squares
@@ -34,9 +36,15 @@
 //!   least two robots (and half the swarm) reappear farther from where they
 //!   were than one and a half typical moves (hover to hover), half a move
 //!   after a silence longer than a period (`silence`); a silence after which
-//!   the robots are where they were is a dropout; and episodes split where
-//!   several robots jump at once between two poses far faster than any move
-//!   (a reset).
+//!   the robots are where they were is a dropout. They split where several
+//!   robots jump at once between two poses far faster than any move (a
+//!   reset); and, with the motion capture running between runs (`between`),
+//!   at a flight to the next starts (moves of 1.75 typical moves or more at
+//!   once, one of them 2.5 or more, which no control step covers) and at a
+//!   landing (at least two robots and half the swarm below 30% of the hover
+//!   height, and up again). The moves of a flight or a landing are on no grid
+//!   of goals and are left out of the fit; the next episode starts one phase
+//!   before the first goal of its grid after the robots had settled.
 //!
 //! `lattice` infers the grid of cells from the hover positions, its width and
 //! height covering every pose but those of a jump.

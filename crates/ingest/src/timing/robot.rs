@@ -1,7 +1,11 @@
 //! One robot's poses as a stream of hovers and moves: a robot hovers while its
 //! poses stay within the move threshold of its hover position, and a move
-//! begins when two poses in a row lie beyond it. Each move's onset is refined
-//! from the first poses of the move.
+//! begins when two poses in a row lie beyond it. A move that settles in a new
+//! hover is kept (decimated) until half a second into that hover and fitted
+//! whole (`shape`); its onset is chosen once the swarm's profile is known.
+//! Other moves take their onset from their first poses. A robot whose height
+//! falls below 30% of its hover height and rises again has landed between
+//! runs.
 
 use super::shape::{MoveFit, fit_move};
 
