@@ -109,6 +109,11 @@ def read_back(bag, truth):
                     if named.name in tracks:
                         v = named.pose.position
                         tracks[named.name].append((m.log_time_ns, v.x, v.y))
+            elif topic == "/bodies":
+                for body in msg.bodies:
+                    if body.label in tracks:
+                        v = body.pose.position
+                        tracks[body.label].append((m.log_time_ns, v.x, v.y))
             elif topic == "/tf":
                 for t in msg.transforms:
                     if t.child_frame_id in tracks:
@@ -117,7 +122,7 @@ def read_back(bag, truth):
             elif topic.endswith("/pose") and topic.split("/")[1] in tracks:
                 stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
                 assert stamp == m.log_time_ns == m.publish_time_ns, (topic, stamp, m.log_time_ns)
-                p = msg.pose.position
+                p = msg.pose.pose.position if hasattr(msg.pose, "covariance") else msg.pose.position
                 tracks[topic.split("/")[1]].append((stamp, p.x, p.y))
     count = 0
     with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:

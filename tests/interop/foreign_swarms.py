@@ -48,6 +48,11 @@ RADIO_IDS = (5, 17, 231, 240, 1000)
 # motion_capture_tracking_interfaces, as IMRCLab/motion_capture_tracking defines it.
 NAMED_POSE_MSG = "string name\ngeometry_msgs/Pose pose\n"
 NAMED_POSE_ARRAY_MSG = "std_msgs/Header header\nNamedPose[] poses\n"
+# A lab's own motion-capture type, which swarmtwin has no code for: it must be
+# read from the schema the bag stores (fields of every size, to test alignment).
+BODY_MSG = ("string label\nuint8 tracked\nfloat32 residual_mm\ngeometry_msgs/Pose pose\n"
+            "float64[3] velocity\n")
+BODIES_MSG = "std_msgs/Header header\nuint16 frame_number\nBody[] bodies\nbool complete\n"
 
 
 @dataclass(frozen=True)
@@ -63,7 +68,9 @@ class Preset:
     robots: int = 3
     naming: str = "cf"  # "cf": /cf1/pose.. ; "robot": robot_0.. ; "radio": cf231, cf5, cf17..
     source: str = "pose"  # "pose": PoseStamped topics; "tf": TFMessage on /tf; "named":
-    #                       one NamedPoseArray on /poses, as motion_capture_tracking publishes
+    #                       one NamedPoseArray on /poses, as motion_capture_tracking publishes;
+    #                       "bodies": one lab_mocap_msgs/msg/Bodies on /bodies (a type of the
+    #                       lab's own); "covariance": PoseWithCovarianceStamped per robot
     markers: bool = True  # /arena/episode before each episode
     entities: bool = True  # /arena/entities at each episode start
     first_marker: int = 0  # the first /arena/episode value
@@ -113,6 +120,8 @@ class Preset:
         """The swarmtwin flags that name this preset's pose source."""
         if self.source == "named":
             return ["--poses", "/poses"]
+        if self.source == "bodies":
+            return ["--poses", "/bodies"]
         if self.source == "tf":
             return ["--tf", "robot_*" if self.naming == "robot" else "cf*"]
         if self.naming == "robot":
@@ -168,6 +177,16 @@ PRESETS = {p.name: p for p in [
            description="runs without markers, a landing between them: 200 Hz, the robots "
                        "land, sit 3 s on the floor with the motion capture running, take off "
                        "where they landed and fly to the next starts"),
+    Preset("slow5mm", origin=(-1.5, -1.5), rate_hz=20.0, noise_m=0.005, profile="linear",
+           move_s=3.0, period_s=5.0, takeoff_s=2.0, episodes=2, markers=False, entities=False,
+           pause_s=4.0, controllers=("walker",),
+           description="slow flights under 5 mm noise: 0.1 m/s (3 s a cell at constant speed) "
+                       "in a 5 s step, 20 Hz, two runs without markers, 4 s pauses; a waiting "
+                       "walk, about one noise width a sample"),
+    Preset("slowsweep", rate_hz=20.0, noise_m=0.005, profile="linear", move_s=3.0,
+           period_s=6.0, takeoff_s=3.0, episodes=2, controllers=("homing", "walker"),
+           description="a homing sweep and a waiting walk at 0.1 m/s under 5 mm noise, 20 Hz, "
+                       "6 s steps, two runs with markers and entities"),
     Preset("hoverpause", origin=(-1.5, -1.5), rate_hz=100.0, noise_m=0.002, profile="minjerk",
            move_s=2.0, period_s=4.0, takeoff_s=2.0, markers=False, entities=False,
            between="hover", reset_hover_s=9.3, controllers=("walker", "gatherer"), refuse=True,
@@ -470,6 +489,10 @@ def typestore(preset):
         types.update(get_types_from_msg(NAMED_POSE_ARRAY_MSG,
                                         "motion_capture_tracking_interfaces/msg/NamedPoseArray"))
         store.register(types)
+    if preset.source == "bodies":
+        types = get_types_from_msg(BODY_MSG, "lab_mocap_msgs/msg/Body")
+        types.update(get_types_from_msg(BODIES_MSG, "lab_mocap_msgs/msg/Bodies"))
+        store.register(types)
     return store
 
 
@@ -486,6 +509,9 @@ class Messages:
         self.Transform, self.Vec3 = t["geometry_msgs/msg/Transform"], t["geometry_msgs/msg/Vector3"]
         self.NamedPose = t.get("motion_capture_tracking_interfaces/msg/NamedPose")
         self.NamedPoseArray = t.get("motion_capture_tracking_interfaces/msg/NamedPoseArray")
+        self.Body, self.Bodies = t.get("lab_mocap_msgs/msg/Body"), t.get("lab_mocap_msgs/msg/Bodies")
+        self.PoseCov = t["geometry_msgs/msg/PoseWithCovariance"]
+        self.PoseCovStamped = t["geometry_msgs/msg/PoseWithCovarianceStamped"]
 
     def header(self, ns, frame="world"):
         return self.Header(stamp=self.Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame)
@@ -504,6 +530,20 @@ class Messages:
     def named_poses(self, ns, names, poses):
         return self.NamedPoseArray(header=self.header(ns), poses=[
             self.NamedPose(name=n, pose=self.pose(*p)) for n, p in zip(names, poses)])
+
+    def bodies(self, ns, frame, names, poses):
+        import numpy as np
+        return self.Bodies(header=self.header(ns), frame_number=frame % 65536, bodies=[
+            self.Body(label=n, tracked=1, residual_mm=0.4, pose=self.pose(*p),
+                      velocity=np.zeros(3, dtype=np.float64)) for n, p in zip(names, poses)],
+            complete=True)
+
+    def pose_covariance(self, ns, p):
+        import numpy as np
+        cov = np.zeros(36, dtype=np.float64)
+        cov[0] = cov[7] = cov[14] = 1e-6
+        return self.PoseCovStamped(header=self.header(ns),
+                                   pose=self.PoseCov(pose=self.pose(*p), covariance=cov))
 
     def tf(self, ns, child, p):
         t = self.TS(header=self.header(ns), child_frame_id=child,
@@ -536,6 +576,11 @@ def write_bag(preset, events, path):
                 put("/arena/entities", m.entities(ev[1], preset.origin), ev[1])
             elif preset.source == "named":
                 put("/poses", m.named_poses(ev[1], names, ev[2]), ev[1])
+            elif preset.source == "bodies":
+                put("/bodies", m.bodies(ev[1], n, names, ev[2]), ev[1])
+            elif preset.source == "covariance":
+                for i, p in enumerate(ev[2]):
+                    put(preset.topic(i), m.pose_covariance(ev[1], p), ev[1])
             elif preset.source == "tf":
                 for name, p in zip(names, ev[2]):
                     put("/tf", m.tf(ev[1], name, p), ev[1])

@@ -93,8 +93,12 @@ const TRACK_MAX_SAMPLES: usize = 1024;
 /// position it ended at (the mean of the first poses of a hover lies short
 /// of it by the last of the approach).
 const HOVER_TAIL_S: f64 = 0.5;
-/// How long a robot must stay put before it counts as hovering again, s.
+/// How long a robot must stay put before it counts as hovering again, s...
 const SETTLE_S: f64 = 0.25;
+/// ...with its poses' line drifting less than this many move thresholds over
+/// that time: at 0.1 m/s under 5 mm of noise a robot stays within the
+/// threshold (six noise widths) of one place for 0.3 s while it flies.
+const SETTLE_DRIFT: f64 = 0.25;
 /// The first poses of a move that refine its onset: those within this many
 /// seconds of the first moving pose...
 const WINDOW_S: f64 = 0.3;
@@ -164,13 +168,57 @@ impl MoveTrack {
     }
 }
 
-/// A candidate hover while moving: poses near where it began.
+/// A candidate hover while moving: poses near where it began, with the sums
+/// of a least-squares line through them (time from `since`).
 #[derive(Debug, Clone, Copy)]
 struct Settle {
     first: [f64; 3],
     since: f64,
     sum: [f64; 3],
     n: u32,
+    /// Sums of t, t^2 and t * x, t * y.
+    sum_t: f64,
+    sum_tt: f64,
+    sum_tp: [f64; 2],
+}
+
+impl Settle {
+    fn new(s: Sample) -> Self {
+        Self {
+            first: s.p,
+            since: s.t,
+            sum: s.p,
+            n: 1,
+            sum_t: 0.0,
+            sum_tt: 0.0,
+            sum_tp: [0.0; 2],
+        }
+    }
+
+    fn add(&mut self, s: Sample) {
+        let t = s.t - self.since;
+        self.n += 1;
+        for (a, v) in self.sum.iter_mut().zip(s.p) {
+            *a += v;
+        }
+        self.sum_t += t;
+        self.sum_tt += t * t;
+        self.sum_tp[0] += t * s.p[0];
+        self.sum_tp[1] += t * s.p[1];
+    }
+
+    /// How far the least-squares line through the poses moves over their
+    /// span (xy), metres: a robot still flying slowly drifts, one that
+    /// hovers does not beyond what the noise makes.
+    fn drift(&self, until: f64) -> f64 {
+        let n = f64::from(self.n);
+        let var_t = self.sum_tt - self.sum_t * self.sum_t / n;
+        if var_t <= 0.0 {
+            return 0.0;
+        }
+        let slope = |k: usize| (self.sum_tp[k] - self.sum_t * self.sum[k] / n) / var_t;
+        (until - self.since) * slope(0).hypot(slope(1))
+    }
 }
 
 /// One robot's state.
@@ -387,17 +435,23 @@ impl Robot {
     }
 
     /// A pose while moving: the robot settles into a hover once its poses stay
-    /// within the threshold of one place for [`SETTLE_S`]; then the move from
-    /// the hover it left, if known.
+    /// within the threshold of one place for [`SETTLE_S`] without drifting
+    /// ([`SETTLE_DRIFT`]; a candidate that still drifts after twice that
+    /// begins again); then the move from the hover it left, if known.
     fn moving_pose(&mut self, s: Sample, threshold: f64) -> Option<Moved> {
         match self.settle {
             Some(mut c) if dist_xy(s.p, [c.first[0], c.first[1]]) <= threshold => {
-                c.n += 1;
-                for (a, v) in c.sum.iter_mut().zip(s.p) {
-                    *a += v;
-                }
+                c.add(s);
                 self.settle = Some(c);
-                if c.n >= 2 && s.t - c.since >= SETTLE_S && self.window.is_none() {
+                let drifting = c.drift(s.t) > SETTLE_DRIFT * threshold;
+                if drifting && s.t - c.since >= 2.0 * SETTLE_S {
+                    // The slow end of an approach: begin again from here.
+                    self.settle = Some(Settle::new(s));
+                } else if c.n >= 2
+                    && s.t - c.since >= SETTLE_S
+                    && !drifting
+                    && self.window.is_none()
+                {
                     let n = f64::from(c.n);
                     self.settle = None;
                     self.still = true;
@@ -416,14 +470,7 @@ impl Robot {
                     });
                 }
             }
-            _ => {
-                self.settle = Some(Settle {
-                    first: s.p,
-                    since: s.t,
-                    sum: s.p,
-                    n: 1,
-                });
-            }
+            _ => self.settle = Some(Settle::new(s)),
         }
         None
     }

@@ -224,10 +224,39 @@ fn motion_capture_rates_and_slow_starts_give_the_period() {
             "{rate_hz} Hz {profile:?}: {t:?}"
         );
         assert!(
-            (t.phase_s - 2.0).abs() < 0.3,
+            (t.phase_s - 2.0).abs() < 0.1,
             "{rate_hz} Hz {profile:?}: {t:?}"
         );
         assert_eq!(t.steps, Some(50), "{rate_hz} Hz {profile:?}: {t:?}");
         assert!(t.moves > 200, "{rate_hz} Hz {profile:?}: {t:?}");
     }
+}
+
+#[test]
+fn slow_flights_under_noise_are_one_move_each() {
+    // 0.1 m/s under 5 mm of noise at 20 Hz: the robot moves one noise width a
+    // sample and stays within the move threshold of one place for 0.3 s while
+    // it flies; a hover found mid-flight would halve every move.
+    let f = Foreign {
+        rate_hz: 20.0,
+        period_s: 5.0,
+        phase_s: 2.0,
+        steps: 30,
+        episodes: 2,
+        noise_m: 0.005,
+        profile: Profile::ConstantSpeed(0.1),
+        seed: 5,
+        ..Foreign::default()
+    };
+    let e = estimate(&f);
+    let Some(t) = e.inferred.clone() else {
+        panic!("no timing inferred: {e:?}");
+    };
+    assert!((t.control_period_s - 5.0).abs() < 0.005 * 5.0, "{t:?}");
+    assert!((t.phase_s - 2.0).abs() < 0.1, "{t:?}");
+    assert_eq!(t.steps, Some(30), "{t:?}");
+    assert!(t.explained as f64 >= 0.9 * t.events as f64, "{t:?}");
+    // Every hover lies on the grid of cells, none mid-flight.
+    let lattice = e.lattice().expect("a grid of cells");
+    assert!((lattice.cell_x_m - 0.3).abs() < 0.01, "{lattice:?}");
 }
