@@ -162,6 +162,14 @@ PRESETS = {p.name: p for p in [
            controllers=("walker", "gatherer"), store="jazzy",
            description="motion_capture_tracking's /poses: one NamedPoseArray at 100 Hz holding "
                        "cf5, cf17, cf231 by name; centred arena, markers and entities"),
+    Preset("bodies", origin=(-1.5, -1.5), source="bodies", naming="radio", rate_hz=100.0,
+           controllers=("walker", "gatherer"), store="jazzy",
+           description="a lab's own motion-capture type (lab_mocap_msgs/msg/Bodies on /bodies: a "
+                       "header, a frame number, Body[] with label, flags, residual, pose and "
+                       "velocity) at 100 Hz: read from the schema stored in the bag"),
+    Preset("covariance", source="covariance", controllers=("homing",), store="humble",
+           description="geometry_msgs/PoseWithCovarianceStamped on /cfN/pose, a type read "
+                       "from the schema stored in the bag; markers and entities"),
     Preset("flock", origin=(-1.5, -1.5), robots=5, rate_hz=100.0, continuous=True, episodes=2,
            steps=20, description="a flock of five in continuous space: never hovering, "
                                  "0.2-0.4 m/s around a drifting centre, 100 Hz; markers"),

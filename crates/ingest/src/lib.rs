@@ -67,6 +67,7 @@
 //! `report`.
 
 mod actions;
+mod dynamic;
 mod episodes;
 pub mod load;
 mod messages;

@@ -16,6 +16,7 @@ use swarm_msgs::tf2_msgs::TFMessage;
 use swarm_msgs::topics::{ENTITIES_TOPIC, EPISODE_TOPIC, TF_TOPIC};
 use swarm_msgs::{RosMessage, decode};
 
+use super::dynamic::PoseReader;
 use super::report::UndecodableTopic;
 use super::{Clock, PoseSource, QualityReport, match_star, schema};
 use swarm_bags::BagError;
@@ -88,6 +89,9 @@ pub(super) struct Decoder<'o> {
     /// (about a kilobyte), and a bag has millions of messages on a few channels.
     /// The `Arc` held here keeps the address from being reused.
     by_channel: HashMap<ChannelKey, (Arc<ChannelInfo>, Option<String>)>,
+    /// Channels of a type we have no code for, read through their stored
+    /// schema (or why not), by the channel's address.
+    foreign: HashMap<usize, (Arc<ChannelInfo>, Option<Arc<PoseReader>>)>,
 }
 
 impl<'o> Decoder<'o> {
@@ -101,6 +105,7 @@ impl<'o> Decoder<'o> {
             warnings: Vec::new(),
             checked: HashMap::new(),
             by_channel: HashMap::new(),
+            foreign: HashMap::new(),
         }
     }
 
@@ -137,6 +142,13 @@ impl<'o> Decoder<'o> {
         match self.source {
             PoseSource::PoseTopics(pattern) => {
                 if let Some(robot) = match_star(pattern, topic) {
+                    if let Some(reader) = self.foreign_reader::<PoseStamped>(m, false) {
+                        let p = self
+                            .read_foreign(m, &reader)
+                            .and_then(|p| p.first().map(|p| p.1));
+                        seen(t, robot_seen(robot, p));
+                        return Ok(());
+                    }
                     let p = self.decoded::<PoseStamped>(m)?.map(|p| p.pose.position);
                     seen(t, robot_seen(robot, p.map(|v| [v.x, v.y, v.z])));
                 }
@@ -148,9 +160,16 @@ impl<'o> Decoder<'o> {
                 }
             }
             PoseSource::NamedPoses(poses_topic) => {
-                if topic == poses_topic
-                    && let Some(array) = self.decoded::<NamedPoseArray>(m)?
-                {
+                if topic != poses_topic {
+                    return Ok(());
+                }
+                if let Some(reader) = self.foreign_reader::<NamedPoseArray>(m, true) {
+                    for (name, p) in self.read_foreign(m, &reader).unwrap_or_default() {
+                        seen(t, robot_seen(&name, Some(p)));
+                    }
+                    return Ok(());
+                }
+                if let Some(array) = self.decoded::<NamedPoseArray>(m)? {
                     for named in &array.poses {
                         let v = named.pose.position;
                         seen(t, robot_seen(&named.name, Some([v.x, v.y, v.z])));
@@ -222,6 +241,69 @@ impl<'o> Decoder<'o> {
                 unused: unused.clone(),
             });
         unused
+    }
+
+    /// The reader of `m`'s channel through its stored schema, where the
+    /// channel's type is another than `M` and its schema does not hold `M`'s
+    /// fields (a type we have no code for); `named` for a message of every
+    /// rigid body. `None` where `M` is read, or where the schema holds no
+    /// poses (a warning says why; `M`'s reading then refuses the type).
+    fn foreign_reader<M: RosMessage>(
+        &mut self,
+        m: &MessageRef,
+        named: bool,
+    ) -> Option<Arc<PoseReader>> {
+        let c = m.channel;
+        if c.type_name == M::TYPE_NAME
+            || schema::holds::<M>(&c.schema_encoding, &c.schema) != Some(false)
+        {
+            return None;
+        }
+        let key = Arc::as_ptr(c) as usize;
+        if let Some((_, reader)) = self.foreign.get(&key) {
+            return reader.clone();
+        }
+        let reader = match PoseReader::new(&c.type_name, &c.schema, named) {
+            Ok(r) => {
+                self.warnings.push(format!(
+                    "{}: {} is not a type swarmtwin has code for; its poses were read through the schema stored in the bag: {}",
+                    c.topic, c.type_name, r.described
+                ));
+                Some(Arc::new(r))
+            }
+            Err(why) => {
+                self.warnings.push(format!(
+                    "{}: {} is not a type swarmtwin has code for, and {why}",
+                    c.topic, c.type_name
+                ));
+                None
+            }
+        };
+        self.foreign.insert(key, (Arc::clone(c), reader.clone()));
+        reader
+    }
+
+    /// The poses of `m` by `reader`; `None`, counted per topic, when they do
+    /// not decode.
+    fn read_foreign(
+        &mut self,
+        m: &MessageRef,
+        reader: &PoseReader,
+    ) -> Option<Vec<(String, [f64; 3])>> {
+        match reader.read(m.data) {
+            Ok(poses) => Some(poses),
+            Err(why) => {
+                self.undecodable += 1;
+                self.undecodable_topics
+                    .entry(m.channel.topic.clone())
+                    .or_insert_with(|| UndecodableTopic {
+                        count: 0,
+                        first_error: why,
+                    })
+                    .count += 1;
+                None
+            }
+        }
     }
 
     /// Decodes `m` as `M` (refusing a topic of another type); `None`, counted

@@ -13,7 +13,8 @@ use swarm_msgs::topics::POSE_PATTERN;
 /// Where robot poses come from in a bag.
 #[derive(Debug, Args, Clone)]
 pub struct PoseSourceArgs {
-    /// PoseStamped topics of the robots; `*` names the robot.
+    /// PoseStamped topics of the robots; `*` names the robot. A pose-bearing
+    /// type other than PoseStamped is read through the schema stored in the bag.
     #[arg(long, default_value = POSE_PATTERN)]
     pub topics: String,
     /// Read robots from `/tf` instead: child frames matching this pattern (e.g. `cf*`).
@@ -24,7 +25,8 @@ pub struct PoseSourceArgs {
     pub odom: Option<String>,
     /// Read robots from a NamedPoseArray topic instead, as
     /// motion_capture_tracking publishes `/poses`: every named rigid body in it
-    /// is a robot.
+    /// is a robot. A message of named poses of another type is read through
+    /// the schema stored in the bag.
     #[arg(long, value_name = "TOPIC", conflicts_with = "tf")]
     pub poses: Option<String>,
 }
