@@ -99,6 +99,8 @@ class Preset:
     # A swarm in continuous space (a flock that never hovers): no cells to check,
     # only that swarmtwin says it does not move cell to cell.
     continuous: bool = False
+    # Episode 1's /arena/episode marker comes this late (s), as a recorder's lag.
+    late_marker_s: float = 0.0
     # A recording whose runs cannot be told apart from the poses: swarmtwin must
     # refuse it, naming markers or one bag per run, rather than cut it wrongly.
     refuse: bool = False
@@ -195,6 +197,9 @@ PRESETS = {p.name: p for p in [
            period_s=6.0, takeoff_s=3.0, episodes=2, controllers=("homing", "walker"),
            description="a homing sweep and a waiting walk at 0.1 m/s under 5 mm noise, 20 Hz, "
                        "6 s steps, two runs with markers and entities"),
+    Preset("latemarker", late_marker_s=2.0, controllers=("walker", "homing"), pause_s=2.0,
+           description="episode 1's /arena/episode marker 2 s late (a recorder's lag), after "
+                       "the run's first poses and take-off: its cells must still be the truth"),
     Preset("hoverpause", origin=(-1.5, -1.5), rate_hz=100.0, noise_m=0.002, profile="minjerk",
            move_s=2.0, period_s=4.0, takeoff_s=2.0, markers=False, entities=False,
            between="hover", reset_hover_s=9.3, controllers=("walker", "gatherer"), refuse=True,
@@ -472,7 +477,8 @@ def timeline(preset, all_cells, rng):
     for e, cells in enumerate(all_cells):
         starts.append(t0)
         if preset.markers:
-            events.append(("marker", t0, preset.first_marker + e))
+            late = round(preset.late_marker_s * 1e9) if e == 1 else 0
+            events.append(("marker", t0 + late, preset.first_marker + e))
         if preset.entities:
             events.append(("entities", t0))
         for t in times:
@@ -636,7 +642,8 @@ def flock_timeline(preset, rng):
     for e in range(preset.episodes):
         starts.append(t0)
         if preset.markers:
-            events.append(("marker", t0, preset.first_marker + e))
+            late = round(preset.late_marker_s * 1e9) if e == 1 else 0
+            events.append(("marker", t0 + late, preset.first_marker + e))
         phases = [rng.uniform(0, 2 * math.pi) for _ in range(preset.robots)]
         radii = [rng.uniform(0.2, 0.35) for _ in range(preset.robots)]
         rates = [rng.uniform(0.8, 1.2) for _ in range(preset.robots)]

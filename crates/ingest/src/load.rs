@@ -253,6 +253,12 @@ pub fn why_none(q: &QualityReport) -> String {
             episodes.len()
         ));
     }
+    if let Some((episode, steps)) = q.off_the_fit.first() {
+        why.push(format!(
+            "{} episodes whose cells disagree with the robots' moves on the grid of goals (first: episode {episode}, at {steps} steps: the timing or the episode's start is wrong for it)",
+            q.off_the_fit.len()
+        ));
+    }
     if q.shared_cells > 0 {
         why.push(format!(
             "{} samples where two robots stood in one cell (is the grid the swarm's?)",

@@ -44,6 +44,9 @@ pub(super) struct Plan {
     pub warnings: Vec<String>,
     /// Where the choice is in doubt: what, and what to pin.
     pub doubts: Vec<Doubt>,
+    /// The swarm's move events (ns, sorted) that the resampled cells must
+    /// agree with; empty where the timing was not fitted to them.
+    pub events_ns: Vec<u64>,
 }
 
 /// `takeoff` moved by whole periods into `[-period / 4, 3 period / 4)`, the
@@ -94,6 +97,7 @@ impl Plan {
             hover_radius_m: HOVER_RADIUS_M,
             warnings: Vec::new(),
             doubts: Vec::new(),
+            events_ns: Vec::new(),
         }
     }
 
@@ -123,6 +127,7 @@ impl Plan {
                 }
             }
             Some(inferred) => {
+                plan.events_ns = estimate.events_ns.clone();
                 let fits = scenario_fits(scenario, estimate, inferred);
                 let t = &mut plan.timing;
                 if fits {

@@ -84,6 +84,11 @@ pub struct QualityReport {
     /// demonstration: a fixed entity or a parked drone, more likely than a
     /// swarm agent that always stops.
     pub never_moved: Vec<String>,
+    /// Episodes left out because their cells disagree with the swarm's move
+    /// events at more steps than noise explains: (episode, such steps). A
+    /// step disagrees where a cell changed with no move on the grid at its
+    /// goal, or a move on the grid changed no cell.
+    pub off_the_fit: Vec<(u32, usize)>,
     /// Where the timing or the episode boundaries are in doubt: `bag check`
     /// exits 1 and the commands that learn refuse while any is.
     pub doubts: Vec<Doubt>,

@@ -10,6 +10,10 @@ use super::{Demonstration, EpisodeBuffer, Gap, Ingest};
 /// if farther) tell whether it hovered there.
 const HOVER_WINDOW_NS: u64 = 100_000_000;
 
+/// An episode whose cells disagree with the move events at more than one
+/// step in this many (and more than one step) is not complete.
+const OFF_FIT_SHARE: usize = 20;
+
 /// One robot's poses: (time ns, x, y), sorted by time.
 type Track = [(u64, f64, f64)];
 
@@ -32,6 +36,35 @@ fn hovered(track: &Track, j: usize, radius: f64, tolerance: u64) -> bool {
     before.chain(after).all(|d| d <= radius)
 }
 
+/// Steps of an episode starting at `start_ns` at whose goal (`phase + k *
+/// period`) the cells `[step][agent]` and the swarm's move `events` (ns,
+/// sorted) disagree: some robot's cell changed over the step without a move
+/// event from a quarter period before its goal to a quarter period before the
+/// next, or an event came there and no cell changed. 0 without events.
+fn steps_off_the_fit(
+    events: &[u64],
+    start_ns: u64,
+    period: f64,
+    phase: f64,
+    cells: &[Vec<Cell>],
+) -> usize {
+    if events.is_empty() {
+        return 0;
+    }
+    let at = |s: f64| start_ns.saturating_add((s.max(0.0) * 1e9).round() as u64);
+    cells
+        .windows(2)
+        .enumerate()
+        .filter(|(k, w)| {
+            let goal = phase + *k as f64 * period;
+            let (from, until) = (at(goal - 0.25 * period), at(goal + 0.75 * period));
+            let i = events.partition_point(|&e| e < from);
+            let moved_on_grid = events.get(i).is_some_and(|&e| e < until);
+            moved_on_grid != (w[0] != w[1])
+        })
+        .count()
+}
+
 impl Ingest<'_> {
     /// Turns a finished episode into a demonstration, or counts why not.
     pub(super) fn finish(&mut self, mut buffer: EpisodeBuffer) {
@@ -47,6 +80,11 @@ impl Ingest<'_> {
             self.report.shared_cells += shared as u64;
             return;
         }
+        let off = self.off_the_fit(&buffer, &cells);
+        if off > (self.plan.timing.steps as usize / OFF_FIT_SHARE).max(1) {
+            self.report.off_the_fit.push((buffer.episode, off));
+            return;
+        }
         let (actions, ambiguous) = self.infer_actions(&cells);
         self.report.episodes_kept += 1;
         self.rows += hovering.len() as u64;
@@ -57,6 +95,19 @@ impl Ingest<'_> {
             actions,
             ambiguous,
         });
+    }
+
+    /// [`steps_off_the_fit`] for this episode; 0 where the timing was not
+    /// fitted to move events.
+    fn off_the_fit(&self, buffer: &EpisodeBuffer, cells: &[Vec<Cell>]) -> usize {
+        let t = &self.plan.timing;
+        steps_off_the_fit(
+            &self.plan.events_ns,
+            buffer.start_ns,
+            t.control_period_s,
+            t.phase_s,
+            cells,
+        )
     }
 
     /// When each step's cell is sampled, ns: a quarter period before its goal,
@@ -175,4 +226,33 @@ struct Column<'n> {
     episode: u32,
     name: &'n str,
     agent: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_that_change_where_the_swarm_moved_agree_with_the_fit() {
+        let (start, period, phase) = (1_000_000_000_u64, 4.0, 2.0);
+        // The robot moves on goals 0, 1 and 3 of 5; onsets 50 ms after each.
+        let moves = [0_u32, 1, 3];
+        let events: Vec<u64> = moves
+            .iter()
+            .map(|&k| start + ((phase + f64::from(k) * period + 0.05) * 1e9) as u64)
+            .collect();
+        let x = [0, 1, 2, 2, 3, 3];
+        let cells: Vec<Vec<Cell>> = x.iter().map(|&x| vec![Cell::new(x, 0)]).collect();
+        assert_eq!(steps_off_the_fit(&events, start, period, phase, &cells), 0);
+        // Sampled a step late: every cell a step ahead of the moves.
+        let late: Vec<Vec<Cell>> = [0, 0, 1, 2, 2, 3]
+            .iter()
+            .map(|&x| vec![Cell::new(x, 0)])
+            .collect();
+        assert_eq!(steps_off_the_fit(&events, start, period, phase, &late), 4);
+        // A period not the swarm's: the moves fall on other steps.
+        assert!(steps_off_the_fit(&events, start, 3.0, phase, &cells) >= 2);
+        // No events (timing not fitted): nothing to compare.
+        assert_eq!(steps_off_the_fit(&[], start, period, phase, &late), 0);
+    }
 }

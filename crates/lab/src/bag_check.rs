@@ -147,6 +147,13 @@ pub fn report_text(r: &CheckReport) -> String {
             ""
         }
     );
+    if let Some((episode, steps)) = q.off_the_fit.first() {
+        let _ = writeln!(
+            out,
+            "  off the fit: {} episodes left out, their cells disagreeing with the robots' moves on the grid of goals (first: episode {episode}, at {steps} steps)",
+            q.off_the_fit.len()
+        );
+    }
     if q.ambiguous_actions > 0 {
         let _ = writeln!(
             out,

@@ -53,6 +53,8 @@ pub struct TimingEstimate {
     /// Per episode: when the swarm's move events came, seconds from its
     /// start (the moves of flights and landings between runs left out).
     pub episode_events_s: Vec<Vec<f64>>,
+    /// The same move events, ns, sorted.
+    pub events_ns: Vec<u64>,
     /// Moves seen (onsets), whether or not a grid of goals explained them.
     pub moves: usize,
     /// Min x, max x, min y, max y of every pose but those of a jump, metres.
@@ -281,6 +283,7 @@ impl TimingEstimator {
             robot_seconds: durations_s.iter().sum::<f64>() * self.robots.len() as f64,
             durations_s,
             episode_events_s,
+            events_ns: events.iter().map(|&t| self.ns_at(t)).collect(),
             moves: self.onsets,
             extent: self.extent,
         };

@@ -131,7 +131,7 @@ pub struct InferredTiming {
 }
 
 /// The move threshold is never below this, metres.
-const THRESHOLD_FLOOR_M: f64 = 0.002;
+pub(super) const THRESHOLD_FLOOR_M: f64 = 0.002;
 /// The move threshold in standard deviations of the pose noise.
 const NOISE_SIGMAS: f64 = 6.0;
 /// The 25th percentile of the distance between consecutive hovering poses, in

@@ -7,6 +7,7 @@
 //! falls below 30% of its hover height and rises again has landed between
 //! runs.
 
+use super::THRESHOLD_FLOOR_M;
 use super::shape::{MoveFit, fit_move};
 
 /// One pose: seconds from the estimator's origin, its nanoseconds, metres.
@@ -96,9 +97,13 @@ const HOVER_TAIL_S: f64 = 0.5;
 /// How long a robot must stay put before it counts as hovering again, s...
 const SETTLE_S: f64 = 0.25;
 /// ...with its poses' line drifting less than this many move thresholds over
-/// that time: at 0.1 m/s under 5 mm of noise a robot stays within the
-/// threshold (six noise widths) of one place for 0.3 s while it flies.
+/// that time (at 0.1 m/s under 5 mm of noise a robot stays within the
+/// threshold, six noise widths, of one place for 0.3 s while it flies)...
 const SETTLE_DRIFT: f64 = 0.25;
+/// ...or, over few poses, less than the noise makes a hovering robot's line
+/// drift over n poses (`sqrt(12 / n)` noise widths, a noise width a sixth of
+/// the threshold): this many thresholds over `sqrt(n)`.
+const SETTLE_NOISE_DRIFT: f64 = 3.464_101_615_137_754_6 / 6.0;
 /// The first poses of a move that refine its onset: those within this many
 /// seconds of the first moving pose...
 const WINDOW_S: f64 = 0.3;
@@ -443,7 +448,11 @@ impl Robot {
             Some(mut c) if dist_xy(s.p, [c.first[0], c.first[1]]) <= threshold => {
                 c.add(s);
                 self.settle = Some(c);
-                let drifting = c.drift(s.t) > SETTLE_DRIFT * threshold;
+                // A threshold at its floor (the noise not known yet, or far
+                // below it) leaves a flying robot's poses within it too
+                // briefly to need the test.
+                let allowed = SETTLE_DRIFT.max(SETTLE_NOISE_DRIFT / f64::from(c.n).sqrt());
+                let drifting = threshold > THRESHOLD_FLOOR_M && c.drift(s.t) > allowed * threshold;
                 if drifting && s.t - c.since >= 2.0 * SETTLE_S {
                     // The slow end of an approach: begin again from here.
                     self.settle = Some(Settle::new(s));
