@@ -260,3 +260,63 @@ fn slow_flights_under_noise_are_one_move_each() {
     let lattice = e.lattice().expect("a grid of cells");
     assert!((lattice.cell_x_m - 0.3).abs() < 0.01, "{lattice:?}");
 }
+
+#[test]
+fn the_rates_noises_profiles_and_periods_labs_record_give_their_timing() {
+    // Across what labs record: 10-360 Hz, 0.5-5 mm of noise, constant speed,
+    // smoothstep and the go_to polynomial, moves of 1-5 s in periods of 2-10 s,
+    // with and without a take-off; two episodes each, with markers. The phase
+    // within 0.1 s, but for moves of 5 s under 5 mm of noise: their first and
+    // last second move less than the noise shows, so a smoothstep, a minimum
+    // jerk and a go_to of different lengths fit each alike, and the onset is
+    // known to about half a second (the midpoint stays sharp; the cells, sampled a
+    // quarter period before each goal, stay right).
+    let cases = [
+        (10.0, 0.0005, Profile::Smoothstep(1.0), 2.0, 0.0, 0.1),
+        (10.0, 0.005, Profile::ConstantSpeed(0.15), 4.0, 1.0, 0.1),
+        (20.0, 0.002, Profile::Poly7(3.0), 6.0, 3.0, 0.1),
+        (50.0, 0.005, Profile::Smoothstep(5.0), 10.0, 2.0, 0.6),
+        (100.0, 0.0005, Profile::ConstantSpeed(0.3), 2.0, 0.5, 0.1),
+        (100.0, 0.005, Profile::Poly7(5.0), 10.0, 0.0, 0.6),
+        (200.0, 0.002, Profile::Smoothstep(1.0), 2.0, 1.0, 0.1),
+        (360.0, 0.0005, Profile::Poly7(2.0), 4.0, 2.0, 0.1),
+        (360.0, 0.005, Profile::ConstantSpeed(0.1), 5.0, 0.0, 0.1),
+    ];
+    let mut failures = Vec::new();
+    for (k, (rate_hz, noise_m, profile, period_s, phase_s, within_s)) in
+        cases.into_iter().enumerate()
+    {
+        let f = Foreign {
+            rate_hz,
+            noise_m,
+            profile,
+            period_s,
+            phase_s,
+            steps: 20,
+            episodes: 2,
+            seed: 40 + k as u64,
+            ..Foreign::default()
+        };
+        let t = estimate(&f).inferred;
+        let ok = t.as_ref().is_some_and(|t| {
+            (t.control_period_s - period_s).abs() <= 0.005 * period_s
+                && (t.phase_s - phase_s).abs() <= within_s
+                && t.steps == Some(20)
+        });
+        eprintln!(
+            "{rate_hz} Hz, {} mm, {profile:?}, period {period_s} s, phase {phase_s} s: {}",
+            noise_m * 1e3,
+            t.as_ref().map_or("nothing inferred".into(), |t| format!(
+                "period {:.4} s, phase {:.3} s, steps {:?}",
+                t.control_period_s, t.phase_s, t.steps
+            ))
+        );
+        if !ok {
+            failures.push(k);
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "cases {failures:?} missed their timing"
+    );
+}
