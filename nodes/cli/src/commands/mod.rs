@@ -80,7 +80,9 @@ pub enum Command {
 pub enum BagCommand {
     /// Topics, types, counts and duration of a bag
     Info(bag_info::BagInfoArgs),
-    /// Validate a bag and report gaps, jumps, dropped robots and bad values
+    /// Validate a bag and report gaps, jumps, dropped robots and bad values;
+    /// exit 1 where no demonstration is complete, or where the timing or the
+    /// episodes are in doubt (each doubt says what to pin)
     Check(bag_check::BagCheckArgs),
     /// Repair a bag whose recorder died: complete files and a fresh
     /// metadata.yaml from every intact record (the originals are kept)
