@@ -204,6 +204,28 @@ def check_refused(binary, bag, truth, scratch):
     named = "/arena/episode markers" in err and "own bag" in err
     report(code == 1 and named, p, "refused", f"exit {code} (want 1) by `{cmd[1]}`, names markers "
            f"and one bag per run: {named}; {last_line(err)}", cmd)
+    # A lab that pins the swarm's true timing anyway: episodes cut by fixed length
+    # where the runs did not start disagree with the robots' moves and are left
+    # out; whatever is exported equals the truth.
+    want = truth["timing"]
+    o = truth["origin"]
+    pinned = scratch / f"{p}_pinned_timing.toml"
+    pinned.write_text(
+        f'name = "{p}"\n[grid]\nwidth = {fs.GRID}\nheight = {fs.GRID}\n[agents]\n'
+        f'count = {len(truth["robots"])}\nperception_range = 9\n[entities]\nkind = "active_uav"\n'
+        f'cells = []\n[episode]\nsteps = {want["steps"]}\ntiming = "pinned"\n[reward]\n'
+        f'{AGGREGATION_REWARD}[motion]\narena_origin_m = [{o[0]}, {o[1]}]\n'
+        f'arena_x_m = {fs.GRID * fs.CELL_M}\narena_y_m = {fs.GRID * fs.CELL_M}\n'
+        f'hover_height_m = {fs.HOVER_M}\ncontrol_period_s = {want["control_period_s"]}\n'
+        f'takeoff_s = {want["phase_s"]}\n')
+    path = scratch / f"{p}_pinned.json"
+    cmd = [binary, "bag", "export", bag, "--scenario", pinned, *truth["flags"], "--out", path]
+    code, _, err = run(cmd)
+    demos = json.loads(path.read_text())["demonstrations"] if code == 0 and path.exists() else []
+    wrong = [d["episode"] for d in demos if d["episode"] >= len(truth["cells"])
+             or d["cells"] != truth["cells"][d["episode"]]]
+    report(not wrong, p, "pinned: only right", f"exit {code}, exported {[d['episode'] for d in demos]}"
+           f", wrong cells in {wrong} {last_line(err)}", cmd)
 
 
 def check_strict(binary, bag, truth, scenario="aggregation"):

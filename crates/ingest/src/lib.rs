@@ -14,7 +14,9 @@
 //! `[episode] timing`:
 //!
 //! - `"pinned"`: `[motion] control_period_s`, `[motion] takeoff_s` (the phase)
-//!   and `[episode] steps` as written; one pass over the bag.
+//!   and `[episode] steps` as written; a first pass still finds the moves, which
+//!   the resampled cells must agree with (an episode that does not is left
+//!   out as off the fit).
 //! - `"auto"` (the default): a first pass infers the recording's own period,
 //!   phase and steps from the poses ([`timing`]); where the scenario's period is
 //!   within 1 % of the inferred one and its take-off within 0.1 s of the phase,
@@ -228,22 +230,21 @@ struct Ingest<'a> {
 
 /// Reads every demonstration of `bag` for `scenario`.
 ///
-/// With the scenario's `timing = "auto"` the bag is read twice: first every
-/// pose into a [`timing::TimingEstimator`], then resampled with the timing
-/// chosen from it ([`QualityReport::timing`]); with `"pinned"` once, with the
-/// scenario's numbers.
+/// The bag is read twice: first every pose into a
+/// [`timing::TimingEstimator`], then resampled with the timing chosen from it
+/// ([`QualityReport::timing`]) with the scenario's `timing = "auto"`, or with
+/// the scenario's numbers with `"pinned"`; either way the cells must agree
+/// with the moves the first pass found.
 pub fn ingest(
     bag: &Bag,
     scenario: &Scenario,
     options: &IngestOptions,
 ) -> Result<(Vec<Demonstration>, QualityReport), BagError> {
+    let fallback = Some(scenario.motion.control_period_s);
+    let first = scan::scan(bag, &options.source, options.clock, fallback)?;
     let plan = match scenario.episode.timing {
-        Timing::Pinned => Plan::pinned(scenario),
-        Timing::Auto => {
-            let fallback = Some(scenario.motion.control_period_s);
-            let first = scan::scan(bag, &options.source, options.clock, fallback)?;
-            Plan::auto(scenario, &first.estimate)
-        }
+        Timing::Pinned => Plan::pinned_checked(scenario, &first.estimate),
+        Timing::Auto => Plan::auto(scenario, &first.estimate),
     };
     let mut decoder = Decoder::new(&options.source, options.clock);
     let mut state = Ingest::new(scenario, options, plan);

@@ -331,6 +331,29 @@ fn pose_topics_hint(bag: &Bag) -> String {
     if !of("tf2_msgs/msg/TFMessage").is_empty() {
         hints.push("it has /tf: try --tf with the robots' child frames, e.g. --tf 'cf*'".into());
     }
+    // Types we have no code for are read through their stored schemas.
+    const OURS: [&str; 8] = [
+        "geometry_msgs/msg/PoseStamped",
+        "nav_msgs/msg/Odometry",
+        "motion_capture_tracking_interfaces/msg/NamedPoseArray",
+        "tf2_msgs/msg/TFMessage",
+        "geometry_msgs/msg/PoseArray",
+        "std_msgs/msg/UInt32",
+        "diagnostic_msgs/msg/DiagnosticArray",
+        "visualization_msgs/msg/MarkerArray",
+    ];
+    let other: Vec<String> = topics
+        .iter()
+        .filter(|t| !OURS.contains(&t.type_name.as_str()) && !t.topic.starts_with("/arena/"))
+        .take(4)
+        .map(|t| format!("{} ({})", t.topic, t.type_name))
+        .collect();
+    if !other.is_empty() {
+        hints.push(format!(
+            "it has {}: a type with poses is read through its stored schema, one robot per topic with --topics PATTERN, or every named body of one topic with --poses TOPIC",
+            other.join(", ")
+        ));
+    }
     if hints.is_empty() {
         "it holds no PoseStamped, Odometry or /tf topic (see `swarmtwin bag info`)".into()
     } else {

@@ -79,6 +79,21 @@ fn scenario_fits(
 }
 
 impl Plan {
+    /// The scenario's numbers as written, checked against what `estimate`
+    /// told of the moves: the cells must agree with the move events, and
+    /// episodes cut by fixed length without markers are warned of.
+    pub(super) fn pinned_checked(scenario: &Scenario, estimate: &TimingEstimate) -> Self {
+        let mut plan = Self::pinned(scenario);
+        plan.events_ns = estimate.events_ns.clone();
+        if !estimate.used_markers {
+            plan.warnings.push(format!(
+                "no /arena/episode markers, and the timing pinned: the poses were cut into episodes of {} steps of {:.3} s after {:.3} s, each from the first pose after the last; an episode whose cells disagree with the robots' moves is left out",
+                plan.timing.steps, plan.timing.control_period_s, plan.timing.phase_s
+            ));
+        }
+        plan
+    }
+
     /// The scenario's numbers as written.
     pub(super) fn pinned(scenario: &Scenario) -> Self {
         let m = &scenario.motion;
@@ -117,7 +132,7 @@ impl Plan {
                             "the robots moved {} times, but on no grid of goals that the timing fit could find: the scenario's control period ({period} s after a take-off of {takeoff} s, {} steps) was used unchecked",
                             estimate.moves, scenario.episode.steps
                         ),
-                        pin: "if those are the swarm's numbers, pin them: `[episode] timing = \"pinned\"`, with `[motion] control_period_s` and `takeoff_s` and `[episode] steps`".into(),
+                        pin: "runs one after another with no silence, flight or landing between them look so: record with /arena/episode markers, or each run as its own bag; if the swarm's numbers are the scenario's, pin them: `[episode] timing = \"pinned\"`".into(),
                     });
                 } else {
                     plan.warnings.push(format!(

@@ -10,6 +10,13 @@ use super::{Demonstration, EpisodeBuffer, Gap, Ingest};
 /// if farther) tell whether it hovered there.
 const HOVER_WINDOW_NS: u64 = 100_000_000;
 
+/// A move event is on goal k's grid point from this share of a period before
+/// it to this share after (a fitted grid leaves its events within a few
+/// hundredths of a period; a grid off by more, as an episode cut where the
+/// run did not start, leaves them outside)...
+const ON_GRID_BEFORE: f64 = 0.15;
+const ON_GRID_AFTER: f64 = 0.25;
+
 /// An episode whose cells disagree with the move events at more than one
 /// step in this many (and more than one step) is not complete.
 const OFF_FIT_SHARE: usize = 20;
@@ -39,8 +46,8 @@ fn hovered(track: &Track, j: usize, radius: f64, tolerance: u64) -> bool {
 /// Steps of an episode starting at `start_ns` at whose goal (`phase + k *
 /// period`) the cells `[step][agent]` and the swarm's move `events` (ns,
 /// sorted) disagree: some robot's cell changed over the step without a move
-/// event from a quarter period before its goal to a quarter period before the
-/// next, or an event came there and no cell changed. 0 without events.
+/// event near its goal ([`ON_GRID_BEFORE`], [`ON_GRID_AFTER`]), or an event
+/// came there and no cell changed. 0 without events.
 fn steps_off_the_fit(
     events: &[u64],
     start_ns: u64,
@@ -57,7 +64,10 @@ fn steps_off_the_fit(
         .enumerate()
         .filter(|(k, w)| {
             let goal = phase + *k as f64 * period;
-            let (from, until) = (at(goal - 0.25 * period), at(goal + 0.75 * period));
+            let (from, until) = (
+                at(goal - ON_GRID_BEFORE * period),
+                at(goal + ON_GRID_AFTER * period),
+            );
             let i = events.partition_point(|&e| e < from);
             let moved_on_grid = events.get(i).is_some_and(|&e| e < until);
             moved_on_grid != (w[0] != w[1])
@@ -252,6 +262,9 @@ mod tests {
         assert_eq!(steps_off_the_fit(&events, start, period, phase, &late), 4);
         // A period not the swarm's: the moves fall on other steps.
         assert!(steps_off_the_fit(&events, start, 3.0, phase, &cells) >= 2);
+        // Cut a third of a period early: the moves come off the grid.
+        let early = start - (period / 3.0 * 1e9) as u64;
+        assert!(steps_off_the_fit(&events, early, period, phase, &cells) >= 3);
         // No events (timing not fitted): nothing to compare.
         assert_eq!(steps_off_the_fit(&[], start, period, phase, &late), 0);
     }

@@ -109,7 +109,7 @@ fn needed(bag: &Path, s: &Survey) -> anyhow::Result<(Lattice, InferredTiming, u3
     let Some(timing) = s.timing.clone() else {
         if s.moves >= swarm_ingest::MOVES_TO_FIT {
             anyhow::bail!(
-                "{at}: the robots moved {} times, but on no single grid of goals: runs flown back to back with no pause, flight or landing found between them, or a swarm without a control period; record with /arena/episode markers or each run as its own bag, or write the scenario by hand with `[episode] timing = \"pinned\"`",
+                "{at}: the robots moved {} times, but on no single grid of goals: runs one after another with no silence of the poses, flight or landing between them (robots hovering in place between runs look like one run), or a swarm without a control period; record with /arena/episode markers or each run as its own bag",
                 s.moves
             );
         }
