@@ -180,6 +180,13 @@ pub fn report_text(r: &CheckReport) -> String {
             g.robot, g.episode, g.step
         );
     }
+    if q.gaps.len() > 10 {
+        let _ = writeln!(
+            out,
+            "  ... and {} more gaps (`--json` lists every one)",
+            q.gaps.len() - 10
+        );
+    }
     out
 }
 
