@@ -293,14 +293,7 @@ impl<'o> Decoder<'o> {
         match reader.read(m.data) {
             Ok(poses) => Some(poses),
             Err(why) => {
-                self.undecodable += 1;
-                self.undecodable_topics
-                    .entry(m.channel.topic.clone())
-                    .or_insert_with(|| UndecodableTopic {
-                        count: 0,
-                        first_error: why,
-                    })
-                    .count += 1;
+                self.count_undecodable(m, why);
                 None
             }
         }
@@ -317,16 +310,20 @@ impl<'o> Decoder<'o> {
             },
             Some(why) => why,
         };
+        self.count_undecodable(m, why);
+        Ok(None)
+    }
+
+    /// Counts `m` as not used as poses, per topic with the first reason.
+    fn count_undecodable(&mut self, m: &MessageRef, why: String) {
         self.undecodable += 1;
-        let entry = self
-            .undecodable_topics
+        self.undecodable_topics
             .entry(m.channel.topic.clone())
             .or_insert_with(|| UndecodableTopic {
                 count: 0,
                 first_error: why,
-            });
-        entry.count += 1;
-        Ok(None)
+            })
+            .count += 1;
     }
 }
 

@@ -54,6 +54,7 @@ mod finish;
 mod fit;
 mod histogram;
 mod lattice;
+mod onset;
 mod robot;
 mod shape;
 mod silence;
