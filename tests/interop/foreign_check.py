@@ -16,6 +16,10 @@ the bag back with mcap-ros2-support and rosbags, then checks with the swarmtwin 
   the controllers chose, episodes numbered as the bag's markers (or 0.. without);
 - `bag check` with the built-in aggregation scenario: exit 1 naming the
   difference and the pins where the swarm's timing is not that scenario's;
+- a swarm in continuous space (`flock`, its truth its poses): refused as one
+  that does not hover, with `--discretise` offered; read onto cells with it,
+  every cell the walk of the bag's poses by the documented rule, every pose
+  as near the truth as its noise allows;
 - a preset that no pose can split into runs (`refuse`): `scenario from-bag` or
   `bag check` exits 1 naming markers and one bag per run;
 - a malformed bag written with the `mcap` library (`/cf1/pose` typed PoseStamped
@@ -416,15 +420,139 @@ def check_scenario(binary, bag, truth, scratch, learn):
     return pinned
 
 
-def check_continuous(binary, bag, truth, scratch):
-    """A swarm in continuous space: `scenario from-bag` and `bag check` refuse it,
-    saying plainly that it does not move cell to cell, without a panic."""
-    p = truth["preset"]
+def walk(points, origin, cell, size):
+    """The cells swarmtwin's `timing = "sampled"` reads poses as, written here
+    from its documented rule: at each step every robot's nearest cell, walked
+    as the grid world moves (agents in id order, one move to a 4-neighbour a
+    step along the larger offset first, else the other; never onto a cell
+    another agent holds); at the start, an agent whose nearest cell is taken
+    stands on the free cell whose centre is nearest its pose."""
+    (ox, oy), (w, h) = origin, size
+
+    def nearest(p):
+        return (min(max(math.floor((p[0] - ox) / cell), 0), w - 1),
+                min(max(math.floor((p[1] - oy) / cell), 0), h - 1))
+
+    def free_near(p, c, taken):
+        for r in range(1, max(w, h) + 1):
+            best = None
+            for dx in range(-r, r + 1):
+                for dy in range(-r, r + 1):
+                    if max(abs(dx), abs(dy)) != r:
+                        continue
+                    q = (c[0] + dx, c[1] + dy)
+                    if not (0 <= q[0] < w and 0 <= q[1] < h) or q in taken:
+                        continue
+                    d = math.hypot(ox + (q[0] + 0.5) * cell - p[0], oy + (q[1] + 0.5) * cell - p[1])
+                    if best is None or d < best[0]:
+                        best = (d, q)
+            if best:
+                return best[1]
+        return c
+
+    sign = lambda v: (v > 0) - (v < 0)  # noqa: E731
+    cells = []
+    for step, row in enumerate(points):
+        now = list(cells[-1]) if cells else []
+        for a, p in enumerate(row):
+            target = nearest(p)
+            if step == 0:
+                now.append(free_near(p, target, now) if target in now else target)
+                continue
+            at = now[a]
+            dx, dy = target[0] - at[0], target[1] - at[1]
+            moves = [(at[0] + sign(dx), at[1]) if dx else None, (at[0], at[1] + sign(dy)) if dy else None]
+            if abs(dy) > abs(dx):
+                moves.reverse()
+            for m in moves:
+                if m is not None and m not in now:
+                    now[a] = m
+                    break
+        cells.append(now)
+    return cells
+
+
+def check_continuous(binary, bag, truth, scratch, learn):
+    """A swarm in continuous space (its truth: its poses). `scenario from-bag`
+    says plainly that it does not hover and offers `--discretise`; a lattice
+    scenario's `bag check` refuses it naming `--discretise`; `scenario from-bag
+    --discretise` writes a `timing = "sampled"` scenario; with it `bag check`
+    keeps every episode, and `bag export` gives, cell for cell, the walk this
+    file computes from the bag's poses by the documented rule, and poses as near
+    the truth as their noise allows at every step; BC learns it."""
+    p, flags = truth["preset"], truth["flags"]
     out = scratch / f"{p}_from_bag.toml"
-    cmd = [binary, "scenario", "from-bag", bag, *truth["flags"], "--out", out]
+    cmd = [binary, "scenario", "from-bag", bag, *flags, "--out", out]
     code, _, err = run(cmd)
-    report(code == 1 and "cell to cell" in err and not out.exists(), p, "from-bag refuses",
-           f"exit {code} (want 1), says 'cell to cell': {'cell to cell' in err}; {last_line(err)}", cmd)
+    said = "do not hover between moves" in err and "--discretise" in err
+    report(code == 1 and said and not out.exists(), p, "from-bag says",
+           f"exit {code} (want 1), says it does not hover and offers --discretise: {said}; "
+           f"{last_line(err)[:200]}", cmd)
+    cmd = [binary, "bag", "check", bag, "--scenario", "aggregation", *flags]
+    code, o, err = run(cmd)
+    report(code == 1 and "--discretise" in o + err, p, "lattice refused",
+           f"exit {code} (want 1), names --discretise: {'--discretise' in o + err}", cmd)
+    sampled = scratch / f"{p}_sampled.toml"
+    cmd = [binary, "scenario", "from-bag", bag, *flags, "--discretise",
+           f"--origin={truth['origin'][0]},{truth['origin'][1]}", "--out", sampled]
+    code, _, err = run(cmd)
+    if not report(code == 0 and sampled.exists(), p, "discretise", f"exit {code} {last_line(err)}", cmd):
+        return
+    doc = tomllib.loads(sampled.read_text())
+    m, grid = doc["motion"], doc["grid"]
+    period, cell = m["control_period_s"], m["arena_x_m"] / grid["width"]
+    origin = m.get("arena_origin_m", [0.0, 0.0])
+    ok = doc["episode"]["timing"] == "sampled" and 0.1 <= cell <= 0.5 and origin == truth["origin"]
+    ok &= doc["episode"]["steps"] == math.floor(truth["episode_s"] / period + 1e-6)
+    report(ok, p, "sampled scenario", f"timing {doc['episode']['timing']}, cells of {cell:.3f} m "
+           f"from {origin}, {doc['episode']['steps']} steps of {period} s", cmd)
+    cmd = [binary, "bag", "check", bag, "--scenario", sampled, *flags, "--json"]
+    code, o, err = run(cmd)
+    if not report(code == 0, p, "bag check", f"exit {code} {last_line(err)}", cmd):
+        return
+    q = json.loads(o)["quality"]
+    n, d = len(truth["flock"]), q.get("discretised") or {}
+    report(q["episodes_found"] == q["episodes_kept"] == n and d.get("agent_steps"), p, "episodes",
+           f"found {q['episodes_found']}, kept {q['episodes_kept']}, truth {n}; read onto cells: {d}", cmd)
+    export = scratch / f"{p}.json"
+    cmd = [binary, "bag", "export", bag, "--scenario", sampled, *flags, "--out", export]
+    code, _, err = run(cmd)
+    if not report(code == 0, p, "export json", f"exit {code} {last_line(err)}", cmd):
+        return
+    demos = json.loads(export.read_text())["demonstrations"]
+    tracks, _, _ = read_back(bag, truth)
+    preset, steps = fs.PRESETS[p], doc["episode"]["steps"]
+    problems, offsets = [], []
+    for e, (demo, start) in enumerate(zip(demos, truth["episode_start_ns"])):
+        times = [start + round(k * period * 1e9) for k in range(steps + 1)]
+        points = [[min(tracks[r], key=lambda q: abs(q[0] - t))[1:] for r in truth["robots"]]
+                  for t in times]
+        want = [[list(c) for c in row] for row in walk(points, origin, cell, (grid["width"], grid["height"]))]
+        if demo["cells"] != want:
+            k = next(k for k, (a, b) in enumerate(zip(demo["cells"], want)) if a != b)
+            problems.append(f"episode {e} step {k}: {demo['cells'][k]}, the walk {want[k]}")
+        for k, row in enumerate(demo.get("positions_m") or []):
+            for r, (x, y) in enumerate(row):
+                tx, ty = fs.flock_xy(preset, truth["flock"][e], e, r, k * period)
+                offsets.append(math.hypot(x - tx, y - ty))
+        if len(demo.get("positions_m") or []) != steps + 1:
+            problems.append(f"episode {e}: {len(demo.get('positions_m') or [])} rows of poses")
+    report(not problems, p, "json cells", problems[0] if problems else
+           f"{len(demos)} episodes of {steps + 1} steps, every cell the walk of the bag's poses", cmd)
+    # The poses carry noise of noise_m per axis: off the truth by 1.25 of it on
+    # average in the plane, and by less than 8 of it over a few thousand.
+    noise = preset.noise_m
+    far, mean = max(offsets, default=1.0), sum(offsets) / max(len(offsets), 1)
+    report(far <= 8 * noise and mean <= 2 * noise, p, "json poses",
+           f"off the truth by {mean * 1000:.2f} mm on average, {far * 1000:.1f} mm at most "
+           f"(noise {noise * 1000:.1f} mm; allowed {2 * noise * 1000:.1f}, {8 * noise * 1000:.1f})", cmd)
+    if not learn:
+        return
+    model = scratch / f"{p}_bc"
+    cmd = [binary, "reconstruct", "--bag", bag, "--scenario", sampled, "--algo", "bc", "--seed", "1",
+           "--out", model, *flags]
+    code, _, err = run(cmd)
+    report(code == 0, p, "reconstruct bc", f"exit {code} {last_line(err)}", cmd)
 
 
 def write_mcap(path, preset, events, odom_robot=None):
@@ -513,7 +641,7 @@ def main():
         t = time.time()
         bag, truth = fs.write(fs.PRESETS[name], scratch)
         if truth.get("continuous"):
-            check_continuous(binary, bag, truth, scratch)
+            check_continuous(binary, bag, truth, scratch, not args.no_learn)
             print(f"     {name}: {time.time() - t:.1f} s", flush=True)
             continue
         problem, count = verify(bag.parent)

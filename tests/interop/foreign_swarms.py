@@ -632,33 +632,41 @@ def truth_of(preset, seed, kinds, cells, actions, starts):
     }
 
 
+def flock_xy(preset, params, e, r, t):
+    """Robot r's noiseless (x, y) at t seconds into episode e of a flock: it
+    circles a centre that drifts across the arena, at its own radius and rate."""
+    (x0, y0), side = preset.origin, GRID * CELL_M
+    cx = x0 + side * (0.5 + 0.25 * math.sin(0.05 * t + e))
+    cy = y0 + side * (0.5 + 0.25 * math.cos(0.04 * t + 2 * e))
+    a = params["phases"][r] + params["rates"][r] * t
+    return cx + params["radii"][r] * math.cos(a), cy + params["radii"][r] * math.sin(a)
+
+
 def flock_timeline(preset, rng):
-    """A flock that never hovers: each robot circles a centre that drifts across
-    the arena, at its own radius and speed; markers at each episode's start."""
-    events, starts = [], []
+    """A flock that never hovers (`flock_xy`), markers at each episode's start.
+    Returns the events, the episodes' starts (ns) and each episode's parameters."""
+    events, starts, params = [], [], []
     t0 = BAG_START_NS
     times = sample_times(preset)
-    (x0, y0), side = preset.origin, GRID * CELL_M
     for e in range(preset.episodes):
         starts.append(t0)
         if preset.markers:
             late = round(preset.late_marker_s * 1e9) if e == 1 else 0
             events.append(("marker", t0 + late, preset.first_marker + e))
-        phases = [rng.uniform(0, 2 * math.pi) for _ in range(preset.robots)]
-        radii = [rng.uniform(0.2, 0.35) for _ in range(preset.robots)]
-        rates = [rng.uniform(0.8, 1.2) for _ in range(preset.robots)]
+        params.append({
+            "phases": [rng.uniform(0, 2 * math.pi) for _ in range(preset.robots)],
+            "radii": [rng.uniform(0.2, 0.35) for _ in range(preset.robots)],
+            "rates": [rng.uniform(0.8, 1.2) for _ in range(preset.robots)],
+        })
         for t in times:
-            cx = x0 + side * (0.5 + 0.25 * math.sin(0.05 * t + e))
-            cy = y0 + side * (0.5 + 0.25 * math.cos(0.04 * t + 2 * e))
             poses = []
             for r in range(preset.robots):
-                a = phases[r] + rates[r] * t
-                poses.append((cx + radii[r] * math.cos(a) + rng.gauss(0, preset.noise_m),
-                              cy + radii[r] * math.sin(a) + rng.gauss(0, preset.noise_m),
+                x, y = flock_xy(preset, params[e], e, r, t)
+                poses.append((x + rng.gauss(0, preset.noise_m), y + rng.gauss(0, preset.noise_m),
                               HOVER_M + rng.gauss(0, preset.noise_m)))
             events.append(("poses", t0 + round(t * 1e9), poses))
         t0 += round((times[-1] + preset.pause_s) * 1e9)
-    return events, starts
+    return events, starts, params
 
 
 def write(preset, out, seed=7):
@@ -666,11 +674,14 @@ def write(preset, out, seed=7):
     folder = Path(out) / preset.name
     folder.mkdir(parents=True, exist_ok=False)
     if preset.continuous:
-        events, starts = flock_timeline(preset, random.Random(seed + 1))
+        events, starts, params = flock_timeline(preset, random.Random(seed + 1))
         bag = folder / "bag"
         write_bag(preset, events, bag)
         truth = truth_of(preset, seed, [], [], [], starts)
+        # The truth of a continuous swarm is its poses: flock_xy of these.
         truth["continuous"] = True
+        truth["flock"] = params
+        truth["episode_s"] = sample_times(preset)[-1]
         (folder / "truth.json").write_text(json.dumps(truth, indent=1))
         return bag, truth
     kinds, cells, actions = fly(preset, seed)

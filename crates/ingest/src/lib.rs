@@ -27,6 +27,14 @@
 //!   (period, take-off, steps) disagree with the poses, or the robots moved
 //!   often but on no grid the fit found, the report carries a [`Doubt`] that
 //!   names what to pin: `bag check` exits 1 and [`load`] refuses.
+//! - `"sampled"`, for a swarm that does not hover between moves (a flock):
+//!   each robot's pose at `takeoff_s + k * control_period_s` from each
+//!   episode's start, its nearest cell walked as the grid world moves (one
+//!   move a step, never onto a held cell: `walk`), the poses kept beside the
+//!   cells ([`Demonstration::positions_m`]) and the walk's cost in
+//!   [`QualityReport::discretised`]; in doubt where the walk lies far from
+//!   the poses. A lattice scenario read on a swarm that does not hover is in
+//!   doubt, naming `scenario from-bag --discretise`.
 //!
 //! Episodes start at `/arena/episode` markers. Without markers, pinned timing
 //! cuts episodes of fixed length (`takeoff_s + steps * control_period_s`);
@@ -83,15 +91,16 @@ mod schema;
 #[cfg(test)]
 mod tests;
 pub mod timing;
+mod walk;
 
 use serde::Serialize;
 use swarm_sim::{Cell, GridMap, Scenario, Timing};
 
 pub use load::{LoadError, Recordings, load_demonstrations, load_recordings};
 pub use pool::PoolRecorder;
-pub use report::{Doubt, Gap, QualityReport, UndecodableTopic};
+pub use report::{Discretised, Doubt, Gap, QualityReport, UndecodableTopic};
 pub use scan::{Survey, survey};
-pub use timing::{InferredTiming, Lattice, RecordingTiming, Split, TimingOrigin};
+pub use timing::{FlowSummary, InferredTiming, Lattice, RecordingTiming, Split, TimingOrigin};
 
 use messages::Decoder;
 use plan::Plan;
@@ -179,6 +188,11 @@ pub struct Demonstration {
     /// `[step][agent]`: true where the agent stayed and a blocked move would
     /// explain the stay as well (the action cannot be told from the cells).
     pub ambiguous: Vec<Vec<bool>>,
+    /// For a swarm that does not hover (`timing = "sampled"`): the poses
+    /// sampled, `[step][agent]` (x, y) metres, that the cells were walked
+    /// from; empty for a swarm that hovers on cells.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub positions_m: Vec<Vec<[f64; 2]>>,
 }
 
 /// The poses of one episode as they come in.
@@ -245,6 +259,7 @@ pub fn ingest(
     let plan = match scenario.episode.timing {
         Timing::Pinned => Plan::pinned_checked(scenario, &first.estimate),
         Timing::Auto => Plan::auto(scenario, &first.estimate),
+        Timing::Sampled => Plan::sampled(scenario, &first.estimate),
     };
     let mut decoder = Decoder::new(&options.source, options.clock);
     let mut state = Ingest::new(scenario, options, plan);
@@ -261,7 +276,37 @@ pub fn ingest(
             demos.len()
         ));
     }
+    report
+        .doubts
+        .extend(report.discretised.as_ref().and_then(walk_in_doubt));
     Ok((demos, report))
+}
+
+/// Reading a swarm that does not hover onto cells is in doubt when its walk
+/// lies farther than this many cells from the poses on average...
+const MAX_OFFSET_CELLS: f64 = 0.75;
+/// ...about twice what the nearest cells would (a point spread evenly over a
+/// square lies 0.38 of its side from the centre on average).
+const NEAREST_OFFSET_CELLS: f64 = 0.38;
+
+/// A walk on cells that lies so far from the poses that the cells do not
+/// follow the swarm: robots that lag a move behind, or crowd out of their
+/// cells.
+fn walk_in_doubt(d: &Discretised) -> Option<Doubt> {
+    let cell = d.cell_m[0].min(d.cell_m[1]);
+    (d.mean_offset_m > MAX_OFFSET_CELLS * cell).then(|| Doubt {
+        what: format!(
+            "read onto cells of {:.3} m every {:.2} s, the walk on cells lies {:.3} m ({:.2} cells) from the poses on average, where the nearest cells would lie {NEAREST_OFFSET_CELLS:.2}: {:.1}% of the agent steps lagged behind a pose more than one move away (up to {} moves) and {} found their cell or way held by another robot; the cells do not follow the swarm",
+            d.cell_m[0],
+            d.period_s,
+            d.mean_offset_m,
+            d.mean_offset_m / cell,
+            100.0 * d.catch_up_share(),
+            d.max_lag,
+            d.held
+        ),
+        pin: "a shorter [motion] control_period_s where the robots lag, smaller cells where they crowd (`scenario from-bag --discretise --cell M --period S`)".into(),
+    })
 }
 
 /// The robots (by name, `robots` in agent order) that stood in one cell for

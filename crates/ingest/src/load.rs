@@ -107,6 +107,10 @@ pub fn no_robots(bag: &Bag, bag_path: &Path, source: &PoseSource) -> LoadError {
 pub struct Recordings {
     /// Every demonstration's cells, `[demo][step][agent]`, the bags in order.
     pub tracks: Vec<Track>,
+    /// For a swarm that does not hover (`timing = "sampled"`): every
+    /// demonstration's poses, `[demo][step][agent]` (x, y) metres, that its
+    /// cells were walked from; empty else.
+    pub positions_m: Vec<Vec<Vec<[f64; 2]>>>,
     /// Per bag: its path and the control period, phase and episode length its
     /// poses were resampled with (what a model card records).
     pub timing: Vec<(String, RecordingTiming)>,
@@ -168,7 +172,12 @@ pub fn load_recordings(
             return Err(no_robots(&bag, path, source));
         }
         usable(path, scenario, &quality, found.len())?;
-        out.tracks.extend(found.into_iter().map(|d| d.cells));
+        for d in found {
+            if !d.positions_m.is_empty() {
+                out.positions_m.push(d.positions_m);
+            }
+            out.tracks.push(d.cells);
+        }
         out.timing
             .push((path.display().to_string(), quality.timing));
     }

@@ -5,7 +5,8 @@ use swarm_sim::Scenario;
 
 use super::report::Doubt;
 use super::timing::{
-    InferredTiming, Lattice, RecordingTiming, Split, TimingEstimate, TimingOrigin,
+    CONTINUOUS, InferredTiming, Lattice, MIN_HOVER_SHARE, RecordingTiming, Split, TimingEstimate,
+    TimingOrigin,
 };
 
 /// An inferred period within this share of the scenario's fits it.
@@ -85,11 +86,44 @@ impl Plan {
     pub(super) fn pinned_checked(scenario: &Scenario, estimate: &TimingEstimate) -> Self {
         let mut plan = Self::pinned(scenario);
         plan.events_ns = estimate.events_ns.clone();
+        plan.doubts.extend(continuous(estimate));
         if !estimate.used_markers {
             plan.warnings.push(format!(
                 "no /arena/episode markers, and the timing pinned: the poses were cut into episodes of {} steps of {:.3} s after {:.3} s, each from the first pose after the last; an episode whose cells disagree with the robots' moves is left out",
                 plan.timing.steps, plan.timing.control_period_s, plan.timing.phase_s
             ));
+        }
+        plan
+    }
+
+    /// A swarm that does not hover, read at the scenario's period from its
+    /// take-off after each episode's start (`timing = "sampled"`): episodes at
+    /// markers, else where the poses fall silent or the robots jump, else of
+    /// the scenario's length.
+    pub(super) fn sampled(scenario: &Scenario, estimate: &TimingEstimate) -> Self {
+        let mut plan = Self::pinned(scenario);
+        plan.timing.origin = TimingOrigin::Sampled;
+        if let Some(t) = estimate.inferred.as_ref().filter(|_| {
+            estimate
+                .hover_share()
+                .is_some_and(|s| s >= 3.0 * super::timing::MIN_HOVER_SHARE)
+        }) {
+            plan.warnings.push(format!(
+                "the robots hover between moves ({:.0}% of the time) on a grid of goals every {:.3} s after {:.3} s: `timing = \"sampled\"` reads the cells they pass at the scenario's period, not the ones they chose; for such a swarm `timing = \"auto\"` reads those",
+                100.0 * estimate.hover_share().unwrap_or(0.0),
+                t.control_period_s,
+                t.phase_s
+            ));
+        }
+        if !estimate.used_markers {
+            plan.boundaries_ns = estimate.boundaries_ns.clone();
+            plan.splits = estimate.splits.clone();
+            if plan.boundaries_ns.is_empty() {
+                plan.warnings.push(format!(
+                    "no /arena/episode markers and no pause or reset between episodes: the poses were cut into episodes of {} steps of {:.3} s after {:.3} s; record with markers, or each run as its own bag, if the episodes differ",
+                    plan.timing.steps, plan.timing.control_period_s, plan.timing.phase_s
+                ));
+            }
         }
         plan
     }
@@ -173,16 +207,7 @@ impl Plan {
                 }
             }
         }
-        if let Some(share) = estimate
-            .hover_share()
-            .filter(|&s| s < super::timing::MIN_HOVER_SHARE)
-        {
-            plan.warnings.push(format!(
-                "the robots hovered {:.1}% of the time recorded: {}; the demonstrations are the cells they happened to pass at each sample, not cells they chose",
-                100.0 * share,
-                super::timing::CONTINUOUS
-            ));
-        }
+        plan.doubts.extend(continuous(estimate));
         // The lattice is inferred once (it sorts every hover) for both checks.
         if let Ok(lattice) = estimate.lattice() {
             if let Some(w) = cell_mismatch(scenario, &lattice) {
@@ -210,6 +235,23 @@ impl Plan {
         }
         plan
     }
+}
+
+/// A swarm that hovered less than [`MIN_HOVER_SHARE`] of the time, read as
+/// one that moves cell to cell: the cells at each sample are the ones the
+/// robots happened to pass.
+fn continuous(estimate: &TimingEstimate) -> Option<Doubt> {
+    let share = estimate.hover_share().filter(|&s| s < MIN_HOVER_SHARE)?;
+    let how = estimate.flow.map_or(String::new(), |f| {
+        format!(", at a median {:.2} m/s", f.median_speed_mps)
+    });
+    Some(Doubt {
+        what: format!(
+            "the robots hovered {:.1}% of the time recorded{how}: {CONTINUOUS}; read as a swarm that hovers, its cells at each step are the ones the robots happened to pass",
+            100.0 * share
+        ),
+        pin: "read it onto cells at a period of your choosing: `swarmtwin scenario from-bag BAG --discretise` writes a scenario with `[episode] timing = \"sampled\"` (the nearest cell of a chosen size every control period)".into(),
+    })
 }
 
 /// A fit that left many of the swarm's move events off its grid of goals:

@@ -36,6 +36,81 @@ pub struct Doubt {
     pub pin: String,
 }
 
+/// How a swarm that does not hover was read onto cells (`timing =
+/// "sampled"`), over the demonstrations kept.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Discretised {
+    /// The cells' size along x and y, metres.
+    pub cell_m: [f64; 2],
+    /// Seconds between samples.
+    pub period_s: f64,
+    /// Agent steps read.
+    pub agent_steps: u64,
+    /// Agent steps that ended off the pose's nearest cell because it lay more
+    /// than one move away: the walk caught up over the next steps.
+    pub catch_up: u64,
+    /// Agent steps whose nearest cell, or the move toward it, another agent
+    /// held (the agents stood apart instead).
+    pub held: u64,
+    /// The most moves an agent lagged behind its pose.
+    pub max_lag: u32,
+    /// The mean distance from a pose to its cell's centre, metres: what the
+    /// cells hide of where the robots were.
+    pub mean_offset_m: f64,
+}
+
+impl Discretised {
+    /// Nothing read yet, on `map` every `timing.control_period_s`.
+    pub(crate) fn of(map: &swarm_sim::GridMap, timing: &RecordingTiming) -> Self {
+        Self {
+            cell_m: [map.cell_x_m, map.cell_y_m],
+            period_s: timing.control_period_s,
+            agent_steps: 0,
+            catch_up: 0,
+            held: 0,
+            max_lag: 0,
+            mean_offset_m: 0.0,
+        }
+    }
+
+    /// One episode's walk of `agents` agents, with no cell or period yet.
+    pub(crate) fn of_walk(w: &super::walk::Walk, agents: usize) -> Self {
+        let steps = (w.cells.len() * agents) as u64;
+        Self {
+            cell_m: [0.0; 2],
+            period_s: 0.0,
+            agent_steps: steps,
+            catch_up: w.catch_up,
+            held: w.held,
+            max_lag: w.max_lag,
+            mean_offset_m: if steps == 0 {
+                0.0
+            } else {
+                w.offset_sum_m / steps as f64
+            },
+        }
+    }
+
+    /// Adds an episode's walk.
+    pub(crate) fn add(&mut self, w: &Self) {
+        let total = self.agent_steps + w.agent_steps;
+        if total > 0 {
+            self.mean_offset_m = (self.mean_offset_m * self.agent_steps as f64
+                + w.mean_offset_m * w.agent_steps as f64)
+                / total as f64;
+        }
+        self.agent_steps = total;
+        self.catch_up += w.catch_up;
+        self.held += w.held;
+        self.max_lag = self.max_lag.max(w.max_lag);
+    }
+
+    /// The share of agent steps that lagged behind their pose.
+    pub fn catch_up_share(&self) -> f64 {
+        self.catch_up as f64 / self.agent_steps.max(1) as f64
+    }
+}
+
 /// Everything odd that ingestion met.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct QualityReport {
@@ -89,6 +164,9 @@ pub struct QualityReport {
     /// step disagrees where a cell changed with no move on the grid at its
     /// goal, or a move on the grid changed no cell.
     pub off_the_fit: Vec<(u32, usize)>,
+    /// For a swarm that does not hover (`timing = "sampled"`): how its poses
+    /// were read onto cells.
+    pub discretised: Option<Discretised>,
     /// Where the timing or the episode boundaries are in doubt: `bag check`
     /// exits 1 and the commands that learn refuse while any is.
     pub doubts: Vec<Doubt>,

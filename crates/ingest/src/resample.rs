@@ -1,10 +1,24 @@
 //! Resampling a finished episode: each robot's pose once per control step,
-//! mapped to its grid cell, and the episode kept as a demonstration if every
-//! sample was found and no two robots shared a cell.
+//! mapped to its grid cell (for `timing = "sampled"`, walked onto cells by
+//! `walk`), and the episode kept as a demonstration if every sample was found
+//! and no two robots shared a cell.
 
-use swarm_sim::Cell;
+use swarm_sim::metric::Point;
+use swarm_sim::{Cell, Timing};
 
+use super::report::Discretised;
+use super::walk::walk;
 use super::{Demonstration, EpisodeBuffer, Gap, Ingest};
+
+/// An episode's samples: cells `[step][agent]`, whether every robot hovered
+/// at each step, and the poses sampled (metres).
+struct Sampled {
+    cells: Vec<Vec<Cell>>,
+    hovering: Vec<bool>,
+    points: Vec<Vec<Point>>,
+    /// For `timing = "sampled"`: what walking the poses onto cells cost.
+    walked: Option<Discretised>,
+}
 
 /// A robot's poses within this many ns of a sample (or its neighbouring poses,
 /// if farther) tell whether it hovered there.
@@ -79,7 +93,13 @@ impl Ingest<'_> {
     /// Turns a finished episode into a demonstration, or counts why not.
     pub(super) fn finish(&mut self, mut buffer: EpisodeBuffer) {
         self.report.episodes_found += 1;
-        let Some((cells, hovering)) = self.sample_cells(&mut buffer) else {
+        let Some(Sampled {
+            cells,
+            hovering,
+            points,
+            walked,
+        }) = self.sample_cells(&mut buffer)
+        else {
             return;
         };
         let shared = cells
@@ -99,11 +119,22 @@ impl Ingest<'_> {
         self.report.episodes_kept += 1;
         self.rows += hovering.len() as u64;
         self.hovered_rows += hovering.iter().filter(|&&h| h).count() as u64;
+        let positions_m = match walked {
+            Some(w) => {
+                self.report
+                    .discretised
+                    .get_or_insert_with(|| Discretised::of(&self.map, &self.plan.timing))
+                    .add(&w);
+                points
+            }
+            None => Vec::new(),
+        };
         self.demos.push(Demonstration {
             episode: buffer.episode,
             cells,
             actions,
             ambiguous,
+            positions_m,
         });
     }
 
@@ -120,13 +151,14 @@ impl Ingest<'_> {
         )
     }
 
-    /// When each step's cell is sampled, ns: a quarter period before its goal,
-    /// no earlier than the episode's start, and no later than the episode's last
+    /// When each step's cell is sampled, ns: a quarter period before its goal
+    /// (at it, for a swarm that does not hover: `timing = "sampled"`), no
+    /// earlier than the episode's start, and no later than the episode's last
     /// pose when that pose is at most half a period short of the nominal end.
     fn sample_times(&self, buffer: &EpisodeBuffer) -> Vec<u64> {
         let t = &self.plan.timing;
         let (period, phase) = (t.control_period_s, t.phase_s);
-        let lead = 0.25 * period;
+        let lead = if self.sampled() { 0.0 } else { 0.25 * period };
         let nominal_end = phase + f64::from(t.steps) * period;
         let last = buffer.poses.iter().flatten().map(|p| p.0).max();
         let complete_last = last.filter(|&l| {
@@ -144,10 +176,15 @@ impl Ingest<'_> {
             .collect()
     }
 
-    /// The cells of every agent at every control step, `[step][agent]`, and
-    /// per step whether every robot hovered; `None` (after reporting what is
-    /// missing) when a robot or a sample is.
-    fn sample_cells(&mut self, buffer: &mut EpisodeBuffer) -> Option<(Vec<Vec<Cell>>, Vec<bool>)> {
+    /// Whether the scenario reads a swarm that does not hover.
+    fn sampled(&self) -> bool {
+        self.scenario.episode.timing == Timing::Sampled
+    }
+
+    /// The cells of every agent at every control step, `[step][agent]`, per
+    /// step whether every robot hovered, and the poses sampled; `None` (after
+    /// reporting what is missing) when a robot or a sample is.
+    fn sample_cells(&mut self, buffer: &mut EpisodeBuffer) -> Option<Sampled> {
         let n = self.scenario.n_agents();
         let times = self.sample_times(buffer);
         let robots = self.robots_in_order();
@@ -160,6 +197,7 @@ impl Ingest<'_> {
             }
         }
         let mut cells = vec![vec![Cell::new(0, 0); n]; times.len()];
+        let mut points = vec![vec![[0.0, 0.0]; n]; times.len()];
         let mut hovering = vec![true; times.len()];
         for (agent, (index, name)) in robots.iter().take(n).enumerate() {
             let mut track = buffer
@@ -180,28 +218,41 @@ impl Ingest<'_> {
                 name,
                 agent,
             };
-            ok &= self.sample_track(&track, &times, &column, &mut cells, &mut hovering);
+            let rows = (&mut cells[..], &mut points[..], &mut hovering[..]);
+            ok &= self.sample_track(&track, &times, &column, rows);
         }
-        ok.then_some((cells, hovering))
+        if !ok {
+            return None;
+        }
+        let walked = self.sampled().then(|| {
+            let w = walk(&points, &self.map);
+            cells = w.cells.clone();
+            Discretised::of_walk(&w, n)
+        });
+        Some(Sampled {
+            cells,
+            hovering,
+            points,
+            walked,
+        })
     }
 
-    /// Fills column `agent` of `cells` from one robot's poses (sorted by time)
-    /// at the sample `times`, and clears `hovering` where the robot moved;
-    /// returns whether every sample had a pose within the tolerance, reporting
-    /// a gap for each that had none.
+    /// Fills column `agent` of `cells` and `points` from one robot's poses
+    /// (sorted by time) at the sample `times`, and clears `hovering` where the
+    /// robot moved; returns whether every sample had a pose within the
+    /// tolerance, reporting a gap for each that had none.
     fn sample_track(
         &mut self,
         track: &Track,
         times: &[u64],
         column: &Column<'_>,
-        cells: &mut [Vec<Cell>],
-        hovering: &mut [bool],
+        (cells, points, hovering): (&mut [Vec<Cell>], &mut [Vec<Point>], &mut [bool]),
     ) -> bool {
         let tolerance = (self.options.tolerance_s * 1e9) as u64;
         let radius = self.plan.hover_radius_m;
         let mut ok = true;
         let mut cursor = 0;
-        for (step, (&at, row)) in times.iter().zip(cells.iter_mut()).enumerate() {
+        for (step, ((&at, row), xy)) in times.iter().zip(cells.iter_mut()).zip(points).enumerate() {
             while cursor + 1 < track.len() && track[cursor + 1].0 <= at {
                 cursor += 1;
             }
@@ -213,6 +264,7 @@ impl Ingest<'_> {
                 Some(k) => {
                     let (_, x, y) = track[k];
                     row[column.agent] = self.map.cell_of(x, y).unwrap_or(Cell::new(0, 0));
+                    xy[column.agent] = [x, y];
                     if !hovered(track, k, radius, tolerance) {
                         hovering[step] = false;
                     }

@@ -9,7 +9,9 @@ use serde::Serialize;
 use super::messages::{Decoder, Seen};
 use super::plan::{late_moves, off_the_grid};
 use super::report::Doubt;
-use super::timing::{InferredTiming, Lattice, TimingEstimate, TimingEstimator};
+use super::timing::{
+    FlowSummary, InferredTiming, Lattice, MIN_HOVER_SHARE, TimingEstimate, TimingEstimator,
+};
 use super::{Clock, PoseSource, robot_key};
 use swarm_bags::BagError;
 use swarm_bags::reader::{Bag, Damage};
@@ -135,6 +137,21 @@ pub struct Survey {
     pub moves: usize,
     /// Where the inferred timing or episodes are in doubt.
     pub doubts: Vec<Doubt>,
+    /// The share of the time recorded that the robots hovered.
+    pub hover_share: Option<f64>,
+    /// How the robots moved: speeds and spacing (for a swarm that does not
+    /// hover, the cell and period to read it onto a grid with).
+    pub flow: Option<FlowSummary>,
+    /// The median of the episodes' seconds, start to last pose.
+    pub episode_s: Option<f64>,
+}
+
+impl Survey {
+    /// Whether the robots do not hover between moves (a flock, a formation
+    /// flight): they hovered less than [`MIN_HOVER_SHARE`] of the time.
+    pub fn continuous(&self) -> bool {
+        self.hover_share.is_some_and(|s| s < MIN_HOVER_SHARE)
+    }
 }
 
 impl Survey {
@@ -170,6 +187,9 @@ impl Survey {
             messages,
             moves: estimate.moves,
             doubts,
+            hover_share: estimate.hover_share(),
+            flow: estimate.flow,
+            episode_s: estimate.median_duration_s(),
         }
     }
 }

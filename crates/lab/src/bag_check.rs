@@ -83,13 +83,19 @@ fn timing_line(t: &RecordingTiming) -> String {
         TimingOrigin::ScenarioFallback => {
             "the scenario's: too few moves to infer the swarm's own".into()
         }
+        TimingOrigin::Sampled => {
+            "sampled by the scenario: the nearest cell of each robot's pose".into()
+        }
     };
-    let fit = t.hover_share.map_or("no sample taken".into(), |h| {
-        format!(
-            "{:.1}% of samples taken while every robot hovered",
-            100.0 * h
-        )
-    });
+    let fit = t
+        .hover_share
+        .filter(|_| t.origin != TimingOrigin::Sampled)
+        .map_or("no hover checked".into(), |h| {
+            format!(
+                "{:.1}% of samples taken while every robot hovered",
+                100.0 * h
+            )
+        });
     format!(
         "timing: control period {:.3} s, phase {:.3} s after each episode's start, {} steps per episode ({origin}); {fit}",
         t.control_period_s, t.phase_s, t.steps
@@ -147,6 +153,20 @@ pub fn report_text(r: &CheckReport) -> String {
             ""
         }
     );
+    if let Some(d) = &q.discretised {
+        let _ = writeln!(
+            out,
+            "read onto cells of {:.3} m every {:.2} s: {} agent steps; {} ({:.1}%) lagged behind a pose more than one move away and caught up later (at most {} moves behind), {} found their cell or way held by another robot; a pose lay {:.3} m from its cell's centre on average",
+            d.cell_m[0],
+            d.period_s,
+            d.agent_steps,
+            d.catch_up,
+            100.0 * d.catch_up_share(),
+            d.max_lag,
+            d.held,
+            d.mean_offset_m
+        );
+    }
     if let Some((episode, steps)) = q.off_the_fit.first() {
         let _ = writeln!(
             out,

@@ -13,7 +13,10 @@
 //! resampled with, the robots in agent order, the quality report and
 //! `demonstrations`: `[{"episode", "cells": [step][agent][x, y], "actions":
 //! [step][agent] (null for a jump), "ambiguous": [step][agent]}]`, so that
-//! `numpy.array(d["cells"])` has shape `(steps + 1, agents, 2)`.
+//! `numpy.array(d["cells"])` has shape `(steps + 1, agents, 2)`. For a swarm
+//! that does not hover (`timing = "sampled"`) each also holds `"positions_m":
+//! [step][agent][x, y]`, the poses sampled (metres, world frame) that its
+//! cells were walked from.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -78,6 +81,8 @@ struct DemoJson<'a> {
     cells: Vec<Vec<[i16; 2]>>,
     actions: &'a [Vec<Option<u8>>],
     ambiguous: &'a [Vec<bool>],
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    positions_m: &'a [Vec<[f64; 2]>],
 }
 
 /// The CSV text of `demos`, agents named by `robots`.
@@ -135,6 +140,7 @@ fn json(
                     .collect(),
                 actions: &d.actions,
                 ambiguous: &d.ambiguous,
+                positions_m: &d.positions_m,
             })
             .collect(),
     };
@@ -233,6 +239,7 @@ mod tests {
                 vec![None, Some(0)],
             ],
             ambiguous: vec![vec![false, true], vec![false, false]],
+            positions_m: Vec::new(),
         };
         let text = csv(&[demo], &["cf1".into(), "cf2".into()]);
         let rows: Vec<&str> = text.lines().collect();

@@ -19,6 +19,7 @@
 
 pub mod env;
 pub mod episode;
+pub mod metric;
 pub mod motion;
 pub mod policy;
 pub mod rng;

@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use swarm_learn::model::PolicyModel;
 use swarm_msgs::topics::{MARKERS_TOPIC, METRICS_TOPIC};
 use swarm_ros as ros;
+use swarm_sim::metric::Point;
 use swarm_sim::tracks::{Track, track_return};
 use swarm_sim::{Cell, GridMap, MotionWorld, Scenario};
 
@@ -27,6 +28,9 @@ pub(crate) struct Target {
     bag_episode: Option<u32>,
     /// The recorded cells (`--bag`), or just the start (`--live`).
     cells: Track,
+    /// For a swarm that does not hover (`timing = "sampled"`): the recorded
+    /// poses the cells were walked from, `[step][agent]`; empty else.
+    positions_m: Vec<Vec<Point>>,
 }
 
 /// The recorded episodes to fly against (`--bag`; none for `--live`).
@@ -34,15 +38,18 @@ pub(crate) fn targets(args: &Settings, scenario: &Scenario) -> anyhow::Result<Ve
     let Some(bag) = &args.bag else {
         return Ok(Vec::new());
     };
-    let demos =
-        swarm_ingest::load_demonstrations(std::slice::from_ref(bag), scenario, &args.source)?;
-    Ok(demos
+    let recorded =
+        swarm_ingest::load_recordings(std::slice::from_ref(bag), scenario, &args.source)?;
+    let mut positions = recorded.positions_m.into_iter();
+    Ok(recorded
+        .tracks
         .into_iter()
         .take(args.episodes as usize)
         .enumerate()
         .map(|(k, cells)| Target {
             bag_episode: Some(k as u32),
             cells,
+            positions_m: positions.next().unwrap_or_default(),
         })
         .collect())
 }
@@ -93,9 +100,9 @@ pub(crate) async fn fly(
         if link.stopped() {
             break;
         }
-        let (bag_episode, recorded) = match targets.get(k) {
-            Some(t) => (t.bag_episode, Some(t.cells.clone())),
-            None => (None, None),
+        let (bag_episode, recorded, recorded_m) = match targets.get(k) {
+            Some(t) => (t.bag_episode, Some(t.cells.clone()), t.positions_m.clone()),
+            None => (None, None, Vec::new()),
         };
         let start = match &recorded {
             Some(cells) => cells.first().cloned().context("an empty demonstration")?,
@@ -112,6 +119,7 @@ pub(crate) async fn fly(
             (bag_episode, recorded, start),
             twin_start,
         )?;
+        episode.recorded_m = recorded_m;
         episode
             .fly(&flight, &mut link, &mut comparison, &mut flown)
             .await?;
@@ -229,6 +237,10 @@ struct Episode<'a> {
     positions: Vec<Vec<Vector3<f64>>>,
     /// The observed swarm's cell centres, `[drone][step]`.
     observed_positions: Vec<Vec<Vector3<f64>>>,
+    /// The recorded poses of a swarm that does not hover, `[step][agent]`.
+    recorded_m: Vec<Vec<Point>>,
+    /// The twin's positions at each control step, `[step][agent]`.
+    twin_m: Vec<Vec<Point>>,
     off_plan: usize,
     step: usize,
     /// Goals the last plan held (not one cell from their drone).
@@ -263,7 +275,10 @@ impl<'a> Episode<'a> {
             .collect();
         let (goals, replaced) = next_goals(&mut planner, &flight.world, &twin_start)?;
         link.send_goals(&goals);
+        let twin_m = vec![planar(&link.twin_at)];
         Ok(Self {
+            recorded_m: Vec::new(),
+            twin_m,
             k,
             bag_episode,
             recorded,
@@ -361,7 +376,11 @@ impl<'a> Episode<'a> {
         comparison: &mut RunningComparison,
         twin_now: Vec<Cell>,
     ) -> anyhow::Result<()> {
-        self.twin_track.push(twin_now);
+        // A drone still crossing into a cell another has not yet left reads
+        // as in it: the track, which the comparison walks as the grid world
+        // would, gives it the nearest free cell.
+        self.twin_track.push(distinct_cells(&flight.map, &twin_now));
+        self.twin_m.push(planar(&link.twin_at));
         for (trail, p) in self.positions.iter_mut().zip(&link.twin_at) {
             trail.extend(p.iter().copied());
         }
@@ -421,9 +440,24 @@ impl<'a> Episode<'a> {
             observed_return,
             off_plan_steps: self.off_plan,
         });
+        if !self.recorded_m.is_empty() {
+            let steps = self.observed_track.len().min(self.recorded_m.len());
+            let mut recorded = self.recorded_m;
+            recorded.truncate(steps);
+            flown.observed_m.push(recorded);
+            flown.twin_m.push(self.twin_m);
+        }
         flown.twin.push(self.twin_track);
         flown.observed.push(self.observed_track);
         flown.twin_positions.push(self.positions);
         Ok(())
     }
+}
+
+/// The drones' (x, y) positions, metres (the origin for one not heard yet,
+/// which the wait for the twin's poses rules out).
+fn planar(at: &[Option<Vector3<f64>>]) -> Vec<Point> {
+    at.iter()
+        .map(|p| p.map_or([0.0, 0.0], |p| [p.x, p.y]))
+        .collect()
 }

@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 use swarm_learn::distance::{FeatureReference, RunningProjection, demonstration_rows};
+use swarm_sim::metric::{Point, pair_rows_m};
 use swarm_sim::tracks::{Track, coverage, overlap, track_return};
 use swarm_sim::{Cell, Scenario};
 
@@ -55,6 +56,27 @@ pub fn feature_distance(
     Ok(Some(
         fitted.distance(&demonstration_rows(scenario, &tracks)?)?,
     ))
+}
+
+/// The feature distance in metres from `tracks` to `reference`, both
+/// episodes of positions `[step][agent]` (x, y metres): the cohesion features
+/// of continuous positions ([`swarm_sim::metric`]), so that a lattice twin of
+/// a swarm that does not hover is judged against its poses, not against its
+/// cells. `None` where either side has no step pair.
+pub fn feature_distance_m(
+    scenario: &Scenario,
+    reference: &[Vec<Vec<Point>>],
+    tracks: &[Vec<Vec<Point>>],
+) -> anyhow::Result<Option<f64>> {
+    let (rows, other) = (
+        pair_rows_m(scenario, reference),
+        pair_rows_m(scenario, tracks),
+    );
+    if rows.is_empty() || other.is_empty() {
+        return Ok(None);
+    }
+    let fitted = FeatureReference::new(&rows, 2 * scenario.feature_dim(), 0)?;
+    Ok(Some(fitted.distance(&other)?))
 }
 
 /// Every feature pair so far of both swarms, kept projected: the distance at

@@ -14,8 +14,9 @@ use swarm_sim::stats::{mean, percentile};
 use swarm_sim::tracks::{Track, coverage, overlap};
 use swarm_sim::{Cell, Init, RandomPolicy, Scenario, run_episodes};
 
-use crate::metrics::{StepMetrics, feature_distance};
+use crate::metrics::{StepMetrics, feature_distance, feature_distance_m};
 use crate::{GoalMode, Settings};
+use swarm_sim::metric::{Point, centres};
 
 /// What the twin is compared with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -136,6 +137,24 @@ pub struct ReplayReport {
     pub per_episode: Vec<EpisodeReport>,
     /// Per control step.
     pub metrics: Vec<StepMetrics>,
+    /// For a swarm that does not hover (`timing = "sampled"`): the feature
+    /// distances to its recorded poses, in metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metres: Option<InMetres>,
+}
+
+/// The comparison in metres with a swarm that does not hover: the cohesion
+/// features of positions, not of cells ([`crate::metrics::feature_distance_m`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct InMetres {
+    /// The twin's positions at each control step, to the recorded poses.
+    pub twin: Option<f64>,
+    /// A random swarm from the same starts (its cells' centres), to the
+    /// recorded poses.
+    pub random: Option<f64>,
+    /// The recorded swarm's own walk on cells (their centres), to its poses:
+    /// how near a twin that walked the cells exactly would come.
+    pub cells: Option<f64>,
 }
 
 /// A number JSON holds as `null` where it was not finite (serde_json writes
@@ -153,6 +172,10 @@ pub(crate) struct Flown {
     pub twin: Vec<Track>,
     /// The twin's positions, `[episode][drone][pose]`.
     pub twin_positions: Vec<Vec<Vec<Vector3<f64>>>>,
+    /// For a swarm that does not hover: the recorded poses at each step,
+    /// `[episode][step][agent]`, and the twin's at each control step.
+    pub observed_m: Vec<Vec<Vec<Point>>>,
+    pub twin_m: Vec<Vec<Vec<Point>>>,
     /// Per episode.
     pub per_episode: Vec<EpisodeReport>,
     /// Per control step.
@@ -204,10 +227,24 @@ pub fn summary_text(r: &ReplayReport) -> String {
         f(r.feature_distance_twin),
         f(r.feature_distance_random)
     ));
+    if let Some(m) = &r.metres {
+        println(format!(
+            "  {:<28} {:>10} {:>10}",
+            "  to the recorded poses, m",
+            f(m.twin),
+            f(m.random)
+        ));
+    }
     println(format!(
         "  {:<28} {:>10.3} {:>10.3}",
         "coverage overlap", r.coverage_overlap_twin, r.coverage_overlap_random
     ));
+    if let Some(m) = &r.metres {
+        println(format!(
+            "  the swarm does not hover: its walk on cells lies {} m from its poses (as above), the least a twin on cells can reach",
+            f(m.cells)
+        ));
+    }
     println(format!(
         "  observed swarm: normalised return {}; twin / observed {}",
         f(r.observed_normalized),
@@ -323,6 +360,20 @@ pub(crate) fn summarise(
     let (twin, observed) = (scaled(twin_mean), scaled(observed_mean));
     let (twin_normalized, observed_normalized) = (twin.chosen(), observed.chosen());
     let observed_cov = coverage(scenario, &flown.observed);
+    let metres = if flown.observed_m.is_empty() {
+        None
+    } else {
+        let map = swarm_sim::GridMap::of(scenario);
+        let at_centres = |tracks: &[Track]| -> Vec<Vec<Vec<Point>>> {
+            tracks.iter().map(|t| centres(&map, t)).collect()
+        };
+        let recorded = &flown.observed_m;
+        Some(InMetres {
+            twin: feature_distance_m(scenario, recorded, &flown.twin_m)?,
+            random: feature_distance_m(scenario, recorded, &at_centres(&base.random_tracks))?,
+            cells: feature_distance_m(scenario, recorded, &at_centres(&flown.observed))?,
+        })
+    };
     Ok(ReplayReport {
         scenario: scenario.name.clone(),
         model: args.model.display().to_string(),
@@ -356,6 +407,7 @@ pub(crate) fn summarise(
         report_dir: args.out.display().to_string(),
         per_episode: flown.per_episode.clone(),
         metrics: flown.metrics.clone(),
+        metres,
     })
 }
 

@@ -61,6 +61,8 @@ pub struct TimingEstimate {
     extent: Option<[f64; 4]>,
     /// Robots times the episodes' seconds: how long robots were recorded.
     robot_seconds: f64,
+    /// The robots' speeds and spacings, when any were measured.
+    pub flow: Option<super::FlowSummary>,
 }
 
 /// A swarm whose robots hover less than this share of the time recorded does
@@ -68,7 +70,7 @@ pub struct TimingEstimate {
 pub const MIN_HOVER_SHARE: f64 = 0.1;
 
 /// What a swarm that does not hover between moves means for swarmtwin.
-pub const CONTINUOUS: &str = "the swarm does not move cell to cell, as a flock or a formation flying in continuous space does; swarmtwin learns swarms that hover on cells between moves, and reading a continuous one onto cells is not built";
+pub const CONTINUOUS: &str = "they do not hover between moves, as a flock or a formation flying in continuous space does, and swarmtwin learns swarms on a grid of cells";
 
 impl TimingEstimate {
     /// Control steps per episode with this period and phase: the most common
@@ -78,6 +80,13 @@ impl TimingEstimate {
             return None;
         }
         common_steps(&self.durations_s, period_s, phase_s)
+    }
+
+    /// The median of the episodes' seconds from their start to their last pose.
+    pub fn median_duration_s(&self) -> Option<f64> {
+        let mut sorted = self.durations_s.clone();
+        sorted.sort_by(f64::total_cmp);
+        (!sorted.is_empty()).then(|| swarm_sim::stats::percentile(&sorted, 0.5))
     }
 
     /// The robots' median height while hovering (weighted by time).
@@ -286,6 +295,7 @@ impl TimingEstimator {
             events_ns: events.iter().map(|&t| self.ns_at(t)).collect(),
             moves: self.onsets,
             extent: self.extent,
+            flow: self.flow.summary(),
         };
         if let Some((grid, phase_s)) = fitted {
             estimate.inferred = Some(InferredTiming {

@@ -47,11 +47,13 @@
 //!   before the first goal of its grid after the robots had settled.
 //!
 //! `lattice` infers the grid of cells from the hover positions, its width and
-//! height covering every pose but those of a jump.
+//! height covering every pose but those of a jump. `flow` measures what a
+//! swarm that does not hover does instead: its speed and its spacing.
 
 mod between;
 mod finish;
 mod fit;
+mod flow;
 mod histogram;
 mod lattice;
 mod onset;
@@ -63,6 +65,7 @@ use serde::Serialize;
 
 pub use between::Split;
 pub use finish::{CONTINUOUS, MIN_HOVER_SHARE, TimingEstimate};
+pub use flow::FlowSummary;
 pub use lattice::{Lattice, infer_lattice};
 
 use histogram::LogHistogram;
@@ -105,6 +108,9 @@ pub enum TimingOrigin {
     Inferred,
     /// Too few moves to infer anything: the scenario's numbers.
     ScenarioFallback,
+    /// The scenario's `timing = "sampled"`: a swarm that does not hover,
+    /// read as the nearest cell every `control_period_s` from `takeoff_s`.
+    Sampled,
 }
 
 /// What the poses told about a recording's timing.
@@ -222,6 +228,8 @@ pub struct TimingEstimator {
     landings: Vec<(usize, Landing)>,
     /// Moves that settled, whose onsets wait for the swarm's motion profile.
     settled: Vec<SettledMove>,
+    /// Speeds and spacings, for a swarm that does not hover.
+    flow: flow::Flow,
 }
 
 impl Default for TimingEstimator {
@@ -259,6 +267,7 @@ impl TimingEstimator {
             moves: Vec::new(),
             landings: Vec::new(),
             settled: Vec::new(),
+            flow: flow::Flow::default(),
         }
     }
 
@@ -325,6 +334,7 @@ impl TimingEstimator {
         if let Some(w) = self.watch.as_mut() {
             w.pose(robot, t_ns, position);
         }
+        self.flow.pose(robot, t_ns, position);
         let prev_ns = self.robots[robot].last_ns();
         let (threshold, pause) = (self.threshold, self.pause_s());
         let seen = self.robots[robot].observe(sample, threshold, pause);

@@ -142,6 +142,12 @@ pub enum Timing {
     /// Ingestion uses `[motion] control_period_s`, `[motion] takeoff_s` and
     /// `[episode] steps` as written.
     Pinned,
+    /// For a swarm that does not hover between moves (a flock, a formation
+    /// flight): each robot's pose is read every `[motion] control_period_s`
+    /// from `takeoff_s` after each episode's start, as the nearest cell, and
+    /// walked as the grid world moves (one move per step, never into a cell
+    /// another agent holds); the report counts the steps where that lagged.
+    Sampled,
 }
 
 /// Cohesion-feature settings.

@@ -32,6 +32,19 @@ pub struct ScenarioFromBagArgs {
     /// cells seen, or the world's origin where the cells line up with it).
     #[arg(long, value_parser = origin, allow_hyphen_values = true)]
     pub origin: Option<[f64; 2]>,
+    /// Read a swarm that does not hover between moves (a flock, a formation
+    /// flight) onto cells: each robot's nearest cell every control period
+    /// (`[episode] timing = "sampled"`).
+    #[arg(long)]
+    pub discretise: bool,
+    /// With --discretise: the cells' side, metres (default: the robots'
+    /// median distance to their nearest neighbour, to 5 cm).
+    #[arg(long, requires = "discretise")]
+    pub cell: Option<f64>,
+    /// With --discretise: seconds between samples (default: at most one cell
+    /// per step in nine steps of ten, from the robots' speed along the axes).
+    #[arg(long, requires = "discretise")]
+    pub period: Option<f64>,
 }
 
 /// Runs `swarmtwin scenario from-bag` and prints what it returns.
@@ -43,6 +56,10 @@ pub fn run(a: ScenarioFromBagArgs) -> anyhow::Result<()> {
         name: a.name,
         grid: a.grid,
         origin: a.origin,
+        discretise: a.discretise.then_some(scenario_cmd::Discretise {
+            cell_m: a.cell,
+            period_s: a.period,
+        }),
     })?;
     match &a.out {
         None => print!("{}", written.text),

@@ -47,6 +47,7 @@ fn report(against: Against, goals: GoalMode) -> ReplayReport {
             feature_distance: None,
             coverage_overlap: 1.0,
         }],
+        metres: None,
     }
 }
 

@@ -8,6 +8,10 @@
 //!    recorded episodes' initial states;
 //! 4. **report**: the summary table, and the report folder's path.
 //!
+//! With `--bag` (and its scenario file, `--scenario FILE`) the demo learns a
+//! recording brought from elsewhere instead: stage 1 is skipped, and the
+//! stages read its poses as `--topics`, `--tf`, `--odom` or `--poses` say.
+//!
 //! The nodes run on their own DDS domain (`ROS_DOMAIN_ID`, else one derived from
 //! the process id) with `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, so nothing
 //! leaves the machine and nothing else on the network hears them.
@@ -29,14 +33,22 @@ use stage::{Stage, s};
 
 use clap::Args;
 
-use super::flags::time_scale;
+use super::flags::{PoseSourceArgs, time_scale};
 
 /// `swarmtwin demo`.
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Scenario: aggregation, homing, obstacle_avoidance, or `all`.
+    /// Scenario: aggregation, homing, obstacle_avoidance, or `all`; with
+    /// --bag, the recording's scenario file (`swarmtwin scenario from-bag`).
     #[arg(long, default_value = "aggregation")]
     pub scenario: String,
+    /// Learn a recording of your own swarm (a bag, or a folder of one bag per
+    /// run) instead of recording the hidden one; needs its --scenario file.
+    #[arg(long)]
+    pub bag: Option<PathBuf>,
+    /// Where the poses of --bag come from.
+    #[command(flatten)]
+    pub source: PoseSourceArgs,
     /// Where the bag, the model, the report and the logs go (default
     /// swarmtwin-demo, or swarmtwin-demo-2, ... when that exists).
     #[arg(long)]
@@ -97,6 +109,8 @@ fn demo_dir(requested: Option<&Path>) -> anyhow::Result<PathBuf> {
 struct Run<'a> {
     args: &'a DemoArgs,
     name: &'a str,
+    /// What `--scenario` the stages get: the name, or the file given.
+    scenario: String,
     stage: Stage<'a>,
     dir: &'a Path,
     bag: PathBuf,
@@ -116,19 +130,34 @@ fn scenario_demo(
     let run = Run {
         args,
         name: &scenario.name,
+        scenario: if args.bag.is_some() {
+            args.scenario.clone()
+        } else {
+            scenario.name.clone()
+        },
         stage: Stage {
             exe: exe.to_path_buf(),
             domain,
             logs: &logs,
         },
         dir,
-        bag: dir.join("bag"),
+        bag: args.bag.clone().unwrap_or_else(|| dir.join("bag")),
         model: dir.join("model"),
         report: dir.join("report"),
     };
     let episode_s = scenario.motion.takeoff_s
         + f64::from(scenario.episode.steps) * scenario.motion.control_period_s;
-    let (messages, record_s) = run.record(episode_s)?;
+    let (messages, record_s) = match &args.bag {
+        Some(bag) => {
+            eprintln!(
+                "[{} 1/4 record] skipped: learning {}, recorded elsewhere",
+                scenario.name,
+                bag.display()
+            );
+            (0, 0.0)
+        }
+        None => run.record(episode_s)?,
+    };
     let (demos, reconstruct_s) = run.reconstruct()?;
     let (replayed, replay_s) = run.replay()?;
     let name = run.name;
@@ -136,8 +165,13 @@ fn scenario_demo(
     let return_ratio = replayed.return_ratio;
     let feature_distance_twin = replayed.feature_distance_twin;
     let feature_distance_random = replayed.feature_distance_random;
+    let feature_distance_m = replayed.metres.as_ref().map(|m| [m.twin, m.random]);
+    let distances = match feature_distance_m {
+        Some([t, r]) => (t, r),
+        None => (feature_distance_twin, feature_distance_random),
+    };
     let twin_passes = return_ratio.is_some_and(|r| r >= 0.8)
-        && matches!((feature_distance_twin, feature_distance_random), (Some(t), Some(r)) if t <= 0.5 * r);
+        && matches!(distances, (Some(t), Some(r)) if t <= 0.5 * r);
     Ok(DemoRow {
         scenario: name.to_string(),
         recorded_messages: messages,
@@ -155,6 +189,7 @@ fn scenario_demo(
         feature_distance_twin,
         feature_distance_random,
         coverage_overlap_twin: replayed.coverage_overlap_twin,
+        feature_distance_m,
         twin_passes,
         stage_seconds: [record_s, reconstruct_s, replay_s],
         dir: dir.display().to_string(),
@@ -258,7 +293,7 @@ impl Run<'_> {
                 s("--bag"),
                 bag.display().to_string(),
                 s("--scenario"),
-                name.to_string(),
+                self.scenario.clone(),
                 s("--episodes"),
                 s(args.train_episodes),
                 s("--demos"),
@@ -271,6 +306,7 @@ impl Run<'_> {
             ]
             .into_iter()
             .chain(memory_flag(&args.memory))
+            .chain(source_flags(&args.source))
             .collect::<Vec<_>>(),
         )?;
         let demos = trained
@@ -308,7 +344,7 @@ impl Run<'_> {
             &[
                 s("twin"),
                 s("--scenario"),
-                name.to_string(),
+                self.scenario.clone(),
                 s("--time-scale"),
                 s(scale),
                 s("--seed"),
@@ -321,6 +357,8 @@ impl Run<'_> {
                 s("replay"),
                 s("--model"),
                 model.display().to_string(),
+                s("--scenario"),
+                self.scenario.clone(),
                 s("--bag"),
                 bag.display().to_string(),
                 s("--episodes"),
@@ -332,7 +370,10 @@ impl Run<'_> {
                 s("--out"),
                 report.display().to_string(),
                 s("--json"),
-            ],
+            ]
+            .into_iter()
+            .chain(source_flags(&args.source))
+            .collect::<Vec<_>>(),
         );
         let twin_status = twin.interrupt(Duration::from_secs(10));
         let replayed = replayed?;
@@ -342,6 +383,17 @@ impl Run<'_> {
 
         Ok((replayed, replay_s))
     }
+}
+
+/// The flags that name the bag's pose source, for the stages that read it.
+fn source_flags(a: &PoseSourceArgs) -> Vec<String> {
+    let mut out = vec![s("--topics"), a.topics.clone()];
+    for (flag, value) in [("--tf", &a.tf), ("--odom", &a.odom), ("--poses", &a.poses)] {
+        if let Some(v) = value {
+            out.extend([s(flag), v.clone()]);
+        }
+    }
+    out
 }
 
 /// `--memory CUES` for the reconstruction, when any are asked for.
@@ -355,6 +407,12 @@ fn memory_flag(cues: &[swarm_sim::MemoryCue]) -> Vec<String> {
 
 /// `swarmtwin demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    if args.bag.is_some() && args.scenario == "all" {
+        anyhow::bail!(
+            "--bag {} is one swarm's recording: give its scenario, --scenario FILE.toml (write one with `swarmtwin scenario from-bag`), not `all`",
+            args.bag.as_deref().unwrap_or(Path::new("")).display()
+        );
+    }
     let names: Vec<String> = if args.scenario == "all" {
         vec![
             "aggregation".into(),

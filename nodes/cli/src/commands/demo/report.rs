@@ -38,8 +38,14 @@ pub struct DemoRow {
     pub feature_distance_random: Option<f64>,
     /// Coverage overlap, twin and observed swarm.
     pub coverage_overlap_twin: f64,
+    /// For a swarm that does not hover (`timing = "sampled"`): the feature
+    /// distances to its recorded poses in metres, twin and random swarm; the
+    /// verdict uses these instead of the distances on cells.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feature_distance_m: Option<[Option<f64>; 2]>,
     /// Whether the twin's return is at least 0.8 of the observed swarm's and its
-    /// feature distance at most half the random swarm's.
+    /// feature distance (in metres for a swarm that does not hover) at most
+    /// half the random swarm's.
     pub twin_passes: bool,
     /// Wall seconds of each stage: record, reconstruct, replay.
     pub stage_seconds: [f64; 3],
@@ -74,6 +80,10 @@ pub(super) fn print_table(report: &DemoReport) {
         "verdict",
     );
     for r in &report.rows {
+        let (dist_twin, dist_random) = match r.feature_distance_m {
+            Some([t, q]) => (format!("{} m", f(t)), format!("{} m", f(q))),
+            None => (f(r.feature_distance_twin), f(r.feature_distance_random)),
+        };
         println!(
             "{:<20} {:>9} {:>9} {:>9} {:>9.3} {:>11} {:>11} {:>9}  {}",
             r.scenario,
@@ -81,14 +91,14 @@ pub(super) fn print_table(report: &DemoReport) {
             f(r.twin_normalized_expert),
             f(r.return_ratio),
             r.coverage_overlap_twin,
-            f(r.feature_distance_twin),
-            f(r.feature_distance_random),
+            dist_twin,
+            dist_random,
             if r.twin_passes { "twin ok" } else { "short" },
             Path::new(&r.dir).join("report").display()
         );
     }
     println!(
-        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); dist: feature-distribution distance to the observed swarm (0 is indistinguishable). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
+        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); dist: feature-distribution distance to the observed swarm (0 is indistinguishable; in metres, to its poses, for a swarm that does not hover). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
         report.wall_time_s, report.domain_id
     );
 }

@@ -19,6 +19,8 @@ use swarm_sim::{MotionConfig, Scenario};
 
 use swarm_ingest::load::ingest_options;
 
+mod sampled;
+
 /// What `swarmtwin scenario from-bag` reads and writes.
 #[derive(Debug, Clone)]
 pub struct FromBagSettings {
@@ -37,6 +39,19 @@ pub struct FromBagSettings {
     /// beyond what the robots were seen in (default: the corner of the cells
     /// seen, or the world's origin where the cells line up with it).
     pub origin: Option<[f64; 2]>,
+    /// Read a swarm that does not hover onto cells (`timing = "sampled"`):
+    /// the cell and period, each suggested from the poses where not given.
+    pub discretise: Option<Discretise>,
+}
+
+/// `--discretise`: the cells and the period to read a swarm that does not
+/// hover onto (`None`: suggested from the robots' spacing and speed).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Discretise {
+    /// The cells' side, metres.
+    pub cell_m: Option<f64>,
+    /// Seconds between samples (the control period).
+    pub period_s: Option<f64>,
 }
 
 /// What `scenario from-bag` wrote: the scenario file's text (in `--out`, when
@@ -97,6 +112,9 @@ fn needed(bag: &Path, s: &Survey) -> anyhow::Result<(Lattice, InferredTiming, u3
         anyhow::bail!(
             "{at}: no robot poses found; name the robots' topics with --topics, --tf or --odom"
         );
+    }
+    if s.continuous() {
+        anyhow::bail!("{at}: {}", sampled::continuous_text(bag, s));
     }
     let Some(lattice) = s.lattice.clone() else {
         anyhow::bail!(
@@ -207,6 +225,19 @@ fn moved_to(bag: &Path, lattice: Lattice, pinned: [f64; 2]) -> anyhow::Result<La
     Ok(out)
 }
 
+/// The `[agents]` table: the robots, seeing the whole grid (poses cannot tell
+/// their range).
+fn agents_table(s: &Survey, lattice: &Lattice) -> String {
+    let side = lattice.width.max(lattice.height);
+    format!(
+        "[agents]\ncount = {} # robots, in agent order: {}\n# Cells (Chebyshev) within which an agent sees the others; poses cannot tell it:\n# {} sees the whole grid. Narrow it if the swarm's robots see less.\nperception_range = {}\n\n",
+        s.robots.len(),
+        s.robots.join(", "),
+        side - 1,
+        side - 1
+    )
+}
+
 /// The `[entities]` table: the surveyed entities on the lattice, or none.
 fn entities_table(s: &Survey, lattice: &Lattice, hover_m: f64) -> String {
     let mut out = String::from("[entities]\n");
@@ -245,7 +276,7 @@ fn millimetres(metres: f64) -> f64 {
 
 /// The `[motion]` table: the arena, the timing and the pose rate; the rest keep
 /// the Crazyflie defaults, adjusted where the arena needs it.
-fn motion_table(s: &Survey, lattice: &Lattice, timing: &InferredTiming, hover_m: f64) -> String {
+fn motion_table(s: &Survey, lattice: &Lattice, timing: &str, hover_m: f64) -> String {
     let defaults = MotionConfig::default();
     // Cells to the millimetre, as a lab lays them out: the hovers tell a
     // cell's size within a fraction of a millimetre, which would otherwise
@@ -271,7 +302,7 @@ fn motion_table(s: &Survey, lattice: &Lattice, timing: &InferredTiming, hover_m:
     }
     let _ = writeln!(
         out,
-        "arena_x_m = {:.3} # {} cells of {:.3} m\narena_y_m = {:.3} # {} cells of {:.3} m\nhover_height_m = {:.3} # the robots' median height while hovering\ncontrol_period_s = {:.2} # seconds between goals; inferred {:.4} s from {} moves\ntakeoff_s = {:.2} # seconds from an episode's start to its first goal (the phase); inferred {:.3} s\npose_rate_hz = {rate} # poses per second, as recorded (about {:.1} Hz)",
+        "arena_x_m = {:.3} # {} cells of {:.3} m\narena_y_m = {:.3} # {} cells of {:.3} m\nhover_height_m = {:.3} # the robots' median height {}\n{timing}\npose_rate_hz = {rate} # poses per second, as recorded (about {:.1} Hz)",
         f64::from(lattice.width) * cx,
         lattice.width,
         cx,
@@ -279,11 +310,11 @@ fn motion_table(s: &Survey, lattice: &Lattice, timing: &InferredTiming, hover_m:
         lattice.height,
         cy,
         hover_m,
-        centiseconds(timing.control_period_s),
-        timing.control_period_s,
-        timing.moves,
-        centiseconds(timing.phase_s),
-        timing.phase_s,
+        if s.continuous() {
+            "in flight"
+        } else {
+            "while hovering"
+        },
         s.pose_rate_hz.unwrap_or(rate),
     );
     if defaults.ceiling_m < hover_m + 0.2 {
@@ -316,11 +347,10 @@ pub fn scenario_text(
     let hover_m = s
         .hover_height_m
         .unwrap_or(MotionConfig::default().hover_height_m);
-    let side = lattice.width.max(lattice.height);
     let mut out = String::new();
     let _ = write!(
         out,
-        "# A scenario for the swarm recorded in {bag}, written by `swarmtwin scenario\n# from-bag`. Everything but [reward] and agents.perception_range was read from\n# the recording; choose the reward the swarm is judged by in [reward].\nname = \"{name}\"\ndescription = \"the swarm recorded in {bag}\"\n\n[grid]\n# Cells along x and y: the robots hover at cell centres, (i + 0.5) * cell from\n# the arena's corner, [motion] arena_origin_m. {}\nwidth = {}\nheight = {}\n\n[agents]\ncount = {} # robots, in agent order: {}\n# Cells (Chebyshev) within which an agent sees the others; poses cannot tell it:\n# {} sees the whole grid. Narrow it if the swarm's robots see less.\nperception_range = {}\n\n",
+        "# A scenario for the swarm recorded in {bag}, written by `swarmtwin scenario\n# from-bag`. Everything but [reward] and agents.perception_range was read from\n# the recording; choose the reward the swarm is judged by in [reward].\nname = \"{name}\"\ndescription = \"the swarm recorded in {bag}\"\n\n[grid]\n# Cells along x and y: the robots hover at cell centres, (i + 0.5) * cell from\n# the arena's corner, [motion] arena_origin_m. {}\nwidth = {}\nheight = {}\n\n",
         if grid.is_some() {
             "Set by --grid."
         } else {
@@ -328,12 +358,9 @@ pub fn scenario_text(
         },
         lattice.width,
         lattice.height,
-        s.robots.len(),
-        s.robots.join(", "),
-        side - 1,
-        side - 1,
         bag = bag.display(),
     );
+    out.push_str(&agents_table(s, &lattice));
     out.push_str(&entities_table(s, &lattice, hover_m));
     let _ = write!(
         out,
@@ -342,7 +369,15 @@ pub fn scenario_text(
     );
     out.push_str(REWARD_TABLE);
     out.push('\n');
-    out.push_str(&motion_table(s, &lattice, &timing, hover_m));
+    let timing_lines = format!(
+        "control_period_s = {:.2} # seconds between goals; inferred {:.4} s from {} moves\ntakeoff_s = {:.2} # seconds from an episode's start to its first goal (the phase); inferred {:.3} s",
+        centiseconds(timing.control_period_s),
+        timing.control_period_s,
+        timing.moves,
+        centiseconds(timing.phase_s),
+        timing.phase_s,
+    );
+    out.push_str(&motion_table(s, &lattice, &timing_lines, hover_m));
     Ok(out)
 }
 
@@ -380,7 +415,10 @@ pub fn from_bag(args: &FromBagSettings) -> anyhow::Result<FromBag> {
         return Err(swarm_ingest::load::no_robots(&bag, &args.bag, &args.source).into());
     }
     let name = args.name.clone().unwrap_or_else(|| name_of(&args.bag));
-    let text = scenario_text(&args.bag, &surveyed, &name, args.grid, args.origin)?;
+    let text = match args.discretise {
+        Some(d) => sampled::sampled_text(&args.bag, &surveyed, &name, d, (args.grid, args.origin))?,
+        None => scenario_text(&args.bag, &surveyed, &name, args.grid, args.origin)?,
+    };
     let origin = args
         .out
         .as_ref()
@@ -426,6 +464,9 @@ mod tests {
             messages: 1000,
             moves: 321,
             doubts: Vec::new(),
+            hover_share: Some(0.6),
+            flow: None,
+            episode_s: Some(160.0),
         }
     }
 
