@@ -93,10 +93,19 @@ pub(super) struct Landing {
 /// Poses of a move kept for its whole-move fit; beyond, every other one is
 /// dropped and the rest sampled half as often.
 const TRACK_MAX_SAMPLES: usize = 1024;
-/// A settled move's fit waits this long into the new hover, s, for the hover
-/// position it ended at (the mean of the first poses of a hover lies short
-/// of it by the last of the approach).
+/// A settled move's fit waits this long into the new hover, s, at least...
 const HOVER_TAIL_S: f64 = 0.5;
+/// ...and this share of the move's time until it settled: a slow profile
+/// (a go_to of 5 s) creeps on for a second and more within the move threshold
+/// of its end, and a fit without that tail cannot tell its shape. The hover
+/// position it ended at is the mean of the tail's second half (the mean of
+/// the first poses of a hover lies short of it by the last of the approach).
+const HOVER_TAIL_SHARE: f64 = 0.75;
+/// A move starts from the mean of its hover's poses until this long before
+/// it was seen leaving, s: a slow start (a go_to of 5 s, a smoothstep) creeps
+/// within the move threshold for a second and more first, and the running
+/// anchor follows it, which would read every such move late.
+const FROM_LAG_S: f64 = 2.5;
 /// How long a robot must stay put before it counts as hovering again, s...
 const SETTLE_S: f64 = 0.25;
 /// ...with its poses' line drifting less than this many move thresholds over
@@ -204,6 +213,11 @@ impl Settle {
 /// One robot's state.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Robot {
+    /// The hover's poses of the last [`FROM_LAG_S`] (newest last), and the
+    /// sum and count of its poses before them: where a move began from,
+    /// before a slow start's first poses crept away.
+    recent: std::collections::VecDeque<(f64, [f64; 2])>,
+    settled_sum: ([f64; 2], u32),
     last: Option<Sample>,
     still: bool,
     anchor: [f64; 3],
@@ -225,9 +239,9 @@ pub(super) struct Robot {
     track: Option<MoveTrack>,
     /// The move that just settled, to be handed out.
     settled_move: Option<SettledMove>,
-    /// A move that settled, and until when its track takes in the new
-    /// hover's poses, seconds.
-    pending: Option<(MoveTrack, f64)>,
+    /// A move that settled, when it settled and until when its track takes
+    /// in the new hover's poses, seconds.
+    pending: Option<(MoveTrack, f64, f64)>,
 }
 
 fn dist_xy(a: [f64; 3], b: [f64; 2]) -> f64 {
@@ -298,7 +312,7 @@ impl Robot {
         }
         if self.still
             && dist_xy(s.p, [self.anchor[0], self.anchor[1]]) <= threshold
-            && let Some((track, until)) = self.pending.as_mut()
+            && let Some((track, _, until)) = self.pending.as_mut()
         {
             track.push(s.t, s.p);
             if s.t >= *until {
@@ -353,6 +367,7 @@ impl Robot {
     }
 
     fn start_hover(&mut self, s: Sample) {
+        self.forget_recent();
         self.last = Some(s);
         self.still = true;
         self.anchor = s.p;
@@ -361,6 +376,47 @@ impl Robot {
         self.last_still = s.t;
         self.suspect = None;
         self.left = None;
+    }
+
+    /// Keeps a hovering pose: the last [`FROM_LAG_S`] of them apart, the
+    /// older ones summed.
+    fn keep_recent(&mut self, s: Sample) {
+        self.recent.push_back((s.t, [s.p[0], s.p[1]]));
+        while let Some(&(t, p)) = self.recent.front() {
+            if t >= s.t - FROM_LAG_S {
+                break;
+            }
+            self.recent.pop_front();
+            let (sum, n) = &mut self.settled_sum;
+            *sum = [sum[0] + p[0], sum[1] + p[1]];
+            *n = n.saturating_add(1);
+        }
+    }
+
+    /// Where a move that leaves the hover now began: the mean of the hover's
+    /// poses until [`FROM_LAG_S`] ago; for a shorter hover (a move at an
+    /// episode's very start), of its first third, the least crept away.
+    fn departure(&self) -> Option<[f64; 2]> {
+        let mean = |sum: [f64; 2], n: usize| [sum[0] / n as f64, sum[1] / n as f64];
+        match self.settled_sum {
+            (sum, n) if n >= 3 => Some(mean(sum, n as usize)),
+            _ if self.recent.len() >= 3 => {
+                let n = (self.recent.len() / 3).max(3);
+                let sum = self
+                    .recent
+                    .iter()
+                    .take(n)
+                    .fold([0.0; 2], |s, (_, p)| [s[0] + p[0], s[1] + p[1]]);
+                Some(mean(sum, n))
+            }
+            _ => None,
+        }
+    }
+
+    /// A new hover: none of its poses kept yet.
+    fn forget_recent(&mut self) {
+        self.recent.clear();
+        self.settled_sum = ([0.0; 2], 0);
     }
 
     /// The hover that ends at `t`, if the robot was hovering.
@@ -376,6 +432,7 @@ impl Robot {
         let d = dist_xy(s.p, anchor);
         if d <= threshold {
             self.suspect = None;
+            self.keep_recent(s);
             self.anchor_n = self.anchor_n.saturating_add(1);
             let dt = (s.t - self.last_still).max(0.0);
             let alpha = (1.0 / f64::from(self.anchor_n)).max(1.0 - (-dt / ANCHOR_TAU_S).exp());
@@ -392,6 +449,15 @@ impl Robot {
             self.suspect = Some(s);
             return None;
         };
+        // Leaving before the fit's tail was full: the last half of the hover
+        // may hold the next move's slow start.
+        if let Some((track, settled, until)) = self.pending.as_mut() {
+            let cut = 0.5 * (*settled + first.t);
+            if cut < *until {
+                track.samples.retain(|p| p.0 <= cut);
+                *until = cut;
+            }
+        }
         self.settled_move = self.fit_pending(threshold);
         self.window = Some(Window {
             anchor,
@@ -399,8 +465,10 @@ impl Robot {
             hover_since: self.hover_since,
             samples: vec![(first.t, dist_xy(first.p, anchor)), (s.t, d)],
         });
+        let from = self.departure().unwrap_or(anchor);
+        self.forget_recent();
         let mut track = MoveTrack {
-            from: anchor,
+            from,
             earliest: self.hover_since,
             ..MoveTrack::default()
         };
@@ -441,10 +509,13 @@ impl Robot {
                     self.still = true;
                     self.anchor = c.sum.map(|v| v / n);
                     self.anchor_n = c.n;
+                    self.forget_recent();
                     self.hover_since = c.since;
                     self.last_still = s.t;
                     if let Some(track) = self.track.take() {
-                        self.pending = Some((track, s.t + HOVER_TAIL_S));
+                        let began = track.samples.first().map_or(s.t, |p| p.0);
+                        let tail = HOVER_TAIL_S.max(HOVER_TAIL_SHARE * (s.t - began));
+                        self.pending = Some((track, s.t, s.t + tail));
                     }
                     let (from, left) = self.left.take()?;
                     return Some(Moved {
@@ -463,12 +534,24 @@ impl Robot {
     /// poses and the profiles' fits of the whole move, ending at the hover's
     /// position now.
     fn fit_pending(&mut self, threshold: f64) -> Option<SettledMove> {
-        let (track, _) = self.pending.take()?;
+        let (track, settled, until) = self.pending.take()?;
         let first = match track.first_poses {
             Some(onset) => onset?,
             None => onset_time(self.window.as_ref()?, threshold)?,
         };
-        let to = [self.anchor[0], self.anchor[1]];
+        let late = 0.5 * (settled + until);
+        let (sum, n) = track
+            .samples
+            .iter()
+            .filter(|p| p.0 >= late)
+            .fold(([0.0; 2], 0.0), |(s, n), p| {
+                ([s[0] + p.1[0], s[1] + p.1[1]], n + 1.0)
+            });
+        let to = if n >= 3.0 {
+            [sum[0] / n, sum[1] / n]
+        } else {
+            [self.anchor[0], self.anchor[1]]
+        };
         let first_sample = track.samples.first().map_or(first, |s| s.0);
         Some(SettledMove {
             first_poses: first,

@@ -266,18 +266,17 @@ fn the_rates_noises_profiles_and_periods_labs_record_give_their_timing() {
     // Across what labs record: 10-360 Hz, 0.5-5 mm of noise, constant speed,
     // smoothstep and the go_to polynomial, moves of 1-5 s in periods of 2-10 s,
     // with and without a take-off; two episodes each, with markers. The phase
-    // within 0.1 s, but for moves of 5 s under 5 mm of noise: their first and
-    // last second move less than the noise shows, so a smoothstep, a minimum
-    // jerk and a go_to of different lengths fit each alike, and the onset is
-    // known to about half a second (the midpoint stays sharp; the cells, sampled a
-    // quarter period before each goal, stay right).
+    // within 0.1 s everywhere: moves of 5 s under 5 mm of noise, whose first
+    // and last second move less than the noise shows, are fitted from where
+    // their hover was before the slow start crept away to where it settled
+    // after the slow end.
     let cases = [
         (10.0, 0.0005, Profile::Smoothstep(1.0), 2.0, 0.0, 0.1),
         (10.0, 0.005, Profile::ConstantSpeed(0.15), 4.0, 1.0, 0.1),
         (20.0, 0.002, Profile::Poly7(3.0), 6.0, 3.0, 0.1),
-        (50.0, 0.005, Profile::Smoothstep(5.0), 10.0, 2.0, 0.6),
+        (50.0, 0.005, Profile::Smoothstep(5.0), 10.0, 2.0, 0.1),
         (100.0, 0.0005, Profile::ConstantSpeed(0.3), 2.0, 0.5, 0.1),
-        (100.0, 0.005, Profile::Poly7(5.0), 10.0, 0.0, 0.6),
+        (100.0, 0.005, Profile::Poly7(5.0), 10.0, 0.0, 0.1),
         (200.0, 0.002, Profile::Smoothstep(1.0), 2.0, 1.0, 0.1),
         (360.0, 0.0005, Profile::Poly7(2.0), 4.0, 2.0, 0.1),
         (360.0, 0.005, Profile::ConstantSpeed(0.1), 5.0, 0.0, 0.1),
