@@ -112,12 +112,18 @@ pub fn report_text(r: &CheckReport) -> String {
         "{}: {} messages, every record readable and its CRC sound",
         r.bag, r.messages
     );
+    // In agent order (the number in each name), then any robot beyond them.
+    let extra = q.poses_per_robot.keys().filter(|r| !q.robots.contains(r));
     let _ = writeln!(
         out,
         "robots: {}",
-        q.poses_per_robot
+        q.robots
             .iter()
-            .map(|(robot, n)| format!("{robot} ({n} poses)"))
+            .chain(extra)
+            .map(|robot| {
+                let n = q.poses_per_robot.get(robot).copied().unwrap_or(0);
+                format!("{robot} ({n} poses)")
+            })
             .collect::<Vec<_>>()
             .join(", ")
     );
