@@ -7,13 +7,23 @@
 //! whose card fits it), else the observed swarm: a user's own scenario has no
 //! expert, and the swarm it recorded is the reference it has. Both scales are
 //! reported where both exist ([`yardstick`]).
+//!
+//! Beside the random swarm, two baselines that no one would call a twin fly
+//! the same starts: a swarm that stands still and a random swarm that never
+//! steps onto a fixed entity's cell. With `--bag`, every swarm also gets a
+//! behaviour score ([`swarm_learn::behaviour`]): 0 for the random swarm, 1 for
+//! one the features cannot tell from the recorded swarm.
 
 use serde::Serialize;
+use swarm_learn::behaviour::BehaviourReference;
 use swarm_learn::distance::{FeatureReference, demonstration_rows};
 use swarm_learn::eval::NeuralPolicy;
 use swarm_learn::model::PolicyModel;
 use swarm_sim::stats::mean;
-use swarm_sim::{Episode, Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
+use swarm_sim::{
+    AvoidingRandomPolicy, Episode, Init, Policy, RandomPolicy, Scenario, StillPolicy, Track,
+    run_episodes,
+};
 
 use std::path::PathBuf;
 
@@ -118,6 +128,44 @@ pub struct EvalReport {
     pub normalized_observed: Option<f64>,
     /// With `--bag`: each swarm's behaviour distance to the bag's demonstrations.
     pub feature_distance: Option<Distances>,
+    /// A swarm that stands still: its mean return on the same starts.
+    pub still_mean_return: f64,
+    /// A random swarm that never steps onto a fixed entity's cell: its mean
+    /// return on the same starts.
+    pub avoiding_mean_return: f64,
+    /// With `--bag` (two demonstrations or more): every swarm's behaviour
+    /// score against the bag's demonstrations.
+    pub behaviour: Option<BehaviourScores>,
+}
+
+/// Every swarm's behaviour score: 0 for the random swarm, 1 for a swarm no
+/// farther from the recorded one than the recording is from itself.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BehaviourScores {
+    /// The recording's own spread: half its demonstrations' distance to the
+    /// other half (where the score is 1).
+    pub own_spread: f64,
+    /// The model's swarm.
+    pub model: Scored,
+    /// The expert's (`null` where none fits).
+    pub expert: Option<Scored>,
+    /// The random swarm (score 0).
+    pub random: Scored,
+    /// The swarm that stands still.
+    pub still: Scored,
+    /// The random swarm that avoids the fixed entities.
+    pub avoiding: Scored,
+}
+
+/// A swarm's behaviour distance to the reference half of the demonstrations,
+/// and its score (`null` where the random swarm is no farther than the
+/// recording's own spread).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Scored {
+    /// Distance.
+    pub distance: f64,
+    /// Score.
+    pub score: Option<f64>,
 }
 
 /// The demonstrations of `--bag`, if given.
@@ -220,7 +268,18 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
     let ours_eps = fly_model(&model)?;
     let theirs_eps = expert.as_ref().map(|(m, _)| fly_model(m)).transpose()?;
     let random_eps = fly(&mut RandomPolicy)?;
+    let still_eps = fly(&mut StillPolicy)?;
+    let avoiding_eps = fly(&mut AvoidingRandomPolicy)?;
     let (ours, random) = (returns(&ours_eps), returns(&random_eps));
+    let behaviour = match demos.as_ref().filter(|d| d.len() >= 2) {
+        Some(demos) => Some(behaviour_scores(
+            &scenario,
+            demos,
+            [&ours_eps, &random_eps, &still_eps, &avoiding_eps],
+            theirs_eps.as_deref(),
+        )?),
+        None => None,
+    };
     let distances = match &demos {
         Some(demos) => Some(distances(
             &scenario,
@@ -254,6 +313,40 @@ pub fn evaluate(args: &Settings) -> anyhow::Result<EvalReport> {
         normalized_expert: scaled.expert,
         normalized_observed: scaled.observed,
         feature_distance: distances,
+        still_mean_return: mean(&returns(&still_eps)),
+        avoiding_mean_return: mean(&returns(&avoiding_eps)),
+        behaviour,
+    })
+}
+
+/// Every swarm's behaviour score against `demos`, from the episodes each flew
+/// (cells recorded): `[model, random, still, avoiding]`, and the expert's.
+fn behaviour_scores(
+    scenario: &Scenario,
+    demos: &[Track],
+    [model, random, still, avoiding]: [&[Episode]; 4],
+    expert: Option<&[Episode]>,
+) -> anyhow::Result<BehaviourScores> {
+    let yard = BehaviourReference::new(scenario, demos)?;
+    let distance = |eps: &[Episode]| -> anyhow::Result<f64> {
+        let tracks: Vec<Track> = eps.iter().filter_map(|e| e.cells.clone()).collect();
+        Ok(yard.distance(scenario, &tracks)?)
+    };
+    let random_d = distance(random)?;
+    let scored = |eps: &[Episode]| -> anyhow::Result<Scored> {
+        let d = distance(eps)?;
+        Ok(Scored {
+            distance: d,
+            score: yard.score(d, random_d),
+        })
+    };
+    Ok(BehaviourScores {
+        own_spread: yard.own_spread(),
+        model: scored(model)?,
+        expert: expert.map(scored).transpose()?,
+        random: scored(random)?,
+        still: scored(still)?,
+        avoiding: scored(avoiding)?,
     })
 }
 
@@ -306,28 +399,47 @@ pub fn text(r: &EvalReport) -> String {
     let _ = writeln!(out, "{}", r.stats.line());
     let _ = writeln!(
         out,
-        "  {:<10} {:>12} {:>10} {:>12}",
-        "swarm", "mean return", "vs expert", "vs observed"
+        "  {:<10} {:>12} {:>10} {:>12} {:>10}",
+        "swarm", "mean return", "vs expert", "vs observed", "behaviour"
     );
     let (random, expert, observed) = (
         r.random_mean_return,
         r.expert_mean_return,
         r.observed_mean_return,
     );
+    let b = r.behaviour.as_ref();
     let rows = [
-        ("model", Some(r.stats.mean_return)),
-        ("random", Some(random)),
-        ("observed", observed),
-        ("expert", expert),
+        ("model", Some(r.stats.mean_return), b.map(|b| b.model)),
+        ("random", Some(random), b.map(|b| b.random)),
+        ("still", Some(r.still_mean_return), b.map(|b| b.still)),
+        (
+            "avoiding",
+            Some(r.avoiding_mean_return),
+            b.map(|b| b.avoiding),
+        ),
+        ("observed", observed, None),
+        ("expert", expert, b.and_then(|b| b.expert)),
     ];
-    for (name, value) in rows {
+    for (name, value, scored) in rows {
         let scaled = value.map(|v| Normalized::of(v, random, expert, observed));
         let _ = writeln!(
             out,
-            "  {name:<10} {:>12} {:>10} {:>12}",
+            "  {name:<10} {:>12} {:>10} {:>12} {:>10}",
             f(value),
             f(scaled.and_then(|s| s.expert)),
-            f(scaled.and_then(|s| s.observed))
+            f(scaled.and_then(|s| s.observed)),
+            f(scored.and_then(|s| s.score))
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  still: a swarm that stands still; avoiding: a random swarm that never steps onto a fixed entity's cell"
+    );
+    if let Some(b) = b {
+        let _ = writeln!(
+            out,
+            "  behaviour: random swarm 0, 1 at the recording's own spread ({:.4}: half its demonstrations against the other half)",
+            b.own_spread
         );
     }
     let _ = writeln!(out, "  {}", yardstick_note(r));

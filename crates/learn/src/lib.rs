@@ -10,6 +10,7 @@
 pub mod advantage;
 pub mod backend;
 pub mod bc;
+pub mod behaviour;
 pub mod distance;
 pub mod eval;
 pub mod magail;

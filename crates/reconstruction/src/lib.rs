@@ -9,6 +9,7 @@
 //! [`Progress`] a watching caller (the ROS node) receives; `checkpoint` writes
 //! and reads MA-GAIL's checkpoint folder, and [`progress`] draws the bars.
 
+pub mod auto;
 mod checkpoint;
 mod clone;
 mod curve;
@@ -66,6 +67,9 @@ pub struct ReconstructReport {
     pub action_selection: String,
     /// The model folder.
     pub out: String,
+    /// With `--algo auto`: every candidate and the one kept.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub selection: Option<Box<auto::Selection>>,
 }
 
 /// Installs a handler for SIGINT and SIGTERM and returns the flag it sets; a
@@ -119,6 +123,11 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
     let (Some(name), Some(out)) = (&args.scenario, &args.out) else {
         bail!("reconstruct needs --scenario and --out (or --resume DIR)");
     };
+    if args.algo == Algo::Auto && !args.memory.is_empty() {
+        bail!(
+            "--algo auto tries the learners with and without memory cues itself; leave out --memory"
+        );
+    }
     let scenario = with_memory(Scenario::resolve(name)?, &args.memory);
     let mut reporter = Reporter::new(
         false,
@@ -173,6 +182,20 @@ pub fn reconstruct(args: &Settings) -> anyhow::Result<ReconstructReport> {
         memory: args.memory.clone(),
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    if args.algo == Algo::Auto {
+        let chosen = auto::choose(&scenario, demos, &recipe, &source_card(&recordings))?;
+        save_trained(out, &chosen.scenario, &chosen.trained)?;
+        reporter.done(&chosen.trained, out);
+        let mut r = report(
+            &chosen.scenario,
+            chosen.algo,
+            chosen.selection.trained_on,
+            &chosen.trained,
+            out,
+        );
+        r.selection = Some(Box::new(chosen.selection));
+        return Ok(r);
+    }
     let trained = train_checkpointed(
         &scenario,
         demos,
@@ -206,6 +229,8 @@ fn budget(recipe: &Recipe) -> u64 {
     match recipe.algo {
         Algo::Bc => 0,
         Algo::MaGail | Algo::PsAirl => recipe.imitation.episodes,
+        // Two of its candidates are MA-GAIL runs.
+        Algo::Auto => 2 * recipe.imitation.episodes,
     }
 }
 
@@ -256,11 +281,21 @@ fn report(
         selected_distance: trained.selected_distance,
         action_selection: trained.card.action_selection.clone(),
         out: out.display().to_string(),
+        selection: None,
     }
 }
 
-/// The line `swarmtwin reconstruct` prints for its report.
+/// The line `swarmtwin reconstruct` prints for its report (after the table
+/// of candidates, with `--algo auto`).
 pub fn text(r: &ReconstructReport) -> String {
+    let line = outcome_line(r);
+    match &r.selection {
+        Some(s) => format!("{}{line}", auto::selection_text(s)),
+        None => line,
+    }
+}
+
+fn outcome_line(r: &ReconstructReport) -> String {
     if r.episodes == 0 {
         format!(
             "reconstructed {} with {} from {} demonstrations in {:.1} s ({}, behaviour distance {:.4}); model in {}",

@@ -20,6 +20,10 @@ pub enum Algo {
     /// PS-AIRL: one shared AIRL discriminator on raw observations (a baseline).
     #[cfg_attr(feature = "clap", value(name = "ps-airl"))]
     PsAirl,
+    /// Holds out a fifth of the demonstrations, trains BC and MA-GAIL on the
+    /// rest, each memoryless and with memory cues, and keeps the one whose
+    /// swarm's behaviour score on the held-out fifth is best.
+    Auto,
 }
 
 impl Algo {
@@ -29,6 +33,7 @@ impl Algo {
             Self::MaGail => "ma-gail",
             Self::Bc => "bc",
             Self::PsAirl => "ps-airl",
+            Self::Auto => "auto",
         }
     }
 }

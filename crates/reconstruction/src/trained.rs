@@ -132,6 +132,9 @@ pub(super) fn train_checkpointed(
             imitate(scenario, trainer, card, recipe, reporter, None)
         }
         Algo::Bc => clone(scenario, demos, recipe, data, reporter),
+        Algo::Auto => anyhow::bail!(
+            "--algo auto chooses among learners and trains none itself; this is a bug, please report it"
+        ),
     }
 }
 

@@ -32,7 +32,7 @@ pub mod zoo;
 pub use env::{ACTION_DELTAS, Cell, EnvError, N_ACTIONS, VecEnv};
 pub use episode::{Episode, Init, run_episodes};
 pub use motion::{GridMap, MotionConfig, MotionWorld};
-pub use policy::{EpsilonPolicy, Policy, RandomPolicy};
+pub use policy::{AvoidingRandomPolicy, EpsilonPolicy, Policy, RandomPolicy, StillPolicy};
 pub use rng::Rng;
 pub use scenario::{EntityKind, MemoryCue, RewardSpec, Scenario, ScenarioError, Timing};
 pub use scripted::scripted_for;

@@ -28,6 +28,46 @@ impl Policy for RandomPolicy {
     }
 }
 
+/// Every agent stays where it is: a swarm that never moves, one of the two
+/// baselines that no one would call a twin.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StillPolicy;
+
+impl Policy for StillPolicy {
+    fn act(&mut self, _env: &VecEnv, _rngs: &mut [Rng], actions: &mut [u8]) {
+        actions.fill(0);
+    }
+}
+
+/// Every action uniformly at random among those that do not lead onto a
+/// fixed entity's cell (staying is always one): a random swarm that never
+/// steps on what it should avoid, the other baseline that no one would call
+/// a twin.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AvoidingRandomPolicy;
+
+impl Policy for AvoidingRandomPolicy {
+    fn act(&mut self, env: &VecEnv, rngs: &mut [Rng], actions: &mut [u8]) {
+        let a = env.n_agents();
+        for (e, chunk) in actions.chunks_exact_mut(a).enumerate() {
+            let rng = &mut rngs[e];
+            for (agent, slot) in chunk.iter_mut().enumerate() {
+                let at = env.cell(e, agent);
+                let mut allowed = [0u8; N_ACTIONS];
+                let mut n = 0;
+                for (k, &(dx, dy)) in crate::env::ACTION_DELTAS.iter().enumerate() {
+                    let to = crate::env::Cell::new(at.x + dx, at.y + dy);
+                    if k == 0 || !env.is_fixed(to) {
+                        allowed[n] = k as u8;
+                        n += 1;
+                    }
+                }
+                *slot = allowed[rng.below(n as u32) as usize];
+            }
+        }
+    }
+}
+
 /// Replaces each action of `inner` by a uniformly random one with probability
 /// `epsilon` (noisy experts).
 #[derive(Debug, Clone)]

@@ -40,7 +40,7 @@ mod report;
 pub use link::GoalPublisher;
 pub use metrics::{RunningComparison, StepMetrics, feature_distance};
 pub use plan::{Planner, distinct_cells, next_goals, safe_goals};
-pub use report::{Against, EpisodeReport, ReplayReport, summary_text};
+pub use report::{Against, Behaviour, EpisodeReport, InMetres, ReplayReport, summary_text};
 
 use fly::{fly, targets};
 use report::summarise;

@@ -8,11 +8,14 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use swarm_learn::behaviour::BehaviourReference;
 use swarm_learn::eval::evaluate_model;
 use swarm_models::yardstick::{Normalized, Yardstick, fitting_expert};
 use swarm_sim::stats::{mean, percentile};
 use swarm_sim::tracks::{Track, coverage, overlap};
-use swarm_sim::{Cell, Init, RandomPolicy, Scenario, run_episodes};
+use swarm_sim::{
+    AvoidingRandomPolicy, Cell, Init, RandomPolicy, Scenario, StillPolicy, run_episodes,
+};
 
 use crate::metrics::{StepMetrics, feature_distance, feature_distance_m};
 use crate::{GoalMode, Settings};
@@ -137,10 +140,36 @@ pub struct ReplayReport {
     pub per_episode: Vec<EpisodeReport>,
     /// Per control step.
     pub metrics: Vec<StepMetrics>,
+    /// A baseline that no one would call a twin, from the same starts: a
+    /// swarm that stands still; its normalised return.
+    #[serde(default)]
+    pub still_normalized: Option<f64>,
+    /// The other: a random swarm that never steps onto a fixed entity's cell.
+    #[serde(default)]
+    pub avoiding_normalized: Option<f64>,
+    /// Behaviour scores against the observed episodes (random swarm 0, 1 at
+    /// the observed swarm's own spread); none for fewer than two episodes.
+    #[serde(default)]
+    pub behaviour: Option<Behaviour>,
     /// For a swarm that does not hover (`timing = "sampled"`): the feature
     /// distances to its recorded poses, in metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metres: Option<InMetres>,
+}
+
+/// Behaviour scores against the observed episodes
+/// ([`swarm_learn::behaviour`]): the random swarm 0, 1 at the observed
+/// swarm's own spread (half its episodes against the other half).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Behaviour {
+    /// The observed episodes' own spread.
+    pub own_spread: f64,
+    /// The twin.
+    pub twin: Option<f64>,
+    /// The swarm that stands still.
+    pub still: Option<f64>,
+    /// The random swarm that avoids the fixed entities.
+    pub avoiding: Option<f64>,
 }
 
 /// The comparison in metres with a swarm that does not hover: the cohesion
@@ -173,8 +202,9 @@ pub(crate) struct Flown {
     /// The twin's positions, `[episode][drone][pose]`.
     pub twin_positions: Vec<Vec<Vec<Vector3<f64>>>>,
     /// For a swarm that does not hover: the recorded poses at each step,
-    /// `[episode][step][agent]`, and the twin's at each control step.
+    /// `[episode][step][agent]`.
     pub observed_m: Vec<Vec<Vec<Point>>>,
+    /// The twin's positions at each control step, likewise.
     pub twin_m: Vec<Vec<Vec<Point>>>,
     /// Per episode.
     pub per_episode: Vec<EpisodeReport>,
@@ -245,10 +275,25 @@ pub fn summary_text(r: &ReplayReport) -> String {
             f(m.cells)
         ));
     }
+    if let Some(b) = &r.behaviour {
+        println(format!(
+            "  {:<28} {:>10} {:>10}",
+            "behaviour score",
+            f(b.twin),
+            "0.000"
+        ));
+    }
     println(format!(
         "  observed swarm: normalised return {}; twin / observed {}",
         f(r.observed_normalized),
         f(r.return_ratio)
+    ));
+    println(format!(
+        "  baselines no one would call a twin: standing still {} (behaviour {}), random avoiding the fixed entities {} (behaviour {})",
+        f(r.still_normalized),
+        f(r.behaviour.as_ref().and_then(|b| b.still)),
+        f(r.avoiding_normalized),
+        f(r.behaviour.as_ref().and_then(|b| b.avoiding))
     ));
     println(format!(
         "  control tick (twin's cells in, goals out, {}): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
@@ -283,6 +328,10 @@ struct Baselines {
     random_tracks: Vec<Track>,
     random_mean: f64,
     expert_mean: Option<f64>,
+    /// The swarm that stands still and the one that avoids the fixed
+    /// entities: their tracks and mean returns.
+    still: (Vec<Track>, f64),
+    avoiding: (Vec<Track>, f64),
 }
 
 /// A random swarm, then the shipped expert where it fits `scenario` (a file
@@ -294,14 +343,17 @@ fn baselines(
     seed: u64,
     init: &Init,
 ) -> anyhow::Result<Baselines> {
-    let random = run_episodes(scenario, &mut RandomPolicy, episodes, seed, init, true)?;
-    let random_tracks: Vec<Track> = random.iter().filter_map(|e| e.cells.clone()).collect();
-    let random_mean = mean(
-        &random
-            .iter()
-            .map(|e| f64::from(e.episode_return))
-            .collect::<Vec<_>>(),
-    );
+    let fly = |policy: &mut dyn swarm_sim::Policy| -> anyhow::Result<(Vec<Track>, f64)> {
+        let eps = run_episodes(scenario, policy, episodes, seed, init, true)?;
+        let returns: Vec<f64> = eps.iter().map(|e| f64::from(e.episode_return)).collect();
+        Ok((
+            eps.into_iter().filter_map(|e| e.cells).collect(),
+            mean(&returns),
+        ))
+    };
+    let (random_tracks, random_mean) = fly(&mut RandomPolicy)?;
+    let still = fly(&mut StillPolicy)?;
+    let avoiding = fly(&mut AvoidingRandomPolicy)?;
     // Without a fitting expert the observed swarm is the 1 on the scale.
     let expert_mean = match fitting_expert(scenario) {
         Ok((expert, _)) => Some(mean(
@@ -316,6 +368,8 @@ fn baselines(
         random_tracks,
         random_mean,
         expert_mean,
+        still,
+        avoiding,
     })
 }
 
@@ -374,6 +428,21 @@ pub(crate) fn summarise(
             cells: feature_distance_m(scenario, recorded, &at_centres(&flown.observed))?,
         })
     };
+    let behaviour = if flown.observed.len() >= 2 {
+        let yard = BehaviourReference::new(scenario, &flown.observed)?;
+        let random = yard.distance(scenario, &base.random_tracks)?;
+        let score = |tracks: &[Track]| -> anyhow::Result<Option<f64>> {
+            Ok(yard.score(yard.distance(scenario, tracks)?, random))
+        };
+        Some(Behaviour {
+            own_spread: yard.own_spread(),
+            twin: score(&flown.twin)?,
+            still: score(&base.still.0)?,
+            avoiding: score(&base.avoiding.0)?,
+        })
+    } else {
+        None
+    };
     Ok(ReplayReport {
         scenario: scenario.name.clone(),
         model: args.model.display().to_string(),
@@ -407,6 +476,9 @@ pub(crate) fn summarise(
         report_dir: args.out.display().to_string(),
         per_episode: flown.per_episode.clone(),
         metrics: flown.metrics.clone(),
+        still_normalized: scaled(base.still.1).chosen(),
+        avoiding_normalized: scaled(base.avoiding.1).chosen(),
+        behaviour,
         metres,
     })
 }

@@ -12,13 +12,15 @@ use swarm_figures::charts::{BarGroup, BoxPanel, box_plots, grouped_bars};
 use swarm_reconstruction::{Algo, Preset};
 
 /// The learners and baselines in the order of the table and the figures.
-const ORDER: [&str; 6] = [
+const ORDER: [&str; 8] = [
     "expert",
     "ma-gail",
     "ma-gail-paper",
     "bc",
     "ps-airl",
     "random",
+    "still",
+    "avoiding",
 ];
 
 /// The paper's learners.

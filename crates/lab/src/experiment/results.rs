@@ -26,6 +26,11 @@ pub struct InitResult {
     pub normalized_per_seed: Vec<Option<f64>>,
     /// Behaviour distance to the demonstrations (mean over seeds).
     pub feature_distance: f64,
+    /// The behaviour score, mean over seeds: the random swarm 0, 1 at the
+    /// demonstrations' own spread (half of them against the other half).
+    pub behaviour_mean: Option<f64>,
+    /// Per seed: the behaviour score.
+    pub behaviour_per_seed: Vec<Option<f64>>,
     /// Every episode's return, seeds one after another.
     pub returns: Vec<f64>,
     /// The observed swarm's mean true return, the observed swarm being the
@@ -212,7 +217,7 @@ fn header(md: &mut String, report: &Report, results: &Results) {
     }
     let _ = writeln!(
         md,
-        "Command: `{}`. Demonstrations: {}, recorded to bags (pool seed {DEMO_SEED}) and read back. Learners: {} learner episodes, seeds {:?} unless a row says otherwise. Evaluation: {} episodes per init, seed {EVAL_SEED}, from the demonstrations' initial states (dataset) and from random ones; normalised = (learner - random) / (demonstrator - random) on the same starts, mean over seeds (per seed in brackets); vs observed = (learner - random) / (observed - random), the observed swarm being the noise-free demonstrations the dataset starts come from, each evaluation episode measured against the demonstration it starts from. Behaviour distance: sliced Wasserstein between cohesion-feature pairs of the learner's swarm and of the demonstrations. Total wall time {:.0} s on this machine.",
+        "Command: `{}`. Demonstrations: {}, recorded to bags (pool seed {DEMO_SEED}) and read back. Learners: {} learner episodes, seeds {:?} unless a row says otherwise. Evaluation: {} episodes per init, seed {EVAL_SEED}, from the demonstrations' initial states (dataset) and from random ones; normalised = (learner - random) / (demonstrator - random) on the same starts, mean over seeds (per seed in brackets); vs observed = (learner - random) / (observed - random), the observed swarm being the noise-free demonstrations the dataset starts come from, each evaluation episode measured against the demonstration it starts from. Behaviour distance: sliced Wasserstein between cohesion-feature pairs of the learner's swarm and of the demonstrations. Behaviour score: the same distance over those pairs and each agent's relation to the fixed entities and its own track, from the random swarm (0) to the demonstrations' own spread, half of them against the other half (1). Standing still and random avoiding (a random swarm that never steps onto a fixed entity's cell) are baselines no one would call a twin. Total wall time {:.0} s on this machine.",
         results.command,
         report.demonstrators,
         b.episodes,
@@ -260,16 +265,16 @@ fn table(md: &mut String, results: &Results, keys: &[String]) {
         );
         let _ = writeln!(
             md,
-            "| learner | demos | epsilon | normalised, dataset starts | normalised, random starts | vs observed, dataset starts | mean return (dataset) | std | mean return (random) | std | behaviour distance (dataset) | train s/seed |"
+            "| learner | demos | epsilon | normalised, dataset starts | normalised, random starts | vs observed, dataset starts | behaviour, random starts | mean return (dataset) | std | mean return (random) | std | behaviour distance (dataset) | train s/seed |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for key in keys {
             let Some(a) = s.algorithms.get(key) else {
                 continue;
             };
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.4} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.4} | {} |",
                 a.label,
                 a.demos,
                 a.epsilon,
@@ -279,6 +284,7 @@ fn table(md: &mut String, results: &Results, keys: &[String]) {
                     a.dataset.normalized_observed_mean,
                     &a.dataset.normalized_observed_per_seed
                 ),
+                with_seeds(a.random.behaviour_mean, &a.random.behaviour_per_seed),
                 a.dataset.mean_return,
                 a.dataset.std_return,
                 a.random.mean_return,
@@ -305,6 +311,8 @@ mod tests {
             std_return: 1.0,
             normalized_per_seed: vec![normalized],
             feature_distance: 0.25,
+            behaviour_mean: Some(0.5),
+            behaviour_per_seed: vec![Some(0.5)],
             returns: vec![1.0, 3.0],
             observed_mean_return: Some(4.0),
             normalized_observed_mean: observed,
@@ -368,7 +376,7 @@ mod tests {
             "{md}"
         );
         assert!(
-            md.contains("| MA-GAIL | 10 | 0 | 0.500 | 0.250 | 0.750 | 2.00 |"),
+            md.contains("| MA-GAIL | 10 | 0 | 0.500 | 0.250 | 0.750 | 0.500 | 2.00 |"),
             "{md}"
         );
         let json = serde_json::to_value(&results).unwrap();

@@ -10,11 +10,14 @@ use std::path::Path;
 
 use anyhow::Context;
 use swarm_ingest::PoseSource;
+use swarm_learn::behaviour::BehaviourReference;
 use swarm_learn::distance::{FeatureReference, demonstration_rows};
 use swarm_learn::eval::{NeuralPolicy, normalized};
 use swarm_learn::model::PolicyModel;
 use swarm_sim::stats::mean;
-use swarm_sim::{Init, Policy, RandomPolicy, Scenario, Track, run_episodes};
+use swarm_sim::{
+    AvoidingRandomPolicy, Init, Policy, RandomPolicy, Scenario, StillPolicy, Track, run_episodes,
+};
 
 use super::results::{ArmResult, InitResult, ObservedPool, fmt_opt, normalized_seeds, std};
 use super::{Arm, Budget, DEMO_SEED, EVAL_SEED};
@@ -30,6 +33,10 @@ pub(super) struct Bench {
     pools: BTreeMap<String, Vec<Track>>,
     pub(super) dataset: Init,
     reference: FeatureReference,
+    /// The behaviour score's yardstick, from the demonstrations used.
+    behaviour: BehaviourReference,
+    /// The random swarm's behaviour distance `(dataset, random)`: the score's 0.
+    random_behaviour: (f64, f64),
     /// Who recorded the demonstrations: the normalisation's 1.
     pub(super) demonstrator: Controller,
     /// The demonstrator's network, where it has one.
@@ -119,11 +126,14 @@ impl Bench {
             2 * scenario.feature_dim(),
             0,
         )?;
+        let behaviour = BehaviourReference::new(&scenario, used)?;
         let mut me = Self {
             scenario,
             pools,
             dataset,
             reference,
+            behaviour,
+            random_behaviour: (0.0, 0.0),
             demonstrator,
             model,
             expert_means: (0.0, 0.0),
@@ -143,74 +153,70 @@ impl Bench {
     }
 
     /// [`Bench::fly`] for the demonstrator.
-    fn fly_demonstrator(&self, init: &Init, n: usize) -> anyhow::Result<(Vec<f64>, f64)> {
+    fn fly_demonstrator(&self, init: &Init, n: usize) -> anyhow::Result<Flight> {
         match &self.model {
             Some(model) => self.fly_model(model, init, n),
             None => self.fly(self.demonstrator_policy()?.as_mut(), init, n),
         }
     }
 
-    /// Flies the demonstrator and the random swarm `n` episodes from both
-    /// inits: their means (the normalisation's ends) and their rows of the
-    /// table.
+    /// Flies the demonstrator, the random swarm and the two baselines no one
+    /// would call a twin (standing still, random but never onto a fixed
+    /// entity) `n` episodes from both inits: the normalisation's ends and
+    /// their rows of the table.
     fn fly_baselines(&mut self, n_used: usize, n: usize) -> anyhow::Result<()> {
-        let (ed, er) = (
+        let both = |me: &Self,
+                    policy: &mut dyn FnMut() -> Box<dyn Policy>|
+         -> anyhow::Result<(Flight, Flight)> {
+            Ok((
+                me.fly(policy().as_mut(), &me.dataset, n)?,
+                me.fly(policy().as_mut(), &Init::Random, n)?,
+            ))
+        };
+        let expert = (
             self.fly_demonstrator(&self.dataset, n)?,
             self.fly_demonstrator(&Init::Random, n)?,
         );
-        let (rd, rr) = (
-            self.fly(&mut RandomPolicy, &self.dataset, n)?,
-            self.fly(&mut RandomPolicy, &Init::Random, n)?,
-        );
-        let (expert_runs, expert_d) = ((ed.0, er.0), (ed.1, er.1));
-        let (random_runs, random_d) = ((rd.0, rr.0), (rd.1, rr.1));
-        self.expert_means = (mean(&expert_runs.0), mean(&expert_runs.1));
-        self.random_means = (mean(&random_runs.0), mean(&random_runs.1));
+        let random = both(self, &mut || Box::new(RandomPolicy))?;
+        let still = both(self, &mut || Box::new(StillPolicy))?;
+        let avoiding = both(self, &mut || Box::new(AvoidingRandomPolicy))?;
+        self.expert_means = (mean(&expert.0.returns), mean(&expert.1.returns));
+        self.random_means = (mean(&random.0.returns), mean(&random.1.returns));
+        self.random_behaviour = (random.0.behaviour, random.1.behaviour);
         let (key, label) = match self.demonstrator {
             Controller::Expert => ("expert", "Expert".to_string()),
             ref other => ("controller", other.name()),
         };
-        let expert_row = self.arm_result(
-            &label,
-            n_used,
-            0.0,
-            Vec::new(),
-            vec![expert_runs],
-            vec![expert_d],
-        );
-        let random_row = self.arm_result(
-            "Random",
-            0,
-            0.0,
-            Vec::new(),
-            vec![random_runs],
-            vec![random_d],
-        );
-        self.baseline_rows = vec![(key.into(), expert_row), ("random".into(), random_row)];
+        let row = |me: &Self, label: &str, demos: usize, flights: (Flight, Flight)| {
+            me.arm_result(label, demos, 0.0, Vec::new(), vec![flights])
+        };
+        self.baseline_rows = vec![
+            (key.into(), row(self, &label, n_used, expert)),
+            ("random".into(), row(self, "Random", 0, random)),
+            ("still".into(), row(self, "Standing still", 0, still)),
+            (
+                "avoiding".into(),
+                row(self, "Random, avoiding", 0, avoiding),
+            ),
+        ];
         Ok(())
     }
 
     /// Flies `policy` for `n` episodes from `init`, once: every episode's true
-    /// return, and the behaviour distance of those same episodes.
-    fn fly(
-        &self,
-        policy: &mut dyn Policy,
-        init: &Init,
-        n: usize,
-    ) -> anyhow::Result<(Vec<f64>, f64)> {
+    /// return, and the behaviour distances of those same episodes.
+    fn fly(&self, policy: &mut dyn Policy, init: &Init, n: usize) -> anyhow::Result<Flight> {
         let eps = run_episodes(&self.scenario, policy, n, EVAL_SEED, init, true)?;
         let tracks: Vec<Track> = eps.iter().filter_map(|e| e.cells.clone()).collect();
         let rows = demonstration_rows(&self.scenario, &tracks)?;
-        Ok((episode_returns(&eps), self.reference.distance(&rows)?))
+        Ok(Flight {
+            returns: episode_returns(&eps),
+            distance: self.reference.distance(&rows)?,
+            behaviour: self.behaviour.distance(&self.scenario, &tracks)?,
+        })
     }
 
     /// [`Bench::fly`] for a model, as its card says it flies.
-    fn fly_model(
-        &self,
-        model: &PolicyModel,
-        init: &Init,
-        n: usize,
-    ) -> anyhow::Result<(Vec<f64>, f64)> {
+    fn fly_model(&self, model: &PolicyModel, init: &Init, n: usize) -> anyhow::Result<Flight> {
         model.check(&self.scenario)?;
         let mut policy = NeuralPolicy::as_carded(model);
         let out = self.fly(&mut policy, init, n)?;
@@ -229,29 +235,40 @@ impl Bench {
         }
     }
 
-    fn init_result(&self, runs: &[Vec<f64>], distances: &[f64], dataset: bool) -> InitResult {
-        let (random, expert, observed) = if dataset {
+    fn init_result(&self, flights: &[&Flight], dataset: bool) -> InitResult {
+        let (random, expert, observed, random_behaviour) = if dataset {
             (
                 self.random_means.0,
                 self.expert_means.0,
                 self.observed.dataset_mean_return,
+                self.random_behaviour.0,
             )
         } else {
             (
                 self.random_means.1,
                 self.expert_means.1,
                 self.observed.random_mean_return,
+                self.random_behaviour.1,
             )
         };
-        let (normalized_mean, per_seed) = normalized_seeds(runs, random, Some(expert));
-        let (observed_mean, observed_per_seed) = normalized_seeds(runs, random, observed);
+        let runs: Vec<Vec<f64>> = flights.iter().map(|f| f.returns.clone()).collect();
+        let (normalized_mean, per_seed) = normalized_seeds(&runs, random, Some(expert));
+        let (observed_mean, observed_per_seed) = normalized_seeds(&runs, random, observed);
+        let behaviour_per_seed: Vec<Option<f64>> = flights
+            .iter()
+            .map(|f| self.behaviour.score(f.behaviour, random_behaviour))
+            .collect();
+        let known: Vec<f64> = behaviour_per_seed.iter().flatten().copied().collect();
+        let distances: Vec<f64> = flights.iter().map(|f| f.distance).collect();
         let all: Vec<f64> = runs.concat();
         InitResult {
             normalized_mean,
             mean_return: mean(&all),
             std_return: std(&all),
             normalized_per_seed: per_seed,
-            feature_distance: mean(distances),
+            feature_distance: mean(&distances),
+            behaviour_mean: (!known.is_empty()).then(|| mean(&known)),
+            behaviour_per_seed,
             returns: all,
             observed_mean_return: observed,
             normalized_observed_mean: observed_mean,
@@ -265,18 +282,17 @@ impl Bench {
         demos: usize,
         epsilon: f32,
         train_wall_s: Vec<f64>,
-        runs: Vec<(Vec<f64>, Vec<f64>)>,
-        distances: Vec<(f64, f64)>,
+        flights: Vec<(Flight, Flight)>,
     ) -> ArmResult {
-        let (d, r): (Vec<_>, Vec<_>) = runs.into_iter().unzip();
-        let (dd, dr): (Vec<_>, Vec<_>) = distances.into_iter().unzip();
+        let dataset: Vec<&Flight> = flights.iter().map(|f| &f.0).collect();
+        let random: Vec<&Flight> = flights.iter().map(|f| &f.1).collect();
         ArmResult {
             label: label.into(),
             demos,
             epsilon,
             train_wall_s,
-            dataset: self.init_result(&d, &dd, true),
-            random: self.init_result(&r, &dr, false),
+            dataset: self.init_result(&dataset, true),
+            random: self.init_result(&random, false),
         }
     }
 
@@ -303,10 +319,10 @@ impl Bench {
         let _ = std::fs::remove_dir_all(&dir);
         save_trained(&dir, &self.scenario, &trained)?;
         let model = PolicyModel::from_parts(trained.card.clone(), &trained.record)?;
-        let (d, dd) = self.fly_model(&model, &self.dataset, n)?;
-        let (r, dr) = self.fly_model(&model, &Init::Random, n)?;
-        let nd = normalized(mean(&d), self.random_means.0, self.expert_means.0);
-        let nr = normalized(mean(&r), self.random_means.1, self.expert_means.1);
+        let d = self.fly_model(&model, &self.dataset, n)?;
+        let r = self.fly_model(&model, &Init::Random, n)?;
+        let nd = normalized(mean(&d.returns), self.random_means.0, self.expert_means.0);
+        let nr = normalized(mean(&r.returns), self.random_means.1, self.expert_means.1);
         log::info!(
             "  [{}] {} seed {seed}: trained in {:.1} s; normalised {} from dataset starts, {} from random starts",
             self.key(),
@@ -318,8 +334,7 @@ impl Bench {
         Ok(SeedRun {
             demos: demos.len(),
             wall_s: trained.wall_time_s,
-            runs: (d, r),
-            distances: (dd, dr),
+            flights: (d, r),
             model,
         })
     }
@@ -358,17 +373,15 @@ impl Bench {
             .zip(per_arm)
             .map(|(arm, seeds)| {
                 let demos = seeds.first().map_or(0, |s| s.demos);
-                let (mut walls, mut runs, mut distances) = (Vec::new(), Vec::new(), Vec::new());
+                let (mut walls, mut flights) = (Vec::new(), Vec::new());
                 let mut first = None;
                 for s in seeds {
                     walls.push(s.wall_s);
-                    runs.push(s.runs);
-                    distances.push(s.distances);
+                    flights.push(s.flights);
                     first.get_or_insert(s.model);
                 }
                 let first = first.with_context(|| format!("{} has no seed to run", arm.label))?;
-                let result =
-                    self.arm_result(&arm.label, demos, arm.epsilon, walls, runs, distances);
+                let result = self.arm_result(&arm.label, demos, arm.epsilon, walls, flights);
                 Ok((result, first))
             })
             .collect()
@@ -376,13 +389,20 @@ impl Bench {
 }
 
 /// One seed of one learner: what it learned from, how long it trained, its
-/// `(dataset, random)` returns and behaviour distances, and the model.
+/// `(dataset, random)` flights, and the model.
 struct SeedRun {
     demos: usize,
     wall_s: f64,
-    runs: (Vec<f64>, Vec<f64>),
-    distances: (f64, f64),
+    flights: (Flight, Flight),
     model: PolicyModel,
+}
+
+/// One swarm's episodes from one init: their true returns, the cohesion
+/// feature distance and the behaviour distance to the demonstrations.
+struct Flight {
+    returns: Vec<f64>,
+    distance: f64,
+    behaviour: f64,
 }
 
 /// Runs `job` on every item of `items`, `workers` at a time, and returns the

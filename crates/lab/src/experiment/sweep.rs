@@ -188,6 +188,7 @@ pub fn sweep(args: &Settings) -> anyhow::Result<Published> {
     panels.draw(&args.out)?;
     let mut keys = vec!["expert".to_string(), "random".to_string()];
     keys.extend(arms.iter().map(|a| a.key.clone()));
+    keys.extend(["still".to_string(), "avoiding".to_string()]);
     publish(
         &args.out,
         &results("sweep", budget, scenarios, start),

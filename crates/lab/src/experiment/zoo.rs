@@ -20,6 +20,9 @@ use swarm_reconstruction::{Algo, Preset};
 /// What MA-GAIL must reach from random starts on all the demonstrations, and
 /// on half of them.
 const TARGET_FULL: f64 = 0.85;
+/// MA-GAIL's behaviour score from random starts must reach this too: a
+/// return reached by another behaviour is no twin.
+const TARGET_BEHAVIOUR: f64 = 0.8;
 const TARGET_HALF: f64 = 0.8;
 
 /// Learner episodes of `--quick` (the other experiments' 1,500 would take
@@ -68,6 +71,8 @@ fn order(budget: &Budget) -> Vec<String> {
         "bc",
         "ps-airl",
         "random",
+        "still",
+        "avoiding",
     ]
     .iter()
     .map(|k| (*k).to_string())
@@ -118,6 +123,11 @@ fn benches(
     Ok(out)
 }
 
+/// The behaviour score of `key` in `bench` from random starts.
+fn behaviour(bench: &ScenarioResult, key: &str) -> Option<f64> {
+    bench.algorithms.get(key)?.random.behaviour_mean
+}
+
 /// The normalised mean of `key` in `bench` from random or dataset starts.
 fn norm(bench: &ScenarioResult, key: &str, dataset: bool) -> Option<f64> {
     bench.algorithms.get(key)?.init(dataset).normalized_mean
@@ -148,6 +158,14 @@ fn verdict(bench: &ScenarioResult, half: &str) -> (bool, String) {
     {
         short.push(format!("{:.3} below BC", b - m));
     }
+    match behaviour(bench, "ma-gail") {
+        Some(v) if v >= TARGET_BEHAVIOUR => {}
+        Some(v) => short.push(format!(
+            "behaviour {:.3} below {TARGET_BEHAVIOUR}",
+            TARGET_BEHAVIOUR - v
+        )),
+        None => short.push("no behaviour score".into()),
+    }
     if short.is_empty() {
         (true, "met".into())
     } else {
@@ -163,16 +181,16 @@ fn summary(scenarios: &BTreeMap<String, ScenarioResult>, budget: &Budget) -> Str
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "\n\n## Summary\n\nNormalised return against each controller (random 0, the controller 1) from random starts, dataset starts in brackets; MA-GAIL must reach {TARGET_FULL} from random starts with {} demonstrations, {TARGET_HALF} with {}, and at least BC's score.\n",
+        "\n\n## Summary\n\nNormalised return against each controller (random 0, the controller 1) from random starts, dataset starts in brackets; MA-GAIL must reach {TARGET_FULL} from random starts with {} demonstrations, {TARGET_HALF} with {}, at least BC's score, and a behaviour score of {TARGET_BEHAVIOUR} from random starts (random 0, 1 at the demonstrations' own spread).\n",
         budget.demos,
         budget.demos / 2
     );
     let _ = writeln!(
         md,
-        "| scenario/controller | controller return (random starts) | random | MA-GAIL | MA-GAIL-{} | BC | PS-AIRL | MA-GAIL verdict |",
+        "| scenario/controller | controller return (random starts) | random | MA-GAIL | MA-GAIL-{} | BC | PS-AIRL | behaviour: MA-GAIL | BC | still | avoiding | MA-GAIL verdict |",
         budget.demos / 2
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut met = 0;
     for (key, bench) in scenarios {
         let cell = |k: &str| {
@@ -192,13 +210,17 @@ fn summary(scenarios: &BTreeMap<String, ScenarioResult>, budget: &Budget) -> Str
         met += usize::from(ok);
         let _ = writeln!(
             md,
-            "| {key} | {} | {} | {} | {} | {} | {} | {says} |",
+            "| {key} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {says} |",
             ret("controller"),
             ret("random"),
             cell("ma-gail"),
             cell(&half),
             cell("bc"),
             cell("ps-airl"),
+            fmt_opt(behaviour(bench, "ma-gail")),
+            fmt_opt(behaviour(bench, "bc")),
+            fmt_opt(behaviour(bench, "still")),
+            fmt_opt(behaviour(bench, "avoiding")),
         );
     }
     let _ = writeln!(
@@ -226,7 +248,7 @@ fn draw(
     }
     let learners: Vec<&String> = keys
         .iter()
-        .filter(|k| *k != "controller" && *k != "random")
+        .filter(|k| !["controller", "random", "still", "avoiding"].contains(&k.as_str()))
         .collect();
     let mut files = Vec::new();
     for (scenario, benches) in by_scenario {
@@ -382,6 +404,8 @@ mod tests {
             std_return: 0.0,
             normalized_per_seed: vec![Some(normalized)],
             feature_distance: 0.0,
+            behaviour_mean: Some(normalized),
+            behaviour_per_seed: vec![Some(normalized)],
             returns: vec![normalized],
             observed_mean_return: None,
             normalized_observed_mean: None,
@@ -428,6 +452,7 @@ mod tests {
             "{says}"
         );
         assert!(says.contains("0.100 below BC"), "{says}");
+        assert!(says.contains("behaviour 0.200 below 0.8"), "{says}");
         let (met, says) = verdict(&bench(&[("bc", 0.7)]), "ma-gail-200");
         assert!(!met && says.contains("no normalised score"), "{says}");
         let mut scenarios = BTreeMap::new();

@@ -239,7 +239,7 @@ impl VecEnv {
     }
     /// Whether a fixed entity stands on `cell` (on the grid).
     pub fn is_fixed(&self, cell: Cell) -> bool {
-        self.fixed_cell[self.grid_index(cell)]
+        self.on_grid(cell) && self.fixed_cell[self.grid_index(cell)]
     }
     /// Whether agent `agent` of `env` has stood on `cell` (on the grid) this episode.
     pub fn visited(&self, env: usize, agent: usize, cell: Cell) -> bool {

@@ -47,6 +47,9 @@ fn report(against: Against, goals: GoalMode) -> ReplayReport {
             feature_distance: None,
             coverage_overlap: 1.0,
         }],
+        still_normalized: Some(0.1),
+        avoiding_normalized: None,
+        behaviour: None,
         metres: None,
     }
 }
@@ -139,10 +142,14 @@ fn the_summary_names_what_was_flown_and_marks_what_is_missing() {
     );
     assert_eq!(
         lines[8],
+        "  baselines no one would call a twin: standing still 0.100 (behaviour n/a), random avoiding the fixed entities n/a (behaviour n/a)"
+    );
+    assert_eq!(
+        lines[9],
         "  control tick (twin's cells in, goals out, swarm): p50 NaN ms, p99 NaN ms over 0 ticks"
     );
-    assert_eq!(lines[9], "  report: out");
-    assert_eq!(lines.len(), 10);
+    assert_eq!(lines[10], "  report: out");
+    assert_eq!(lines.len(), 11);
     let mut with_expert = report(Against::Bag, GoalMode::PerDrone);
     with_expert.normalization = Yardstick::Expert;
     let text = summary_text(&with_expert);

@@ -189,6 +189,7 @@ fn scenario_demo(
         feature_distance_twin,
         feature_distance_random,
         coverage_overlap_twin: replayed.coverage_overlap_twin,
+        behaviour_twin: replayed.behaviour.as_ref().and_then(|b| b.twin),
         feature_distance_m,
         twin_passes,
         stage_seconds: [record_s, reconstruct_s, replay_s],

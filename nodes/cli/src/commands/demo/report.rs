@@ -38,6 +38,9 @@ pub struct DemoRow {
     pub feature_distance_random: Option<f64>,
     /// Coverage overlap, twin and observed swarm.
     pub coverage_overlap_twin: f64,
+    /// The twin's behaviour score against the replayed episodes (random swarm
+    /// 0, 1 at the observed swarm's own spread).
+    pub behaviour_twin: Option<f64>,
     /// For a swarm that does not hover (`timing = "sampled"`): the feature
     /// distances to its recorded poses in metres, twin and random swarm; the
     /// verdict uses these instead of the distances on cells.
@@ -69,11 +72,12 @@ pub(super) fn print_table(report: &DemoReport) {
     let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
     println!();
     println!(
-        "{:<20} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11} {:>9}  report",
+        "{:<20} {:>9} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11} {:>9}  report",
         "scenario",
         "obs/exp",
         "twin/exp",
         "twin/obs",
+        "behaviour",
         "overlap",
         "dist twin",
         "dist random",
@@ -85,11 +89,12 @@ pub(super) fn print_table(report: &DemoReport) {
             None => (f(r.feature_distance_twin), f(r.feature_distance_random)),
         };
         println!(
-            "{:<20} {:>9} {:>9} {:>9} {:>9.3} {:>11} {:>11} {:>9}  {}",
+            "{:<20} {:>9} {:>9} {:>9} {:>9} {:>9.3} {:>11} {:>11} {:>9}  {}",
             r.scenario,
             f(r.observed_normalized_expert),
             f(r.twin_normalized_expert),
             f(r.return_ratio),
+            f(r.behaviour_twin),
             r.coverage_overlap_twin,
             dist_twin,
             dist_random,
@@ -98,7 +103,7 @@ pub(super) fn print_table(report: &DemoReport) {
         );
     }
     println!(
-        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); dist: feature-distribution distance to the observed swarm (0 is indistinguishable; in metres, to its poses, for a swarm that does not hover). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
+        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); behaviour: the twin's behaviour score against the replayed episodes (random 0, 1 at their own spread); dist: feature-distribution distance to the observed swarm (0 is indistinguishable; in metres, to its poses, for a swarm that does not hover). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
         report.wall_time_s, report.domain_id
     );
 }
