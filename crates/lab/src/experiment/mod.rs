@@ -59,6 +59,19 @@ pub struct Settings {
     pub seeds: Option<u64>,
     /// `zoo` only: the controllers (default: every zoo member of each scenario).
     pub controllers: Option<Vec<String>>,
+    /// Learners trained at a time (default: [`default_jobs`]; `paper` 1).
+    pub jobs: Option<usize>,
+}
+
+/// Threads a learner keeps busy: the generator's rollouts and updates, and
+/// its discriminators in two blocks of one thread each.
+const THREADS_PER_LEARNER: usize = 2;
+
+/// Learners at a time that suit this machine: its cores over the threads a
+/// learner keeps busy, at least 1.
+pub fn default_jobs() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    (cores / THREADS_PER_LEARNER).max(1)
 }
 
 /// How big an experiment is.

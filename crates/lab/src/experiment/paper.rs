@@ -126,9 +126,9 @@ pub fn paper(args: &Settings) -> anyhow::Result<Published> {
         epsilons: &[0.0],
         scratch: &scratch,
         models_root: &models_root,
-        // One learner at a time: the table's training times are of a learner
-        // alone on the machine.
-        workers: 1,
+        // One learner at a time unless asked: the table's training times are
+        // then of a learner alone on the machine.
+        workers: args.jobs.unwrap_or(1),
     };
     let mut panels = Panels::default();
     let scenarios = run_scenarios(&plan, chosen, |bench, algorithms, learner| {

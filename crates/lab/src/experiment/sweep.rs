@@ -169,9 +169,9 @@ pub fn sweep(args: &Settings) -> anyhow::Result<Published> {
         epsilons: &EPSILONS,
         scratch: &scratch,
         models_root: &models_root,
-        // One learner at a time: the table's training times are of a learner
-        // alone on the machine.
-        workers: 1,
+        // Each learner trains as its seed alone fixes, so only its training
+        // times depend on this.
+        workers: args.jobs.unwrap_or_else(super::default_jobs),
     };
     let mut panels = Panels {
         counts: &counts,

@@ -303,10 +303,9 @@ pub fn zoo(args: &Settings) -> anyhow::Result<Published> {
         epsilons: &[0.0],
         scratch: &scratch,
         models_root: &models_root,
-        // Two learners at a time, one per core: each trains as its seed alone
-        // fixes, so only the `train s/seed` column (wall time while sharing the
-        // cores) depends on this.
-        workers: 2,
+        // Each learner trains as its seed alone fixes, so only the `train
+        // s/seed` column (wall time while sharing the cores) depends on this.
+        workers: args.jobs.unwrap_or_else(super::default_jobs),
     };
     let scenarios = run_scenarios(&plan, chosen, |_, _, _| Ok(()))?;
     let keys = order(&budget);

@@ -51,6 +51,12 @@ pub struct ExperimentArgs {
     /// Training seeds, 1 to N (default: 3 for paper and zoo, 1 for sweep).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100))]
     pub seeds: Option<u64>,
+    /// Learners trained at a time (default: the machine's cores over the two
+    /// threads a learner keeps busy, at least 1; `paper` 1, so that its
+    /// training times are of a learner alone). Results do not depend on it:
+    /// each learner is fixed by its seed.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=256))]
+    pub jobs: Option<u64>,
 }
 
 impl ExperimentArgs {
@@ -61,6 +67,7 @@ impl ExperimentArgs {
             quick: self.quick,
             seeds: self.seeds,
             controllers,
+            jobs: self.jobs.map(|j| j as usize),
         }
     }
 }
