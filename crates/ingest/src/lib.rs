@@ -296,7 +296,7 @@ fn walk_in_doubt(d: &Discretised) -> Option<Doubt> {
     let cell = d.cell_m[0].min(d.cell_m[1]);
     (d.mean_offset_m > MAX_OFFSET_CELLS * cell).then(|| Doubt {
         what: format!(
-            "read onto cells of {:.3} m every {:.2} s, the walk on cells lies {:.3} m ({:.2} cells) from the poses on average, where the nearest cells would lie {NEAREST_OFFSET_CELLS:.2}: {:.1}% of the agent steps lagged behind a pose more than one move away (up to {} moves) and {} found their cell or way held by another robot; the cells do not follow the swarm",
+            "read onto cells of {:.3} m every {:.2} s, the walk on cells lies {:.3} m ({:.2} cells) from the poses on average, where the nearest cells would lie {NEAREST_OFFSET_CELLS:.2} cells: {:.1}% of the samples lagged behind a pose more than one move away (up to {} moves) and {} found their cell or way held by another robot; the cells do not follow the swarm",
             d.cell_m[0],
             d.period_s,
             d.mean_offset_m,

@@ -162,7 +162,7 @@ pub fn report_text(r: &CheckReport) -> String {
     if let Some(d) = &q.discretised {
         let _ = writeln!(
             out,
-            "read onto cells of {:.3} m every {:.2} s: {} agent steps; {} ({:.1}%) lagged behind a pose more than one move away and caught up later (at most {} moves behind), {} found their cell or way held by another robot; a pose lay {:.3} m from its cell's centre on average",
+            "read onto cells of {:.3} m every {:.2} s: {} samples of a robot (every step and the start); {} ({:.1}%) lagged behind a pose more than one move away and caught up later (at most {} moves behind), {} found their nearest cell or the way to it held by another robot and stood apart (no two share a cell); a pose lay {:.3} m from its cell's centre on average",
             d.cell_m[0],
             d.period_s,
             d.agent_steps,

@@ -438,21 +438,38 @@ pub fn text(r: &EvalReport) -> String {
     if let Some(b) = b {
         let _ = writeln!(
             out,
-            "  behaviour: random swarm 0, 1 at the recording's own spread ({:.4}: half its demonstrations against the other half)",
-            b.own_spread
+            "  behaviour: random swarm 0, 1 at the recording's own spread; its distance, over the worst fifth of the episode, to half the demonstrations: model {:.4}, random {:.4}, the other half {:.4}",
+            b.model.distance, b.random.distance, b.own_spread
         );
+    }
+    if let Some(w) =
+        still_warning(Normalized::of(r.still_mean_return, random, expert, observed).chosen())
+    {
+        let _ = writeln!(out, "  {w}");
     }
     let _ = writeln!(out, "  {}", yardstick_note(r));
     if let Some(d) = r.feature_distance {
         let _ = writeln!(
             out,
-            "behaviour distance to the bag's demonstrations: model {:.4}, expert {}, random {:.4}",
+            "cohesion-feature distance to the bag's demonstrations (all of them, whole episodes; not the behaviour score's): model {:.4}, expert {}, random {:.4}",
             d.model,
             d.expert.map_or("n/a".to_string(), |v| format!("{v:.4}")),
             d.random
         );
     }
     out
+}
+
+/// A warning where a swarm that stands still earns most of the yardstick's
+/// return: the reward then does not tell the swarm's behaviour (a
+/// placeholder reward, or a scenario whose return flatters), and the
+/// behaviour score is the judge.
+pub fn still_warning(still_normalized: Option<f64>) -> Option<String> {
+    still_normalized.filter(|&v| v >= 0.8).map(|v| {
+        format!(
+            "warning: a swarm that stands still scores {v:.3} of the yardstick's return: this reward does not tell the swarm's behaviour; judge by the behaviour score, or choose the reward in [reward]"
+        )
+    })
 }
 
 /// What `normalized` is measured against, and over which starts the observed

@@ -295,6 +295,12 @@ pub fn summary_text(r: &ReplayReport) -> String {
         f(r.avoiding_normalized),
         f(r.behaviour.as_ref().and_then(|b| b.avoiding))
     ));
+    if r.still_normalized.is_some_and(|v| v >= 0.8) {
+        println(format!(
+            "  warning: a swarm that stands still scores {} of the yardstick's return: this reward does not tell the swarm's behaviour; judge the twin by its behaviour score, or choose the reward in [reward]",
+            f(r.still_normalized)
+        ));
+    }
     println(format!(
         "  control tick (twin's cells in, goals out, {}): p50 {:.3} ms, p99 {:.3} ms over {} ticks",
         r.goals, r.tick_p50_ms, r.tick_p99_ms, r.ticks

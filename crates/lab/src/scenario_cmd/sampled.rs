@@ -57,8 +57,11 @@ fn chosen(bag: &Path, s: &Survey, d: Discretise) -> anyhow::Result<(f64, f64)> {
             bag.display()
         ),
     };
-    if !(cell.is_finite() && cell > 0.0 && period.is_finite() && period > 0.0) {
-        anyhow::bail!("--cell {cell} and --period {period} must be positive");
+    if !(cell.is_finite() && cell > 0.0) {
+        anyhow::bail!("--cell {cell} must be a positive number of metres");
+    }
+    if !(period.is_finite() && period > 0.0) {
+        anyhow::bail!("--period {period} must be a positive number of seconds");
     }
     Ok((cell, period))
 }
@@ -117,6 +120,16 @@ pub(super) fn sampled_text(
         );
     }
     let lattice = sized(bag, s, &grid_of(bag, s, cell, origin)?, grid, None)?;
+    let needed = s.robots.len() + s.entities.as_ref().map_or(0, Vec::len);
+    if usize::from(lattice.width) * usize::from(lattice.height) < needed {
+        anyhow::bail!(
+            "cells of {cell} m give a {} x {} grid over the poses, too few cells for {} robots and {} fixed entities; choose a smaller --cell",
+            lattice.width,
+            lattice.height,
+            s.robots.len(),
+            needed - s.robots.len()
+        );
+    }
     let flow = s.flow;
     let hover_m = flow.map_or(MotionConfig::default().hover_height_m, |f| {
         f.median_height_m

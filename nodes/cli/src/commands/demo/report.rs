@@ -103,7 +103,7 @@ pub(super) fn print_table(report: &DemoReport) {
         );
     }
     println!(
-        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); behaviour: the twin's behaviour score against the replayed episodes (random 0, 1 at their own spread); dist: feature-distribution distance to the observed swarm (0 is indistinguishable; in metres, to its poses, for a swarm that does not hover). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
+        "\nobs/exp, twin/exp: normalised true return on the replayed episodes' starts (random 0, shipped expert 1; n/a where no shipped expert fits the scenario); twin/obs: the twin's against the observed swarm (random 0, observed 1); behaviour: the twin's behaviour score against the replayed episodes (random 0, 1 at their own spread); overlap: how much of the cells the twin visited the observed swarm visited too (1: the same visits; replay's summary.md gives the random swarm's beside it); dist: feature-distribution distance to the observed swarm (0 is indistinguishable; in metres, to its poses, for a swarm that does not hover). 'twin ok' means twin/obs >= 0.8 and dist twin <= half of dist random. {:.0} s in all, DDS domain {}.",
         report.wall_time_s, report.domain_id
     );
 }
