@@ -245,7 +245,7 @@ fn ingest_demos(
     let mut recordings = load_recordings(bags, scenario, source)?;
     if recordings.tracks.len() < count {
         log::info!(
-            "the bags hold {} complete demonstrations, fewer than the {count} asked for (--demos, 400 unless given); using all of them",
+            "learning from all {} complete demonstrations of the bags (--demos takes up to {count})",
             recordings.tracks.len(),
         );
     }
