@@ -51,6 +51,7 @@
 //! swarm that does not hover does instead: its speed and its spacing.
 
 mod between;
+mod ends;
 mod finish;
 mod fit;
 mod flow;

@@ -8,6 +8,7 @@
 //! runs.
 
 use super::THRESHOLD_FLOOR_M;
+use super::ends::{HoverStart, MoveTrack};
 use super::onset::{
     WINDOW_MAX_S, WINDOW_MAX_SAMPLES, WINDOW_S, WINDOW_THRESHOLDS, Window, onset_time,
 };
@@ -90,9 +91,6 @@ pub(super) struct Landing {
     pub up: Option<f64>,
 }
 
-/// Poses of a move kept for its whole-move fit; beyond, every other one is
-/// dropped and the rest sampled half as often.
-const TRACK_MAX_SAMPLES: usize = 1024;
 /// A settled move's fit waits this long into the new hover, s, at least...
 const HOVER_TAIL_S: f64 = 0.5;
 /// ...and this share of the move's time until it settled: a slow profile
@@ -101,11 +99,6 @@ const HOVER_TAIL_S: f64 = 0.5;
 /// position it ended at is the mean of the tail's second half (the mean of
 /// the first poses of a hover lies short of it by the last of the approach).
 const HOVER_TAIL_SHARE: f64 = 0.75;
-/// A move starts from the mean of its hover's poses until this long before
-/// it was seen leaving, s: a slow start (a go_to of 5 s, a smoothstep) creeps
-/// within the move threshold for a second and more first, and the running
-/// anchor follows it, which would read every such move late.
-const FROM_LAG_S: f64 = 2.5;
 /// How long a robot must stay put before it counts as hovering again, s...
 const SETTLE_S: f64 = 0.25;
 /// ...with its poses' line drifting less than this many move thresholds over
@@ -124,38 +117,6 @@ const GROUND_SHARE: f64 = 0.3;
 const AIRBORNE_SHARE: f64 = 0.8;
 /// A robot that never hovered this high (m) is a ground robot: it never lands.
 const MIN_FLIGHT_M: f64 = 0.15;
-
-/// A move's poses, for the onset from the whole move.
-#[derive(Debug, Clone, Default)]
-struct MoveTrack {
-    from: [f64; 2],
-    samples: Vec<(f64, [f64; 2])>,
-    /// Keep every `stride`-th pose.
-    stride: usize,
-    seen: usize,
-    /// The onset from the move's first poses, once the window closed
-    /// (`Some(None)`: a jump that stayed, no move).
-    first_poses: Option<Option<f64>>,
-    /// The earliest the onset may be: the start of the hover it left.
-    earliest: f64,
-}
-
-impl MoveTrack {
-    fn push(&mut self, t: f64, p: [f64; 3]) {
-        if self.seen.is_multiple_of(self.stride.max(1)) {
-            self.samples.push((t, [p[0], p[1]]));
-            if self.samples.len() >= TRACK_MAX_SAMPLES {
-                let mut k = 0;
-                self.samples.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                self.stride = self.stride.max(1) * 2;
-            }
-        }
-        self.seen += 1;
-    }
-}
 
 /// A candidate hover while moving: poses near where it began, with the sums
 /// of a least-squares line through them (time from `since`).
@@ -213,11 +174,9 @@ impl Settle {
 /// One robot's state.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Robot {
-    /// The hover's poses of the last [`FROM_LAG_S`] (newest last), and the
-    /// sum and count of its poses before them: where a move began from,
-    /// before a slow start's first poses crept away.
-    recent: std::collections::VecDeque<(f64, [f64; 2])>,
-    settled_sum: ([f64; 2], u32),
+    /// Where the next move begins from: the hover's poses before a slow
+    /// start crept away.
+    start: HoverStart,
     last: Option<Sample>,
     still: bool,
     anchor: [f64; 3],
@@ -367,7 +326,7 @@ impl Robot {
     }
 
     fn start_hover(&mut self, s: Sample) {
-        self.forget_recent();
+        self.start = HoverStart::default();
         self.last = Some(s);
         self.still = true;
         self.anchor = s.p;
@@ -376,47 +335,6 @@ impl Robot {
         self.last_still = s.t;
         self.suspect = None;
         self.left = None;
-    }
-
-    /// Keeps a hovering pose: the last [`FROM_LAG_S`] of them apart, the
-    /// older ones summed.
-    fn keep_recent(&mut self, s: Sample) {
-        self.recent.push_back((s.t, [s.p[0], s.p[1]]));
-        while let Some(&(t, p)) = self.recent.front() {
-            if t >= s.t - FROM_LAG_S {
-                break;
-            }
-            self.recent.pop_front();
-            let (sum, n) = &mut self.settled_sum;
-            *sum = [sum[0] + p[0], sum[1] + p[1]];
-            *n = n.saturating_add(1);
-        }
-    }
-
-    /// Where a move that leaves the hover now began: the mean of the hover's
-    /// poses until [`FROM_LAG_S`] ago; for a shorter hover (a move at an
-    /// episode's very start), of its first third, the least crept away.
-    fn departure(&self) -> Option<[f64; 2]> {
-        let mean = |sum: [f64; 2], n: usize| [sum[0] / n as f64, sum[1] / n as f64];
-        match self.settled_sum {
-            (sum, n) if n >= 3 => Some(mean(sum, n as usize)),
-            _ if self.recent.len() >= 3 => {
-                let n = (self.recent.len() / 3).max(3);
-                let sum = self
-                    .recent
-                    .iter()
-                    .take(n)
-                    .fold([0.0; 2], |s, (_, p)| [s[0] + p[0], s[1] + p[1]]);
-                Some(mean(sum, n))
-            }
-            _ => None,
-        }
-    }
-
-    /// A new hover: none of its poses kept yet.
-    fn forget_recent(&mut self) {
-        self.recent.clear();
-        self.settled_sum = ([0.0; 2], 0);
     }
 
     /// The hover that ends at `t`, if the robot was hovering.
@@ -432,7 +350,7 @@ impl Robot {
         let d = dist_xy(s.p, anchor);
         if d <= threshold {
             self.suspect = None;
-            self.keep_recent(s);
+            self.start.keep(s.t, [s.p[0], s.p[1]]);
             self.anchor_n = self.anchor_n.saturating_add(1);
             let dt = (s.t - self.last_still).max(0.0);
             let alpha = (1.0 / f64::from(self.anchor_n)).max(1.0 - (-dt / ANCHOR_TAU_S).exp());
@@ -465,13 +383,9 @@ impl Robot {
             hover_since: self.hover_since,
             samples: vec![(first.t, dist_xy(first.p, anchor)), (s.t, d)],
         });
-        let from = self.departure().unwrap_or(anchor);
-        self.forget_recent();
-        let mut track = MoveTrack {
-            from,
-            earliest: self.hover_since,
-            ..MoveTrack::default()
-        };
+        let from = self.start.departure().unwrap_or(anchor);
+        self.start = HoverStart::default();
+        let mut track = MoveTrack::new(from, self.hover_since);
         track.push(first.t, first.p);
         track.push(s.t, s.p);
         self.track = Some(track);
@@ -509,7 +423,7 @@ impl Robot {
                     self.still = true;
                     self.anchor = c.sum.map(|v| v / n);
                     self.anchor_n = c.n;
-                    self.forget_recent();
+                    self.start = HoverStart::default();
                     self.hover_since = c.since;
                     self.last_still = s.t;
                     if let Some(track) = self.track.take() {
@@ -539,19 +453,9 @@ impl Robot {
             Some(onset) => onset?,
             None => onset_time(self.window.as_ref()?, threshold)?,
         };
-        let late = 0.5 * (settled + until);
-        let (sum, n) = track
-            .samples
-            .iter()
-            .filter(|p| p.0 >= late)
-            .fold(([0.0; 2], 0.0), |(s, n), p| {
-                ([s[0] + p.1[0], s[1] + p.1[1]], n + 1.0)
-            });
-        let to = if n >= 3.0 {
-            [sum[0] / n, sum[1] / n]
-        } else {
-            [self.anchor[0], self.anchor[1]]
-        };
+        let to = track
+            .end_after(0.5 * (settled + until))
+            .unwrap_or([self.anchor[0], self.anchor[1]]);
         let first_sample = track.samples.first().map_or(first, |s| s.0);
         Some(SettledMove {
             first_poses: first,
